@@ -1,0 +1,311 @@
+//! The controller of the paper's Fig. 8: PID loops, DOB, RTOB and friction compensation.
+//!
+//! Per control period, with the last command `i[k-1]` and measurements
+//! `omega[k]`, `theta[k]`:
+//!
+//! ```text
+//! tau_dis_hat = DOB(i[k-1], omega)                      (crate::dob)
+//! tau_ext_hat = RTOB(i[k-1], omega)                     (crate::rtob)
+//! omega_r     = omega_ref + PID_pos(theta_ref - theta)  (position mode; else omega_ref)
+//! c           = 0                          compensation "none"
+//!               F_hat(w)/Ktn               "model" (w = omega, or omega_r on request)
+//!               tau_dis_hat/Ktn            "dob": rejects external torque too
+//!               (tau_dis_hat+tau_ext_hat)/Ktn  "dob_rtob": all but the external torque
+//! i[k]        = sat(c, +-i_max)                       controller "none" (torque mode)
+//!               PID_vel(omega_r - omega, offset c)    "velocity" / "position"
+//! ```
+//!
+//! The observers are fed `i[k-1]` after saturation, i.e. the current the
+//! plant was actually asked for.
+
+use crate::dob::{DobConfig, DobState, ObserverParams};
+use crate::error::{limit, ConfigError};
+use crate::friction::{FrictionModel, FrictionParams};
+use crate::pid::{PidConfig, PidNames, PidParams, PidState};
+use crate::rtob::RtobConfig;
+use crate::scalar::Scalar;
+
+/// Which loop the controller closes.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum ControlMode {
+    /// Torque mode: the command is the compensation alone (the paper's free-inertia test).
+    #[default]
+    None,
+    /// Velocity PID.
+    Velocity,
+    /// Position PID around the velocity PID.
+    Position,
+}
+
+impl ControlMode {
+    /// Parses `"none" | "velocity" | "position"`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "none" => Some(Self::None),
+            "velocity" => Some(Self::Velocity),
+            "position" => Some(Self::Position),
+            _ => None,
+        }
+    }
+}
+
+/// What is added to the command to cancel friction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Compensation {
+    /// Nothing.
+    #[default]
+    None,
+    /// Feedforward of the identified friction law.
+    Model,
+    /// The whole DOB estimate (external torque is rejected too).
+    Dob,
+    /// DOB + RTOB: everything but the external torque (paper Figs. 7-8).
+    DobRtob,
+}
+
+impl Compensation {
+    /// Parses `"none" | "model" | "dob" | "dob_rtob"`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "none" => Some(Self::None),
+            "model" => Some(Self::Model),
+            "dob" => Some(Self::Dob),
+            "dob_rtob" => Some(Self::DobRtob),
+            _ => None,
+        }
+    }
+}
+
+/// Everything the controller is built from, in SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerParams {
+    /// Loop closed.
+    pub mode: ControlMode,
+    /// Friction compensation.
+    pub compensation: Compensation,
+    /// Velocity PID: rad/s in, A out.
+    pub velocity_pid: PidParams,
+    /// Position PID: rad in, rad/s out (added to `omega_ref`).
+    pub position_pid: PidParams,
+    /// Nominal plant (`Jn`, `Ktn`), DOB cutoff and discretisation.
+    pub observer: ObserverParams,
+    /// RTOB cutoff, rad/s.
+    pub reaction_cutoff: f64,
+    /// The identified friction law `F_hat`.
+    pub friction_model: FrictionParams,
+    /// `omega_eps` of the zero-speed ramp, rad/s.
+    pub zero_speed_band: f64,
+    /// Evaluate the `model` feedforward at the reference speed instead of the measured one.
+    pub friction_from_reference: bool,
+    /// Output (current) limit, A (`inf`: off).
+    pub current_limit: f64,
+    /// Limit of the position loop's speed command, rad/s (`inf`: off).
+    pub speed_limit: f64,
+}
+
+/// The controller built for a control period; one config can drive many states.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ControllerConfig<T> {
+    mode: ControlMode,
+    compensation: Compensation,
+    velocity_pid: PidConfig<T>,
+    position_pid: PidConfig<T>,
+    dob: DobConfig<T>,
+    rtob: RtobConfig<T>,
+    inv_torque_constant: T,
+    friction_from_reference: bool,
+    current_limit: T,
+    speed_limit: T,
+}
+
+/// The controller's memory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerState<T> {
+    /// Velocity loop.
+    pub velocity_pid: PidState<T>,
+    /// Position loop.
+    pub position_pid: PidState<T>,
+    /// DOB filter.
+    pub dob: DobState<T>,
+    /// RTOB filter.
+    pub rtob: DobState<T>,
+    /// Last command after saturation, `i[k-1]`, A.
+    pub current: T,
+}
+
+impl<T: Scalar> ControllerState<T> {
+    /// Back to rest.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// Measurements and references of one control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerInput<T> {
+    /// Measured speed, rad/s.
+    pub omega: T,
+    /// Measured angle, rad.
+    pub theta: T,
+    /// Speed reference (position mode: feedforward), rad/s.
+    pub omega_ref: T,
+    /// Angle reference (position mode only), rad.
+    pub theta_ref: T,
+}
+
+/// The command and every part of it.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct ControllerOutput<T> {
+    /// Current command after saturation, A.
+    pub current: T,
+    /// Velocity PID proportional part, A.
+    pub p: T,
+    /// Velocity PID integral part, A.
+    pub i: T,
+    /// Velocity PID derivative part, A.
+    pub d: T,
+    /// Friction compensation current, A (before saturation).
+    pub compensation: T,
+    /// DOB estimate, N*m.
+    pub tau_dis_hat: T,
+    /// RTOB estimate, N*m.
+    pub tau_ext_hat: T,
+    /// Speed reference the velocity loop followed, rad/s.
+    pub omega_ref: T,
+}
+
+const VELOCITY_NAMES: PidNames = PidNames {
+    kp: "velocity_pid.kp",
+    ki: "velocity_pid.ki",
+    kd: "velocity_pid.kd",
+    derivative_filter: "velocity_pid.derivative_filter",
+    integral_limit: "velocity_pid.integral_limit",
+};
+
+const POSITION_NAMES: PidNames = PidNames {
+    kp: "position_pid.kp",
+    ki: "position_pid.ki",
+    kd: "position_pid.kd",
+    derivative_filter: "position_pid.derivative_filter",
+    integral_limit: "position_pid.integral_limit",
+};
+
+impl<T: Scalar> ControllerConfig<T> {
+    /// Builds the controller for control period `ts` (s).
+    pub fn new(params: &ControllerParams, ts: f64) -> Result<Self, ConfigError> {
+        let model = FrictionModel::new(&params.friction_model, params.zero_speed_band)?;
+        let reaction = ObserverParams {
+            cutoff: params.reaction_cutoff,
+            ..params.observer
+        };
+        let dob = DobConfig::new(&params.observer, ts, "observer.cutoff")?;
+        Ok(Self {
+            mode: params.mode,
+            compensation: params.compensation,
+            velocity_pid: PidConfig::new(&params.velocity_pid, ts, &VELOCITY_NAMES)?,
+            position_pid: PidConfig::new(&params.position_pid, ts, &POSITION_NAMES)?,
+            dob,
+            rtob: RtobConfig::new(&reaction, model, ts)?,
+            inv_torque_constant: T::from_f64(1.0 / params.observer.nominal_torque_constant),
+            friction_from_reference: params.friction_from_reference,
+            current_limit: T::from_f64(limit(
+                "current_limit",
+                params.current_limit,
+                "> 0 A (None or inf for no limit)",
+            )?),
+            speed_limit: T::from_f64(limit(
+                "speed_limit",
+                params.speed_limit,
+                "> 0 rad/s (None or inf for no limit)",
+            )?),
+        })
+    }
+
+    /// The disturbance observer.
+    pub fn dob(&self) -> &DobConfig<T> {
+        &self.dob
+    }
+
+    /// The reaction torque observer (holds the friction model).
+    pub fn rtob(&self) -> &RtobConfig<T> {
+        &self.rtob
+    }
+
+    /// One control period: see the module docs for the equations.
+    #[inline]
+    pub fn step(
+        &self,
+        state: &mut ControllerState<T>,
+        input: &ControllerInput<T>,
+    ) -> ControllerOutput<T> {
+        let omega = input.omega;
+        let previous = state.current;
+        let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
+        let friction_measured = self.rtob.friction.torque(omega);
+        let tau_ext_hat =
+            self.rtob
+                .step_with_friction(&mut state.rtob, previous, omega, friction_measured);
+        let omega_ref = match self.mode {
+            ControlMode::Position => {
+                self.position_pid
+                    .step(
+                        &mut state.position_pid,
+                        input.theta_ref,
+                        input.theta,
+                        input.omega_ref,
+                        self.speed_limit,
+                    )
+                    .total
+            }
+            _ => input.omega_ref,
+        };
+        let torque = match self.compensation {
+            Compensation::None => T::ZERO,
+            Compensation::Model if self.friction_from_reference => {
+                self.rtob.friction.torque(omega_ref)
+            }
+            Compensation::Model => friction_measured,
+            Compensation::Dob => tau_dis_hat,
+            Compensation::DobRtob => tau_dis_hat + tau_ext_hat,
+        };
+        let compensation = torque * self.inv_torque_constant;
+        let limit = self.current_limit;
+        let mut out = ControllerOutput {
+            compensation,
+            tau_dis_hat,
+            tau_ext_hat,
+            omega_ref,
+            ..ControllerOutput::default()
+        };
+        out.current = match self.mode {
+            ControlMode::None => compensation.clamp_to(-limit, limit),
+            ControlMode::Velocity | ControlMode::Position => {
+                let pid = self.velocity_pid.step(
+                    &mut state.velocity_pid,
+                    omega_ref,
+                    omega,
+                    compensation,
+                    limit,
+                );
+                out.p = pid.p;
+                out.i = pid.i;
+                out.d = pid.d;
+                pid.total
+            }
+        };
+        state.current = out.current;
+        out
+    }
+
+    /// The controller over a block of inputs; the shorter slice sets the length.
+    pub fn block(
+        &self,
+        state: &mut ControllerState<T>,
+        inputs: &[ControllerInput<T>],
+        outputs: &mut [ControllerOutput<T>],
+    ) {
+        for (o, i) in outputs.iter_mut().zip(inputs) {
+            *o = self.step(state, i);
+        }
+    }
+}

@@ -1,0 +1,78 @@
+//! Configuration errors: every check happens when a config is built.
+
+use core::fmt;
+
+/// A parameter that cannot be used, with the range it must lie in.
+///
+/// Built by the `new` constructors of every config; steps never fail.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ConfigError {
+    /// The parameter's name, as the Python API spells it (e.g. `"motor.inertia"`).
+    pub parameter: &'static str,
+    /// The value that was given.
+    pub value: f64,
+    /// The allowed range, in words (e.g. `"finite and > 0 kg*m^2"`).
+    pub allowed: &'static str,
+}
+
+impl ConfigError {
+    /// A new error for `parameter` = `value`, which must be `allowed`.
+    pub const fn new(parameter: &'static str, value: f64, allowed: &'static str) -> Self {
+        Self {
+            parameter,
+            value,
+            allowed,
+        }
+    }
+}
+
+impl fmt::Display for ConfigError {
+    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
+        write!(
+            f,
+            "{} = {} is out of range: must be {}",
+            self.parameter, self.value, self.allowed
+        )
+    }
+}
+
+impl core::error::Error for ConfigError {}
+
+/// Checks that `value` is finite and strictly positive.
+pub(crate) fn positive(
+    parameter: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<f64, ConfigError> {
+    if value.is_finite() && value > 0.0 {
+        Ok(value)
+    } else {
+        Err(ConfigError::new(parameter, value, allowed))
+    }
+}
+
+/// Checks that `value` is finite and not negative.
+pub(crate) fn non_negative(
+    parameter: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<f64, ConfigError> {
+    if value.is_finite() && value >= 0.0 {
+        Ok(value)
+    } else {
+        Err(ConfigError::new(parameter, value, allowed))
+    }
+}
+
+/// Checks that `value` is strictly positive; `+inf` is allowed (a limit that is off).
+pub(crate) fn limit(
+    parameter: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<f64, ConfigError> {
+    if value > 0.0 && !value.is_nan() {
+        Ok(value)
+    } else {
+        Err(ConfigError::new(parameter, value, allowed))
+    }
+}

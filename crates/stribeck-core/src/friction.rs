@@ -1,0 +1,409 @@
+//! Friction laws: the plant's true friction and the controller's model of it.
+//!
+//! Per direction `d` (the sign of `omega`), with magnitudes `Tc_d` (Coulomb),
+//! `Ts_d` (static / breakaway, `>= Tc_d`) and `B_d` (viscous):
+//!
+//! ```text
+//! F(omega) = (Tc_d + (Ts_d - Tc_d) * exp(-|omega/omega_s|^delta)) * sgn(omega) + B_d*omega
+//! ```
+//!
+//! With `Ts_d = Tc_d` this is Coulomb + viscous. The plant ([`FrictionParams::kinetic`],
+//! f64 with the exact exponential) replaces `sgn` by a stick state (see
+//! [`crate::motor`]). The controller's model ([`FrictionModel`]) must not call
+//! `exp`, so it replaces `sgn(omega)` by the ramp `sat(omega/omega_eps)` and
+//! the Stribeck bump by a piecewise-linear interpolant built when the config
+//! is built; [`FrictionModel::stribeck_error`] reports its largest error.
+
+use crate::error::{non_negative, positive, ConfigError};
+use crate::scalar::Scalar;
+
+/// Friction magnitudes in one direction of motion (all `>= 0`).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionFriction {
+    /// Coulomb (kinetic) friction `Tc`, N*m.
+    pub coulomb: f64,
+    /// Static (breakaway) friction `Ts >= Tc`, N*m; the peak of the Stribeck curve.
+    pub breakaway: f64,
+    /// Viscous coefficient `B`, N*m*s/rad.
+    pub viscous: f64,
+}
+
+/// The physical friction law, in SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionParams {
+    /// Magnitudes for `omega > 0`.
+    pub positive: DirectionFriction,
+    /// Magnitudes for `omega < 0` (given as positive numbers).
+    pub negative: DirectionFriction,
+    /// Stribeck velocity `omega_s`, rad/s (> 0).
+    pub stribeck_velocity: f64,
+    /// Stribeck exponent `delta` (in [0.5, 4]).
+    pub stribeck_exponent: f64,
+}
+
+impl FrictionParams {
+    /// Coulomb + viscous, the same in both directions.
+    pub fn coulomb_viscous(coulomb: f64, viscous: f64) -> Self {
+        let d = DirectionFriction {
+            coulomb,
+            breakaway: coulomb,
+            viscous,
+        };
+        Self {
+            positive: d,
+            negative: d,
+            stribeck_velocity: 1.0,
+            stribeck_exponent: 2.0,
+        }
+    }
+
+    /// No friction at all.
+    pub fn frictionless() -> Self {
+        Self::coulomb_viscous(0.0, 0.0)
+    }
+
+    /// Checks every field; `prefix` is the parameter group for messages.
+    pub fn validate(&self, which: FrictionRole) -> Result<(), ConfigError> {
+        let names = which.names();
+        for (d, [tc, ts, b]) in [(&self.positive, names.pos), (&self.negative, names.neg)] {
+            non_negative(tc, d.coulomb, "finite and >= 0 N*m")?;
+            non_negative(b, d.viscous, "finite and >= 0 N*m*s/rad")?;
+            non_negative(ts, d.breakaway, "finite and >= 0 N*m")?;
+            if d.breakaway < d.coulomb {
+                return Err(ConfigError::new(
+                    ts,
+                    d.breakaway,
+                    ">= the Coulomb friction of the same direction (N*m)",
+                ));
+            }
+        }
+        positive(
+            names.stribeck_velocity,
+            self.stribeck_velocity,
+            "finite and > 0 rad/s",
+        )?;
+        let e = self.stribeck_exponent;
+        if !(0.5..=4.0).contains(&e) {
+            return Err(ConfigError::new(names.stribeck_exponent, e, "in [0.5, 4]"));
+        }
+        Ok(())
+    }
+
+    /// The magnitudes for the direction of `sign` (`>= 0` is positive).
+    #[inline]
+    pub fn direction(&self, sign: f64) -> &DirectionFriction {
+        if sign >= 0.0 {
+            &self.positive
+        } else {
+            &self.negative
+        }
+    }
+
+    /// `exp(-|omega/omega_s|^delta)`, the Stribeck shape in [0, 1].
+    #[inline]
+    pub fn stribeck_shape(&self, omega: f64) -> f64 {
+        let x = libm::fabs(omega) / self.stribeck_velocity;
+        if self.stribeck_exponent == 2.0 {
+            libm::exp(-x * x)
+        } else {
+            libm::exp(-libm::pow(x, self.stribeck_exponent))
+        }
+    }
+
+    /// Whether any direction has a Stribeck bump (`Ts > Tc`).
+    pub fn has_stribeck(&self) -> bool {
+        self.positive.breakaway > self.positive.coulomb
+            || self.negative.breakaway > self.negative.coulomb
+    }
+
+    /// Friction without its viscous part while sliding at `omega != 0`
+    /// (exact exponential; the plant's law). Opposes motion: same sign as `omega`.
+    #[inline]
+    pub fn kinetic(&self, omega: f64) -> f64 {
+        let d = self.direction(omega);
+        let magnitude = if d.breakaway > d.coulomb {
+            d.coulomb + (d.breakaway - d.coulomb) * self.stribeck_shape(omega)
+        } else {
+            d.coulomb
+        };
+        if omega >= 0.0 {
+            magnitude
+        } else {
+            -magnitude
+        }
+    }
+
+    /// The whole law `F(omega)` with `sgn(0) = 0`, for reference and tests.
+    pub fn torque(&self, omega: f64) -> f64 {
+        if omega == 0.0 {
+            0.0
+        } else {
+            self.kinetic(omega) + self.direction(omega).viscous * omega
+        }
+    }
+}
+
+/// Whether a friction law is the plant's truth or the controller's model;
+/// only changes the parameter names in error messages.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum FrictionRole {
+    /// `Config.friction`.
+    Plant,
+    /// `Config.friction_model`.
+    Model,
+}
+
+struct RoleNames {
+    pos: [&'static str; 3],
+    neg: [&'static str; 3],
+    stribeck_velocity: &'static str,
+    stribeck_exponent: &'static str,
+}
+
+impl FrictionRole {
+    fn names(self) -> RoleNames {
+        match self {
+            FrictionRole::Plant => RoleNames {
+                pos: ["friction.coulomb", "friction.static", "friction.viscous"],
+                neg: [
+                    "friction.coulomb_negative",
+                    "friction.static_negative",
+                    "friction.viscous_negative",
+                ],
+                stribeck_velocity: "friction.stribeck_velocity",
+                stribeck_exponent: "friction.stribeck_exponent",
+            },
+            FrictionRole::Model => RoleNames {
+                pos: [
+                    "friction_model.coulomb",
+                    "friction_model.static",
+                    "friction_model.viscous",
+                ],
+                neg: [
+                    "friction_model.coulomb_negative",
+                    "friction_model.static_negative",
+                    "friction_model.viscous_negative",
+                ],
+                stribeck_velocity: "friction_model.stribeck_velocity",
+                stribeck_exponent: "friction_model.stribeck_exponent",
+            },
+        }
+    }
+}
+
+/// Knots of the piecewise-linear Stribeck shape in the controller's model.
+pub const STRIBECK_KNOTS: usize = 16;
+
+/// The shape is cut to zero where `exp(-x^delta)` falls below this.
+const STRIBECK_TAIL: f64 = 1e-4;
+
+/// One direction of the controller's friction model, in the step's number type.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct DirectionModel<T> {
+    /// `Tc`, N*m.
+    pub coulomb: T,
+    /// `Ts - Tc`, N*m.
+    pub stribeck_excess: T,
+    /// `B`, N*m*s/rad.
+    pub viscous: T,
+}
+
+/// The controller's friction model `F_hat(omega)`: add, multiply, compare only.
+///
+/// ```text
+/// F_hat(omega) = sat(omega/omega_eps) * (Tc_d + (Ts_d - Tc_d)*phi(|omega|)) + B_d*omega
+/// phi(x)       = 1 + sum_k slope_change_k * max(0, x - knot_k)     (piecewise linear)
+/// ```
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct FrictionModel<T> {
+    /// For `omega >= 0`.
+    pub positive: DirectionModel<T>,
+    /// For `omega < 0` (magnitudes).
+    pub negative: DirectionModel<T>,
+    /// `1/omega_eps`, s/rad: the zero-speed ramp's slope.
+    pub inv_zero_speed_band: T,
+    /// Knots of `phi`, rad/s, ascending from 0.
+    pub knots: [T; STRIBECK_KNOTS],
+    /// Slope changes of `phi` at each knot, s/rad.
+    pub slope_changes: [T; STRIBECK_KNOTS],
+    /// Whether `phi` is evaluated at all (false for Coulomb + viscous).
+    pub has_stribeck: bool,
+    /// Largest error of the piecewise-linear `phi` against `exp(-x^delta)`.
+    pub stribeck_error: f64,
+}
+
+impl<T: Scalar> FrictionModel<T> {
+    /// Builds the model of `params`; `zero_speed_band` is `omega_eps` (rad/s, > 0).
+    pub fn new(params: &FrictionParams, zero_speed_band: f64) -> Result<Self, ConfigError> {
+        params.validate(FrictionRole::Model)?;
+        let eps = positive(
+            "friction_model.zero_speed_band",
+            zero_speed_band,
+            "finite and > 0 rad/s",
+        )?;
+        let dir = |d: &DirectionFriction| DirectionModel {
+            coulomb: T::from_f64(d.coulomb),
+            stribeck_excess: T::from_f64(d.breakaway - d.coulomb),
+            viscous: T::from_f64(d.viscous),
+        };
+        let mut knots = [0.0; STRIBECK_KNOTS];
+        let mut slope_changes = [0.0; STRIBECK_KNOTS];
+        let has_stribeck = params.has_stribeck();
+        let mut stribeck_error = 0.0;
+        if has_stribeck {
+            let x_end = params.stribeck_velocity
+                * libm::pow(-libm::log(STRIBECK_TAIL), 1.0 / params.stribeck_exponent);
+            let h = x_end / (STRIBECK_KNOTS - 1) as f64;
+            let mut values = [0.0; STRIBECK_KNOTS];
+            for (k, (x, v)) in knots.iter_mut().zip(values.iter_mut()).enumerate() {
+                *x = h * k as f64;
+                *v = params.stribeck_shape(*x);
+            }
+            if let Some(last) = values.last_mut() {
+                *last = 0.0; // the tail is cut to exactly zero
+            }
+            let mut previous_slope = 0.0;
+            for k in 0..STRIBECK_KNOTS {
+                let slope = match (values.get(k), values.get(k + 1)) {
+                    (Some(v0), Some(v1)) => (v1 - v0) / h,
+                    _ => 0.0, // flat beyond the last knot
+                };
+                if let Some(c) = slope_changes.get_mut(k) {
+                    *c = slope - previous_slope;
+                }
+                previous_slope = slope;
+            }
+            let model = Self::assemble(dir, params, eps, &knots, &slope_changes, true, 0.0);
+            stribeck_error = model.max_shape_error(params, x_end);
+        }
+        Ok(Self::assemble(
+            dir,
+            params,
+            eps,
+            &knots,
+            &slope_changes,
+            has_stribeck,
+            stribeck_error,
+        ))
+    }
+
+    fn assemble(
+        dir: impl Fn(&DirectionFriction) -> DirectionModel<T>,
+        params: &FrictionParams,
+        eps: f64,
+        knots: &[f64; STRIBECK_KNOTS],
+        slope_changes: &[f64; STRIBECK_KNOTS],
+        has_stribeck: bool,
+        stribeck_error: f64,
+    ) -> Self {
+        Self {
+            positive: dir(&params.positive),
+            negative: dir(&params.negative),
+            inv_zero_speed_band: T::from_f64(1.0 / eps),
+            knots: knots.map(T::from_f64),
+            slope_changes: slope_changes.map(T::from_f64),
+            has_stribeck,
+            stribeck_error,
+        }
+    }
+
+    fn max_shape_error(&self, params: &FrictionParams, x_end: f64) -> f64 {
+        let n = 64 * STRIBECK_KNOTS;
+        (0..=n)
+            .map(|j| {
+                let x = 1.5 * x_end * j as f64 / n as f64;
+                libm::fabs(self.shape(T::from_f64(x)).to_f64() - params.stribeck_shape(x))
+            })
+            .fold(0.0, f64::max)
+    }
+
+    /// The piecewise-linear Stribeck shape `phi(x)` for `x >= 0`.
+    #[inline]
+    pub fn shape(&self, x: T) -> T {
+        let mut phi = T::ONE;
+        for (&knot, &change) in self.knots.iter().zip(&self.slope_changes) {
+            phi = phi + change * (x - knot).max_of(T::ZERO);
+        }
+        phi
+    }
+
+    /// `F_hat(omega)`, N*m, with the same sign as `omega`.
+    #[inline]
+    pub fn torque(&self, omega: T) -> T {
+        let (d, speed) = if omega >= T::ZERO {
+            (&self.positive, omega)
+        } else {
+            (&self.negative, -omega)
+        };
+        let ramp = (omega * self.inv_zero_speed_band).clamp_to(-T::ONE, T::ONE);
+        let magnitude = if self.has_stribeck {
+            d.coulomb + d.stribeck_excess * self.shape(speed)
+        } else {
+            d.coulomb
+        };
+        ramp * magnitude + d.viscous * omega
+    }
+
+    /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.
+    pub fn stribeck_error(&self) -> f64 {
+        self.stribeck_error
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn stribeck() -> FrictionParams {
+        let d = DirectionFriction {
+            coulomb: 0.004,
+            breakaway: 0.006,
+            viscous: 2e-5,
+        };
+        FrictionParams {
+            positive: d,
+            negative: DirectionFriction {
+                coulomb: 0.003,
+                ..d
+            },
+            stribeck_velocity: 5.0,
+            stribeck_exponent: 2.0,
+        }
+    }
+
+    #[test]
+    fn model_matches_the_law_outside_the_zero_speed_band() {
+        let p = stribeck();
+        let m = FrictionModel::<f64>::new(&p, 0.01).unwrap();
+        assert!(m.stribeck_error() < 0.02, "{}", m.stribeck_error());
+        for &w in &[-100.0, -7.0, -2.5, -0.5, 0.5, 2.5, 7.0, 100.0] {
+            let d = p.direction(w);
+            // the error is sampled on a grid, so allow 5 % above it
+            let tol = 1.05 * m.stribeck_error() * (d.breakaway - d.coulomb) + 1e-15;
+            assert!(
+                (m.torque(w) - p.torque(w)).abs() <= tol,
+                "omega={w} {} {} {tol}",
+                m.torque(w),
+                p.torque(w)
+            );
+        }
+    }
+
+    #[test]
+    fn ramp_replaces_the_sign_near_zero() {
+        let p = FrictionParams::coulomb_viscous(0.004, 0.0);
+        let m = FrictionModel::<f32>::new(&p, 0.1).unwrap();
+        assert_eq!(m.torque(0.0), 0.0);
+        assert!((m.torque(0.05) - 0.002).abs() < 1e-9);
+        assert!((m.torque(-1.0) + 0.004).abs() < 1e-9);
+    }
+
+    #[test]
+    fn static_below_coulomb_is_refused() {
+        let mut p = stribeck();
+        p.negative.breakaway = 0.001;
+        let e = FrictionModel::<f64>::new(&p, 0.1).unwrap_err();
+        assert_eq!(e.parameter, "friction_model.static_negative");
+        assert!(p.validate(FrictionRole::Plant).is_err());
+    }
+}

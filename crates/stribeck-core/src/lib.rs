@@ -1,0 +1,30 @@
+#![no_std]
+#![forbid(unsafe_code)]
+#![doc = include_str!("../README.md")]
+
+pub mod closed_loop;
+pub mod compensator;
+pub mod dob;
+pub mod error;
+pub mod friction;
+pub mod lowpass;
+pub mod motor;
+pub mod pid;
+pub mod rtob;
+pub mod scalar;
+pub mod sensor;
+
+pub use closed_loop::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Signal, StepInput};
+pub use compensator::{
+    Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerOutput,
+    ControllerParams, ControllerState,
+};
+pub use dob::{DobConfig, DobState, ObserverParams};
+pub use error::ConfigError;
+pub use friction::{DirectionFriction, FrictionModel, FrictionParams};
+pub use lowpass::{LowpassConfig, LowpassState, Method};
+pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};
+pub use pid::{PidConfig, PidParams, PidState};
+pub use rtob::RtobConfig;
+pub use scalar::Scalar;
+pub use sensor::{SensorConfig, SensorParams, SensorState, VelocitySource};

@@ -1,0 +1,448 @@
+//! The plant: a DC motor with friction, integrated with fixed substeps.
+//!
+//! Mechanics (SI units, `tau_ext` positive when it accelerates the rotor forward):
+//!
+//! ```text
+//! J domega/dt = Kt*i - F(omega) + tau_ext,     dtheta/dt = omega
+//! ```
+//!
+//! Electrical part, selectable ([`Electrical`]):
+//! - ideal current source: `i = i_ref` (the paper's assumption);
+//! - first-order current-loop lag: `tau_c di/dt = i_ref - i`;
+//! - voltage-driven armature `L di/dt = v - R*i - Ke*omega` with a continuous
+//!   PI current loop `v = Kp*(i_ref - i) + Ki*int(i_ref - i)`, tuned by
+//!   pole-zero cancellation (`Kp = L*wc`, `Ki = R*wc`) to bandwidth `wc`.
+//!
+//! The linear part (including viscous friction) is discretised exactly over
+//! one substep `h = ts/substeps` with a matrix exponential when the config is
+//! built; the Coulomb/Stribeck part is held constant over each substep.
+//! Stiction: while `omega == 0` the rotor stays stuck as long as the net
+//! applied torque `|Kt*i + tau_ext|` does not exceed the breakaway friction of
+//! its direction; a substep that would carry `omega` through zero ends at
+//! `omega = 0`, so the rotor sticks instead of chattering.
+
+use nalgebra::SMatrix;
+
+use crate::error::{positive, ConfigError};
+use crate::friction::{FrictionParams, FrictionRole};
+
+/// How the current follows its reference.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub enum Electrical {
+    /// `i = i_ref`.
+    IdealCurrent,
+    /// `tau_c di/dt = i_ref - i`, time constant in s.
+    CurrentLag {
+        /// `tau_c`, s.
+        time_constant: f64,
+    },
+    /// Armature `L di/dt = v - R i - Ke omega` under a PI current loop.
+    Voltage {
+        /// Armature resistance `R`, ohm.
+        resistance: f64,
+        /// Armature inductance `L`, H.
+        inductance: f64,
+        /// Back-EMF constant `Ke`, V*s/rad.
+        back_emf_constant: f64,
+        /// Current-loop bandwidth `wc`, rad/s.
+        current_loop_bandwidth: f64,
+    },
+}
+
+/// Physical parameters of the motor.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorParams {
+    /// Rotor inertia `J`, kg*m^2.
+    pub inertia: f64,
+    /// Torque constant `Kt`, N*m/A.
+    pub torque_constant: f64,
+    /// Electrical model.
+    pub electrical: Electrical,
+    /// True friction `F(omega)`.
+    pub friction: FrictionParams,
+}
+
+/// Number of plant states: `[theta, omega, i, int(i_ref - i)]`.
+const N: usize = 4;
+
+/// `x[k+1] = phi*x[k] + gamma*[i_ref, tau]` over one substep.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Discrete {
+    phi: [[f64; N]; N],
+    gamma: [[f64; 2]; N],
+}
+
+impl Discrete {
+    /// Exact discretisation of `dx/dt = a x + b u` over `h` via the exponential
+    /// of the block matrix `[[a, b], [0, 0]] * h`.
+    #[allow(clippy::indexing_slicing)] // constant indices into fixed-size matrices
+    fn exact(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, 2>, h: f64) -> Self {
+        let mut m = SMatrix::<f64, 6, 6>::zeros();
+        m.fixed_view_mut::<N, N>(0, 0).copy_from(&(a * h));
+        m.fixed_view_mut::<N, 2>(0, N).copy_from(&(b * h));
+        let e = expm(&m);
+        let mut phi = [[0.0; N]; N];
+        let mut gamma = [[0.0; 2]; N];
+        for (r, (pr, gr)) in phi.iter_mut().zip(gamma.iter_mut()).enumerate() {
+            for (c, v) in pr.iter_mut().enumerate() {
+                *v = e[(r, c)];
+            }
+            for (c, v) in gr.iter_mut().enumerate() {
+                *v = e[(r, N + c)];
+            }
+        }
+        Self { phi, gamma }
+    }
+
+    #[inline(always)]
+    fn apply(&self, x: &[f64; N], dim: usize, u: [f64; 2]) -> [f64; N] {
+        let mut next = [0.0; N];
+        for ((n, pr), gr) in next.iter_mut().zip(&self.phi).zip(&self.gamma).take(dim) {
+            let mut acc = gr[0] * u[0] + gr[1] * u[1];
+            for (p, xv) in pr.iter().zip(x).take(dim) {
+                acc += p * xv;
+            }
+            *n = acc;
+        }
+        next
+    }
+}
+
+/// Matrix exponential by scaling and squaring of a Taylor series.
+///
+/// nalgebra's `exp` needs `std`; this core is `no_std`. After scaling to a
+/// norm <= 1/2, 20 Taylor terms leave a truncation error below 1e-25, so the
+/// result is exact to rounding for the small `A*h` of a substep.
+fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
+    let norm = m
+        .row_iter()
+        .map(|r| r.iter().map(|v| libm::fabs(*v)).sum::<f64>())
+        .fold(0.0, f64::max);
+    let mut squarings = 0;
+    let mut scale = 1.0;
+    while norm * scale > 0.5 && squarings < 64 {
+        scale *= 0.5;
+        squarings += 1;
+    }
+    let a = m * scale;
+    let mut term = SMatrix::<f64, 6, 6>::identity();
+    let mut sum = term;
+    for k in 1..=20 {
+        term = term * a / k as f64;
+        sum += term;
+    }
+    for _ in 0..squarings {
+        sum = sum * sum;
+    }
+    sum
+}
+
+/// The plant built for a control period: exact matrices, substep count, friction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MotorConfig {
+    params: MotorParams,
+    /// Viscous coefficient differs per direction, so there is one
+    /// discretisation for `omega >= 0` and one for `omega < 0`.
+    forward: Discrete,
+    backward: Discrete,
+    dim: usize,
+    substeps: u32,
+}
+
+/// The plant's state.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorState {
+    /// Shaft angle `theta`, rad.
+    pub theta: f64,
+    /// Shaft speed `omega`, rad/s; exactly 0 while stuck.
+    pub omega: f64,
+    /// Armature current `i`, A (unused with an ideal current source).
+    pub current: f64,
+    /// Integral of the current-loop error, A*s (voltage-driven motor only).
+    pub current_error_integral: f64,
+}
+
+impl MotorState {
+    /// Back to rest.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// What the plant did over one control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct MotorStep {
+    /// Friction torque acting at the start of the period, N*m (the full
+    /// balancing torque while stuck).
+    pub friction: f64,
+    /// Armature current at the start of the period, A.
+    pub current: f64,
+}
+
+/// Largest number of substeps per control period.
+pub const MAX_SUBSTEPS: u32 = 10_000;
+
+impl MotorConfig {
+    /// The plant for control period `ts` (s) with `substeps` (1..=10000) substeps.
+    #[allow(clippy::indexing_slicing)] // constant indices into fixed-size matrices
+    pub fn new(params: MotorParams, ts: f64, substeps: u32) -> Result<Self, ConfigError> {
+        let j = positive("motor.inertia", params.inertia, "finite and > 0 kg*m^2")?;
+        let kt = positive(
+            "motor.torque_constant",
+            params.torque_constant,
+            "finite and > 0 N*m/A",
+        )?;
+        let ts = positive("ts", ts, "finite and > 0 s")?;
+        if !(1..=MAX_SUBSTEPS).contains(&substeps) {
+            return Err(ConfigError::new(
+                "substeps",
+                substeps as f64,
+                "an integer in [1, 10000]",
+            ));
+        }
+        params.friction.validate(FrictionRole::Plant)?;
+        let h = ts / substeps as f64;
+        let mut b = SMatrix::<f64, N, 2>::zeros();
+        b[(1, 1)] = 1.0 / j;
+        let mut a = SMatrix::<f64, N, N>::zeros();
+        a[(0, 1)] = 1.0;
+        let dim = match params.electrical {
+            Electrical::IdealCurrent => {
+                b[(1, 0)] = kt / j;
+                2
+            }
+            Electrical::CurrentLag { time_constant } => {
+                let tc = positive(
+                    "motor.current_time_constant",
+                    time_constant,
+                    "finite and > 0 s",
+                )?;
+                a[(1, 2)] = kt / j;
+                a[(2, 2)] = -1.0 / tc;
+                b[(2, 0)] = 1.0 / tc;
+                3
+            }
+            Electrical::Voltage {
+                resistance,
+                inductance,
+                back_emf_constant,
+                current_loop_bandwidth,
+            } => {
+                let r = positive("motor.resistance", resistance, "finite and > 0 ohm")?;
+                let l = positive("motor.inductance", inductance, "finite and > 0 H")?;
+                let ke = positive(
+                    "motor.back_emf_constant",
+                    back_emf_constant,
+                    "finite and > 0 V*s/rad",
+                )?;
+                let wc = positive(
+                    "motor.current_loop_bandwidth",
+                    current_loop_bandwidth,
+                    "finite and > 0 rad/s",
+                )?;
+                let (kp, ki) = (l * wc, r * wc);
+                a[(1, 2)] = kt / j;
+                a[(2, 1)] = -ke / l;
+                a[(2, 2)] = -(kp + r) / l;
+                a[(2, 3)] = ki / l;
+                a[(3, 2)] = -1.0;
+                b[(2, 0)] = kp / l;
+                b[(3, 0)] = 1.0;
+                4
+            }
+        };
+        let mut forward_a = a;
+        forward_a[(1, 1)] = -params.friction.positive.viscous / j;
+        let mut backward_a = a;
+        backward_a[(1, 1)] = -params.friction.negative.viscous / j;
+        Ok(Self {
+            params,
+            forward: Discrete::exact(&forward_a, &b, h),
+            backward: Discrete::exact(&backward_a, &b, h),
+            dim,
+            substeps,
+        })
+    }
+
+    /// The parameters this config was built from.
+    pub fn params(&self) -> &MotorParams {
+        &self.params
+    }
+
+    /// Substeps per control period.
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+
+    /// Advances the plant by one control period with the current reference
+    /// `i_ref` (A) and external torque `tau_ext` (N*m) held constant.
+    pub fn step(&self, state: &mut MotorState, i_ref: f64, tau_ext: f64) -> MotorStep {
+        let ideal = self.dim == 2;
+        let mut x = [
+            state.theta,
+            state.omega,
+            state.current,
+            state.current_error_integral,
+        ];
+        let mut first = None;
+        for _ in 0..self.substeps {
+            let current = if ideal { i_ref } else { x[2] };
+            let drive = self.params.torque_constant * current + tau_ext;
+            let omega = x[1];
+            let friction = &self.params.friction;
+            // Direction of motion, or of the drive while stuck.
+            let heading = if omega != 0.0 { omega } else { drive };
+            let stuck = omega == 0.0 && libm::fabs(drive) <= friction.direction(drive).breakaway;
+            let (nonlinear, total) = if stuck {
+                (drive, drive)
+            } else {
+                let kinetic = friction.kinetic(heading);
+                (
+                    kinetic,
+                    kinetic + friction.direction(heading).viscous * omega,
+                )
+            };
+            first.get_or_insert(MotorStep {
+                friction: total,
+                current,
+            });
+            let discrete = if heading >= 0.0 {
+                &self.forward
+            } else {
+                &self.backward
+            };
+            let mut next = discrete.apply(&x, self.dim, [i_ref, tau_ext - nonlinear]);
+            if stuck {
+                next[0] = x[0];
+                next[1] = 0.0;
+            } else if next[1] * heading <= 0.0 {
+                // Friction would carry the rotor through zero: it sticks.
+                next[1] = 0.0;
+            }
+            if ideal {
+                next[2] = i_ref;
+            }
+            x = next;
+        }
+        [
+            state.theta,
+            state.omega,
+            state.current,
+            state.current_error_integral,
+        ] = x;
+        first.unwrap_or_default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn rotor(friction: FrictionParams) -> MotorParams {
+        MotorParams {
+            inertia: 9.1e-5,
+            torque_constant: 0.134,
+            electrical: Electrical::IdealCurrent,
+            friction,
+        }
+    }
+
+    #[test]
+    fn frictionless_constant_torque_gives_the_closed_form() {
+        let m = MotorConfig::new(rotor(FrictionParams::frictionless()), 1e-3, 10).unwrap();
+        let mut s = MotorState::default();
+        for _ in 0..100 {
+            m.step(&mut s, 0.0, 0.01);
+        }
+        let t = 0.1;
+        assert!((s.omega - 0.01 * t / 9.1e-5).abs() < 1e-9);
+        assert!((s.theta - 0.5 * 0.01 * t * t / 9.1e-5).abs() < 1e-9);
+    }
+
+    #[test]
+    fn coulomb_rotor_stops_at_the_closed_form_time() {
+        let tc = 0.0043119;
+        let m =
+            MotorConfig::new(rotor(FrictionParams::coulomb_viscous(tc, 0.0)), 1e-4, 10).unwrap();
+        let mut s = MotorState {
+            omega: 5.0,
+            ..MotorState::default()
+        };
+        let stop = 5.0 * 9.1e-5 / tc;
+        let mut k = 0;
+        while s.omega > 0.0 {
+            m.step(&mut s, 0.0, 0.0);
+            k += 1;
+        }
+        assert!((k as f64 * 1e-4 - stop).abs() <= 1e-4, "{k} vs {stop}");
+        for _ in 0..100 {
+            m.step(&mut s, 0.0, 0.0);
+            assert_eq!(s.omega, 0.0);
+        }
+    }
+
+    #[test]
+    fn stuck_rotor_needs_more_than_breakaway() {
+        let mut f = FrictionParams::coulomb_viscous(0.004, 0.0);
+        f.positive.breakaway = 0.006;
+        f.negative.breakaway = 0.006;
+        let m = MotorConfig::new(rotor(f), 1e-3, 10).unwrap();
+        let mut s = MotorState::default();
+        let out = m.step(&mut s, 0.0, 0.0059);
+        assert_eq!(s.omega, 0.0);
+        assert_eq!(out.friction, 0.0059);
+        m.step(&mut s, 0.0, 0.0061);
+        assert!(s.omega > 0.0);
+    }
+
+    #[test]
+    fn current_lag_reaches_its_reference() {
+        let mut p = rotor(FrictionParams::frictionless());
+        p.electrical = Electrical::CurrentLag {
+            time_constant: 1e-3,
+        };
+        let m = MotorConfig::new(p, 1e-3, 10).unwrap();
+        let mut s = MotorState::default();
+        m.step(&mut s, 1.0, 0.0);
+        assert!((s.current - (1.0 - libm::exp(-1.0))).abs() < 1e-12);
+    }
+
+    #[test]
+    fn voltage_loop_tracks_current_with_its_bandwidth() {
+        let mut p = rotor(FrictionParams::frictionless());
+        p.inertia = 1e3; // nearly locked rotor: back-EMF negligible
+        p.electrical = Electrical::Voltage {
+            resistance: 1.0,
+            inductance: 1e-3,
+            back_emf_constant: 0.134,
+            current_loop_bandwidth: 2000.0,
+        };
+        let m = MotorConfig::new(p, 5e-4, 10).unwrap();
+        let mut s = MotorState::default();
+        m.step(&mut s, 1.0, 0.0);
+        assert!(
+            (s.current - (1.0 - libm::exp(-1.0))).abs() < 1e-3,
+            "{}",
+            s.current
+        );
+    }
+
+    #[test]
+    fn bad_parameters_are_named() {
+        let mut p = rotor(FrictionParams::frictionless());
+        p.inertia = -1.0;
+        assert_eq!(
+            MotorConfig::new(p, 1e-3, 10).unwrap_err().parameter,
+            "motor.inertia"
+        );
+        let p = rotor(FrictionParams::frictionless());
+        assert_eq!(
+            MotorConfig::new(p, 1e-3, 0).unwrap_err().parameter,
+            "substeps"
+        );
+        assert_eq!(
+            MotorConfig::new(p, f64::NAN, 10).unwrap_err().parameter,
+            "ts"
+        );
+    }
+}

@@ -1,0 +1,237 @@
+//! PID with derivative on measurement, filtered derivative, clamping anti-windup.
+//!
+//! Difference equations at period `ts` (`r` setpoint, `y` measurement,
+//! `e = r - y`, `o` an offset added before the output limit, e.g. feedforward):
+//!
+//! ```text
+//! p[k] = Kp*e[k]
+//! d[k] = alpha*d[k-1] - beta*(y[k] - y[k-1])        alpha = tau_d/(tau_d+ts), beta = Kd/(tau_d+ts)
+//! I'   = sat(i[k-1] + Ki*ts*e[k], +-I_max)
+//! u    = sat(p[k] + I' + d[k] + o[k], +-u_max)
+//! i[k] = i[k-1] if u saturated and e[k] pushes further into saturation, else I'
+//! ```
+//!
+//! The derivative is the backward difference of `Kd*s/(tau_d*s + 1)` acting
+//! on `-y`, so a setpoint step causes no derivative kick; on the first step
+//! after a reset `y[k-1] = y[k]`. `Ki*ts*z/(z-1)` is the integrator (backward
+//! Euler). Not checked in the step: finiteness of its inputs.
+
+use crate::error::{limit, non_negative, ConfigError};
+use crate::scalar::Scalar;
+
+/// PID gains in SI units of the loop they close.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidParams {
+    /// Proportional gain `Kp` (output unit per input unit).
+    pub kp: f64,
+    /// Integral gain `Ki` (per second).
+    pub ki: f64,
+    /// Derivative gain `Kd` (seconds).
+    pub kd: f64,
+    /// Derivative filter time constant `tau_d`, s (0: unfiltered backward difference).
+    pub derivative_filter: f64,
+    /// Limit of the integral part `I_max` (`+inf`: only the output clamp limits it).
+    pub integral_limit: f64,
+}
+
+/// Names of the parameters of one loop, for error messages.
+#[derive(Clone, Copy, Debug)]
+pub struct PidNames {
+    /// `kp`.
+    pub kp: &'static str,
+    /// `ki`.
+    pub ki: &'static str,
+    /// `kd`.
+    pub kd: &'static str,
+    /// `derivative_filter`.
+    pub derivative_filter: &'static str,
+    /// `integral_limit`.
+    pub integral_limit: &'static str,
+}
+
+/// A PID built for a control period.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PidConfig<T> {
+    /// `Kp`.
+    pub kp: T,
+    /// `Ki*ts`.
+    pub ki_ts: T,
+    /// `alpha`.
+    pub alpha: T,
+    /// `beta`.
+    pub beta: T,
+    /// `I_max`.
+    pub integral_limit: T,
+}
+
+/// A PID's memory.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PidState<T> {
+    /// Integral part `i[k-1]`.
+    pub integral: T,
+    /// Derivative part `d[k-1]`.
+    pub derivative: T,
+    /// `y[k-1]`.
+    pub measurement: T,
+    /// Whether `measurement` holds a sample yet.
+    pub primed: bool,
+}
+
+impl<T: Scalar> PidState<T> {
+    /// Back to rest.
+    pub fn reset(&mut self) {
+        *self = Self::default();
+    }
+}
+
+/// The parts of one PID output.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct PidOutput<T> {
+    /// Proportional part.
+    pub p: T,
+    /// Integral part (after anti-windup).
+    pub i: T,
+    /// Derivative part.
+    pub d: T,
+    /// `sat(p + i + d + offset)`.
+    pub total: T,
+}
+
+impl<T: Scalar> PidConfig<T> {
+    /// Builds the PID for period `ts` (s, validated by the caller).
+    pub fn new(params: &PidParams, ts: f64, names: &PidNames) -> Result<Self, ConfigError> {
+        let kp = non_negative(names.kp, params.kp, "finite and >= 0")?;
+        let ki = non_negative(names.ki, params.ki, "finite and >= 0 (1/s)")?;
+        let kd = non_negative(names.kd, params.kd, "finite and >= 0 (s)")?;
+        let tau = non_negative(
+            names.derivative_filter,
+            params.derivative_filter,
+            "finite and >= 0 s",
+        )?;
+        let limit = limit(
+            names.integral_limit,
+            params.integral_limit,
+            "> 0 (inf for no limit)",
+        )?;
+        Ok(Self {
+            kp: T::from_f64(kp),
+            ki_ts: T::from_f64(ki * ts),
+            alpha: T::from_f64(tau / (tau + ts)),
+            beta: T::from_f64(kd / (tau + ts)),
+            integral_limit: T::from_f64(limit),
+        })
+    }
+
+    /// One step; `offset` is added before the symmetric output limit `limit` (> 0).
+    #[inline]
+    pub fn step(
+        &self,
+        state: &mut PidState<T>,
+        setpoint: T,
+        measurement: T,
+        offset: T,
+        limit: T,
+    ) -> PidOutput<T> {
+        let error = setpoint - measurement;
+        let previous = if state.primed {
+            state.measurement
+        } else {
+            measurement
+        };
+        let p = self.kp * error;
+        let d = self.alpha * state.derivative - self.beta * (measurement - previous);
+        let candidate = (state.integral + self.ki_ts * error)
+            .clamp_to(-self.integral_limit, self.integral_limit);
+        let unsaturated = p + candidate + d + offset;
+        let total = unsaturated.clamp_to(-limit, limit);
+        let winding_up =
+            (unsaturated > total && error > T::ZERO) || (unsaturated < total && error < T::ZERO);
+        let (i, total) = if winding_up {
+            let i = state.integral;
+            (i, (p + i + d + offset).clamp_to(-limit, limit))
+        } else {
+            (candidate, total)
+        };
+        state.integral = i;
+        state.derivative = d;
+        state.measurement = measurement;
+        state.primed = true;
+        PidOutput { p, i, d, total }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const NAMES: PidNames = PidNames {
+        kp: "kp",
+        ki: "ki",
+        kd: "kd",
+        derivative_filter: "tau",
+        integral_limit: "ilim",
+    };
+
+    fn pid(kp: f64, ki: f64, kd: f64, tau: f64) -> PidConfig<f64> {
+        let p = PidParams {
+            kp,
+            ki,
+            kd,
+            derivative_filter: tau,
+            integral_limit: f64::INFINITY,
+        };
+        PidConfig::new(&p, 1e-3, &NAMES).unwrap()
+    }
+
+    #[test]
+    fn integrator_is_backward_euler() {
+        let c = pid(0.0, 2.0, 0.0, 0.0);
+        let mut s = PidState::default();
+        let mut out = PidOutput::default();
+        for _ in 0..10 {
+            out = c.step(&mut s, 1.0, 0.0, 0.0, f64::INFINITY);
+        }
+        assert!((out.i - 10.0 * 2.0 * 1e-3).abs() < 1e-15);
+    }
+
+    #[test]
+    fn derivative_acts_on_measurement_only() {
+        let c = pid(0.0, 0.0, 1e-2, 1e-3);
+        let mut s = PidState::default();
+        let out = c.step(&mut s, 5.0, 1.0, 0.0, f64::INFINITY);
+        assert_eq!(out.d, 0.0, "no kick on the first sample");
+        let out = c.step(&mut s, 100.0, 2.0, 0.0, f64::INFINITY);
+        assert!((out.d + 1e-2 / 2e-3).abs() < 1e-12);
+    }
+
+    #[test]
+    fn integrator_stops_while_output_is_saturated() {
+        let c = pid(1.0, 100.0, 0.0, 0.0);
+        let mut s = PidState::default();
+        for _ in 0..1000 {
+            let out = c.step(&mut s, 10.0, 0.0, 0.0, 2.0);
+            assert!(out.total <= 2.0);
+        }
+        assert_eq!(s.integral, 0.0, "p alone saturates: nothing is integrated");
+        // on reversal the output leaves saturation at once
+        let out = c.step(&mut s, -1.0, 0.0, 0.0, 2.0);
+        assert!(out.total < 0.0);
+    }
+
+    #[test]
+    fn negative_gain_is_named() {
+        let p = PidParams {
+            kp: -1.0,
+            ki: 0.0,
+            kd: 0.0,
+            derivative_filter: 0.0,
+            integral_limit: 1.0,
+        };
+        assert_eq!(
+            PidConfig::<f64>::new(&p, 1e-3, &NAMES)
+                .unwrap_err()
+                .parameter,
+            "kp"
+        );
+    }
+}

@@ -1,0 +1,108 @@
+//! The number type the controller runs in.
+//!
+//! Everything that runs per sample is generic over [`Scalar`]. The trait holds
+//! only what Q-format fixed point can also do: add, subtract, multiply, compare
+//! and clamp, plus conversion of constants from `f64` (done when a config is
+//! built, never in a step). There is deliberately no division, `exp`, `sqrt` or
+//! `tanh`: a step that compiles against this trait is fixed-point friendly.
+
+use core::fmt::Debug;
+use core::ops::{Add, Mul, Neg, Sub};
+
+/// A number the controller's step functions can run in (`f32`, `f64`, and
+/// Q-format fixed point in a later release).
+pub trait Scalar:
+    Copy
+    + Default
+    + Debug
+    + PartialOrd
+    + Add<Output = Self>
+    + Sub<Output = Self>
+    + Mul<Output = Self>
+    + Neg<Output = Self>
+{
+    /// Additive identity.
+    const ZERO: Self;
+    /// Multiplicative identity.
+    const ONE: Self;
+
+    /// Converts a constant computed in `f64`. Called when configs are built
+    /// and at the boundary of a simulation; fixed-point types saturate.
+    fn from_f64(value: f64) -> Self;
+
+    /// Converts back to `f64` for recording and analysis.
+    fn to_f64(self) -> f64;
+
+    /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
+    #[inline(always)]
+    fn clamp_to(self, lo: Self, hi: Self) -> Self {
+        if self < lo {
+            lo
+        } else if self > hi {
+            hi
+        } else {
+            self
+        }
+    }
+
+    /// The larger of `self` and `other`.
+    #[inline(always)]
+    fn max_of(self, other: Self) -> Self {
+        if self > other {
+            self
+        } else {
+            other
+        }
+    }
+
+    /// Absolute value.
+    #[inline(always)]
+    fn abs_val(self) -> Self {
+        if self < Self::ZERO {
+            -self
+        } else {
+            self
+        }
+    }
+}
+
+impl Scalar for f64 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    #[inline(always)]
+    fn from_f64(value: f64) -> Self {
+        value
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self
+    }
+}
+
+impl Scalar for f32 {
+    const ZERO: Self = 0.0;
+    const ONE: Self = 1.0;
+    #[inline(always)]
+    fn from_f64(value: f64) -> Self {
+        value as f32
+    }
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self as f64
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::Scalar;
+
+    #[test]
+    fn clamp_and_abs_follow_their_definitions() {
+        assert_eq!(3.0_f64.clamp_to(-1.0, 1.0), 1.0);
+        assert_eq!((-3.0_f32).clamp_to(-1.0, 1.0), -1.0);
+        assert_eq!(0.5_f64.clamp_to(-1.0, 1.0), 0.5);
+        assert_eq!((-2.0_f64).abs_val(), 2.0);
+        assert_eq!(2.0_f32.max_of(-1.0), 2.0);
+        assert_eq!(f32::from_f64(0.1).to_f64(), 0.1_f32 as f64);
+    }
+}
