@@ -65,24 +65,26 @@ pub struct MotorParams {
 /// Number of plant states: `[theta, omega, i, int(i_ref - i)]`.
 const N: usize = 4;
 
-/// `x[k+1] = phi*x[k] + gamma*[i_ref, tau]` over one substep.
+/// `x[k+1] = phi*x[k] + gamma*[i_ref, tau]` over one substep, for the
+/// leading `D` plant states (2: ideal source, 3: current lag, 4: voltage).
 #[derive(Clone, Copy, Debug, PartialEq)]
-struct Discrete {
-    phi: [[f64; N]; N],
-    gamma: [[f64; 2]; N],
+struct Discrete<const D: usize> {
+    phi: [[f64; D]; D],
+    gamma: [[f64; 2]; D],
 }
 
-impl Discrete {
+impl<const D: usize> Discrete<D> {
     /// Exact discretisation of `dx/dt = a x + b u` over `h` via the exponential
-    /// of the block matrix `[[a, b], [0, 0]] * h`.
-    #[allow(clippy::indexing_slicing)] // constant indices into fixed-size matrices
+    /// of the block matrix `[[a, b], [0, 0]] * h`. States beyond `D` must not
+    /// feed the first `D` (true for each electrical model).
+    #[allow(clippy::indexing_slicing)] // constant-bounded indices into fixed-size matrices
     fn exact(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, 2>, h: f64) -> Self {
         let mut m = SMatrix::<f64, 6, 6>::zeros();
         m.fixed_view_mut::<N, N>(0, 0).copy_from(&(a * h));
         m.fixed_view_mut::<N, 2>(0, N).copy_from(&(b * h));
         let e = expm(&m);
-        let mut phi = [[0.0; N]; N];
-        let mut gamma = [[0.0; 2]; N];
+        let mut phi = [[0.0; D]; D];
+        let mut gamma = [[0.0; 2]; D];
         for (r, (pr, gr)) in phi.iter_mut().zip(gamma.iter_mut()).enumerate() {
             for (c, v) in pr.iter_mut().enumerate() {
                 *v = e[(r, c)];
@@ -94,18 +96,60 @@ impl Discrete {
         Self { phi, gamma }
     }
 
+    /// `gamma*u`.
     #[inline(always)]
-    fn apply(&self, x: &[f64; N], dim: usize, u: [f64; 2]) -> [f64; N] {
-        let mut next = [0.0; N];
-        for ((n, pr), gr) in next.iter_mut().zip(&self.phi).zip(&self.gamma).take(dim) {
-            let mut acc = gr[0] * u[0] + gr[1] * u[1];
-            for (p, xv) in pr.iter().zip(x).take(dim) {
-                acc += p * xv;
+    fn input(&self, u: [f64; 2]) -> [f64; D] {
+        self.gamma.map(|g| g[0] * u[0] + g[1] * u[1])
+    }
+
+    /// `phi*x + gamma_u`.
+    #[inline(always)]
+    fn apply_with(&self, x: &[f64; D], gamma_u: &[f64; D]) -> [f64; D] {
+        let mut next = *gamma_u;
+        for (n, pr) in next.iter_mut().zip(&self.phi) {
+            for (p, xv) in pr.iter().zip(x) {
+                *n += p * xv;
             }
-            *n = acc;
         }
         next
     }
+
+    /// `phi*x + gamma*u`.
+    #[inline(always)]
+    fn apply(&self, x: &[f64; D], u: [f64; 2]) -> [f64; D] {
+        self.apply_with(x, &self.input(u))
+    }
+}
+
+/// One discretisation for `omega >= 0` and one for `omega < 0`: the viscous
+/// coefficient may differ per direction.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct Linear<const D: usize> {
+    forward: Discrete<D>,
+    backward: Discrete<D>,
+}
+
+impl<const D: usize> Linear<D> {
+    fn new(
+        forward: &SMatrix<f64, N, N>,
+        backward: &SMatrix<f64, N, N>,
+        b: &SMatrix<f64, N, 2>,
+        h: f64,
+    ) -> Self {
+        Self {
+            forward: Discrete::exact(forward, b, h),
+            backward: Discrete::exact(backward, b, h),
+        }
+    }
+}
+
+/// The linear part, sized for the electrical model so the substep loop is
+/// fully unrolled.
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Plant {
+    Ideal(Linear<2>),
+    Lag(Linear<3>),
+    Voltage(Linear<4>),
 }
 
 /// Matrix exponential by scaling and squaring of a Taylor series.
@@ -141,11 +185,7 @@ fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct MotorConfig {
     params: MotorParams,
-    /// Viscous coefficient differs per direction, so there is one
-    /// discretisation for `omega >= 0` and one for `omega < 0`.
-    forward: Discrete,
-    backward: Discrete,
-    dim: usize,
+    plant: Plant,
     substeps: u32,
 }
 
@@ -206,7 +246,7 @@ impl MotorConfig {
         b[(1, 1)] = 1.0 / j;
         let mut a = SMatrix::<f64, N, N>::zeros();
         a[(0, 1)] = 1.0;
-        let dim = match params.electrical {
+        let kind = match params.electrical {
             Electrical::IdealCurrent => {
                 b[(1, 0)] = kt / j;
                 2
@@ -255,11 +295,15 @@ impl MotorConfig {
         forward_a[(1, 1)] = -params.friction.positive.viscous / j;
         let mut backward_a = a;
         backward_a[(1, 1)] = -params.friction.negative.viscous / j;
+        let (f, r) = (&forward_a, &backward_a);
+        let plant = match kind {
+            2 => Plant::Ideal(Linear::new(f, r, &b, h)),
+            3 => Plant::Lag(Linear::new(f, r, &b, h)),
+            _ => Plant::Voltage(Linear::new(f, r, &b, h)),
+        };
         Ok(Self {
             params,
-            forward: Discrete::exact(&forward_a, &b, h),
-            backward: Discrete::exact(&backward_a, &b, h),
-            dim,
+            plant,
             substeps,
         })
     }
@@ -277,60 +321,125 @@ impl MotorConfig {
     /// Advances the plant by one control period with the current reference
     /// `i_ref` (A) and external torque `tau_ext` (N*m) held constant.
     pub fn step(&self, state: &mut MotorState, i_ref: f64, tau_ext: f64) -> MotorStep {
-        let ideal = self.dim == 2;
         let mut x = [
             state.theta,
             state.omega,
             state.current,
             state.current_error_integral,
         ];
-        let mut first = None;
-        for _ in 0..self.substeps {
-            let current = if ideal { i_ref } else { x[2] };
-            let drive = self.params.torque_constant * current + tau_ext;
-            let omega = x[1];
-            let friction = &self.params.friction;
-            // Direction of motion, or of the drive while stuck.
-            let heading = if omega != 0.0 { omega } else { drive };
-            let stuck = omega == 0.0 && libm::fabs(drive) <= friction.direction(drive).breakaway;
-            let (nonlinear, total) = if stuck {
-                (drive, drive)
-            } else {
-                let kinetic = friction.kinetic(heading);
-                (
-                    kinetic,
-                    kinetic + friction.direction(heading).viscous * omega,
-                )
-            };
-            first.get_or_insert(MotorStep {
-                friction: total,
-                current,
-            });
-            let discrete = if heading >= 0.0 {
-                &self.forward
-            } else {
-                &self.backward
-            };
-            let mut next = discrete.apply(&x, self.dim, [i_ref, tau_ext - nonlinear]);
-            if stuck {
-                next[0] = x[0];
-                next[1] = 0.0;
-            } else if next[1] * heading <= 0.0 {
-                // Friction would carry the rotor through zero: it sticks.
-                next[1] = 0.0;
-            }
-            if ideal {
-                next[2] = i_ref;
-            }
-            x = next;
-        }
+        let first = match &self.plant {
+            Plant::Ideal(l) => self.integrate(l, &mut x, i_ref, tau_ext),
+            Plant::Lag(l) => self.integrate(l, &mut x, i_ref, tau_ext),
+            Plant::Voltage(l) => self.integrate(l, &mut x, i_ref, tau_ext),
+        };
         [
             state.theta,
             state.omega,
             state.current,
             state.current_error_integral,
         ] = x;
-        first.unwrap_or_default()
+        first
+    }
+
+    /// The substeps of one control period on the leading `D` states of `full`.
+    #[inline(always)]
+    fn integrate<const D: usize>(
+        &self,
+        linear: &Linear<D>,
+        full: &mut [f64; N],
+        i_ref: f64,
+        tau_ext: f64,
+    ) -> MotorStep {
+        let mut x = [0.0; D];
+        for (v, f) in x.iter_mut().zip(full.iter()) {
+            *v = *f;
+        }
+        let friction = &self.params.friction;
+        let first = self.substep(linear, &mut x, i_ref, tau_ext);
+        // Sliding with Coulomb friction, the input over a substep depends only
+        // on the direction: hoist it out of the loop.
+        let coulomb_only = !friction.has_stribeck();
+        let forward_input = linear
+            .forward
+            .input([i_ref, tau_ext - friction.positive.coulomb]);
+        let backward_input = linear
+            .backward
+            .input([i_ref, tau_ext + friction.negative.coulomb]);
+        for _ in 1..self.substeps {
+            let omega = x.get(1).copied().unwrap_or(0.0);
+            if coulomb_only && omega > 0.0 {
+                x = linear.forward.apply_with(&x, &forward_input);
+                stop_at_zero(&mut x, omega);
+            } else if coulomb_only && omega < 0.0 {
+                x = linear.backward.apply_with(&x, &backward_input);
+                stop_at_zero(&mut x, omega);
+            } else {
+                self.substep(linear, &mut x, i_ref, tau_ext);
+            }
+        }
+        for (f, v) in full.iter_mut().zip(x) {
+            *f = v;
+        }
+        if D == 2 {
+            full[2] = i_ref;
+        }
+        first
+    }
+
+    /// One substep in general: stiction, breakaway and the Stribeck curve.
+    #[inline(always)]
+    fn substep<const D: usize>(
+        &self,
+        linear: &Linear<D>,
+        x: &mut [f64; D],
+        i_ref: f64,
+        tau_ext: f64,
+    ) -> MotorStep {
+        let friction = &self.params.friction;
+        // With an ideal source (D = 2) there is no current state.
+        let current = x.get(2).copied().unwrap_or(i_ref);
+        let drive = self.params.torque_constant * current + tau_ext;
+        let omega = x.get(1).copied().unwrap_or(0.0);
+        // Direction of motion, or of the drive while stuck.
+        let heading = if omega != 0.0 { omega } else { drive };
+        let direction = friction.direction(heading);
+        let stuck = omega == 0.0 && libm::fabs(drive) <= direction.breakaway;
+        let (nonlinear, total) = if stuck {
+            (drive, drive)
+        } else {
+            let kinetic = friction.kinetic(heading);
+            (kinetic, kinetic + direction.viscous * omega)
+        };
+        let discrete = if heading >= 0.0 {
+            &linear.forward
+        } else {
+            &linear.backward
+        };
+        let theta = x.first().copied().unwrap_or(0.0);
+        let mut next = discrete.apply(x, [i_ref, tau_ext - nonlinear]);
+        if stuck {
+            if let [theta_next, omega_next, ..] = next.as_mut_slice() {
+                *theta_next = theta;
+                *omega_next = 0.0;
+            }
+        } else {
+            stop_at_zero(&mut next, heading);
+        }
+        *x = next;
+        MotorStep {
+            friction: total,
+            current,
+        }
+    }
+}
+
+/// A substep that would carry the rotor through zero ends there: it sticks.
+#[inline(always)]
+fn stop_at_zero(x: &mut [f64], heading: f64) {
+    if let Some(omega) = x.get_mut(1) {
+        if *omega * heading <= 0.0 {
+            *omega = 0.0;
+        }
     }
 }
 

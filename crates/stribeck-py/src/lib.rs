@@ -1,1 +1,263 @@
+//! `stribeck._native`: the PyO3 face of `stribeck-core`.
+//!
+//! Thin on purpose: read the config, check array inputs, release the GIL, call
+//! the core, hand the recorded arrays to numpy without copying.
+
+use numpy::{IntoPyArray, PyReadonlyArray1};
+use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use stribeck_core::{ClosedLoopState, DobState, Inputs, Sample, Scalar, Signal};
+
+mod config;
+mod controller;
+
+use config::{parse, Parsed};
+
+/// An input that is either one float for every step or one value per step.
+enum Input<'py> {
+    Constant(f64),
+    Series(PyReadonlyArray1<'py, f64>),
+}
+
+impl<'py> Input<'py> {
+    fn read(name: &str, value: &Bound<'py, PyAny>, steps: usize) -> PyResult<Self> {
+        if let Ok(v) = value.extract::<f64>() {
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!(
+                    "{name} = {v} must be finite"
+                )));
+            }
+            return Ok(Input::Constant(v));
+        }
+        let array: PyReadonlyArray1<'py, f64> = value.extract()?;
+        let slice = array.as_slice().map_err(|_| {
+            PyValueError::new_err(format!("{name} must be a C-contiguous 1-D float64 array"))
+        })?;
+        if slice.len() != steps {
+            return Err(PyValueError::new_err(format!(
+                "{name} has {} values: must be a float or have one value per control step ({steps})",
+                slice.len()
+            )));
+        }
+        if let Some(k) = slice.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{name}[{k}] = {} must be finite",
+                slice.get(k).copied().unwrap_or(f64::NAN)
+            )));
+        }
+        Ok(Input::Series(array))
+    }
+
+    fn signal(&self) -> Signal<'_> {
+        match self {
+            Input::Constant(v) => Signal::Constant(*v),
+            Input::Series(a) => Signal::Series(a.as_slice().unwrap_or(&[])),
+        }
+    }
+}
+
+/// Names and order of the recorded signals.
+const SIGNALS: [&str; 15] = [
+    "theta",
+    "omega",
+    "theta_meas",
+    "omega_meas",
+    "i_ref",
+    "current",
+    "tau_dis_hat",
+    "tau_ext_hat",
+    "tau_fric",
+    "tau_ext",
+    "p",
+    "i",
+    "d",
+    "compensation",
+    "omega_ref",
+];
+
+fn fields(s: &Sample) -> [f64; 15] {
+    [
+        s.theta,
+        s.omega,
+        s.theta_meas,
+        s.omega_meas,
+        s.i_ref,
+        s.current,
+        s.tau_dis_hat,
+        s.tau_ext_hat,
+        s.tau_fric,
+        s.tau_ext,
+        s.p,
+        s.i,
+        s.d,
+        s.compensation,
+        s.omega_ref,
+    ]
+}
+
+fn run<T: Scalar + Send + Sync>(
+    py: Python<'_>,
+    parsed: &Parsed,
+    steps: usize,
+    inputs: &Inputs<'_>,
+) -> PyResult<(Vec<Vec<f64>>, f64)> {
+    let config = parsed.closed_loop::<T>()?;
+    let mut traces: Vec<Vec<f64>> = SIGNALS.iter().map(|_| Vec::with_capacity(steps)).collect();
+    let (result, seconds) = py.detach(|| {
+        let start = std::time::Instant::now();
+        let mut state = ClosedLoopState::<T>::default();
+        let result = config.run(&mut state, steps, inputs, |_, sample| {
+            for (trace, value) in traces.iter_mut().zip(fields(sample)) {
+                trace.push(value);
+            }
+        });
+        (result, start.elapsed().as_secs_f64())
+    });
+    result.map_err(|name| PyValueError::new_err(format!("{name} has the wrong length")))?;
+    Ok((traces, seconds))
+}
+
+/// Simulates `steps` control periods of `config`; returns a dict of arrays.
+#[pyfunction]
+#[pyo3(signature = (config, steps, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, precision = "f64"))]
+#[allow(clippy::too_many_arguments)]
+fn simulate<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyAny>,
+    steps: usize,
+    tau_ext: &Bound<'py, PyAny>,
+    omega_ref: &Bound<'py, PyAny>,
+    theta_ref: &Bound<'py, PyAny>,
+    current_noise: &Bound<'py, PyAny>,
+    velocity_noise: &Bound<'py, PyAny>,
+    precision: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let parsed = parse(config)?;
+    let inputs = [
+        Input::read("tau_ext", tau_ext, steps)?,
+        Input::read("omega_ref", omega_ref, steps)?,
+        Input::read("theta_ref", theta_ref, steps)?,
+        Input::read("current_noise", current_noise, steps)?,
+        Input::read("velocity_noise", velocity_noise, steps)?,
+    ];
+    let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &inputs;
+    let signals = Inputs {
+        tau_ext: tau_ext.signal(),
+        omega_ref: omega_ref.signal(),
+        theta_ref: theta_ref.signal(),
+        current_noise: current_noise.signal(),
+        velocity_noise: velocity_noise.signal(),
+    };
+    let (traces, seconds) = match precision {
+        "f64" => run::<f64>(py, &parsed, steps, &signals)?,
+        "f32" => run::<f32>(py, &parsed, steps, &signals)?,
+        other => return Err(unknown_precision(other)),
+    };
+    let out = PyDict::new(py);
+    for (name, trace) in SIGNALS.iter().zip(traces) {
+        out.set_item(*name, trace.into_pyarray(py))?;
+    }
+    out.set_item("loop_seconds", seconds)?;
+    Ok(out)
+}
+
+fn unknown_precision(value: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "precision = {value:?} is not known: must be one of \"f64\", \"f32\""
+    ))
+}
+
+fn replay<T: Scalar>(
+    parsed: &Parsed,
+    omega: &[f64],
+    current: &[f64],
+) -> PyResult<(Vec<f64>, Vec<f64>)> {
+    let controller = parsed.controller::<T>()?;
+    let (dob, rtob) = (controller.dob(), controller.rtob());
+    let (mut dob_state, mut rtob_state) = (DobState::<T>::default(), DobState::<T>::default());
+    let previous = std::iter::once(0.0).chain(current.iter().copied());
+    let (mut dis, mut ext) = (
+        Vec::with_capacity(omega.len()),
+        Vec::with_capacity(omega.len()),
+    );
+    for (&w, i) in omega.iter().zip(previous) {
+        let (w, i) = (T::from_f64(w), T::from_f64(i));
+        dis.push(dob.step(&mut dob_state, i, w).to_f64());
+        ext.push(rtob.step(&mut rtob_state, i, w).to_f64());
+    }
+    Ok((dis, ext))
+}
+
+/// The observers of `config` replayed over logged `omega` and `i_ref`.
+#[pyfunction]
+#[pyo3(signature = (config, omega, i_ref, precision = "f64"))]
+fn observe<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyAny>,
+    omega: PyReadonlyArray1<'py, f64>,
+    i_ref: PyReadonlyArray1<'py, f64>,
+    precision: &str,
+) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
+    let parsed = parse(config)?;
+    let (omega, current) = (omega.as_slice()?, i_ref.as_slice()?);
+    if omega.len() != current.len() {
+        return Err(PyValueError::new_err(format!(
+            "i_ref has {} values: must have as many as omega ({})",
+            current.len(),
+            omega.len()
+        )));
+    }
+    for (name, s) in [("omega", omega), ("i_ref", current)] {
+        if let Some(k) = s.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!("{name}[{k}] must be finite")));
+        }
+    }
+    let (dis, ext) = match precision {
+        "f64" => py.detach(|| replay::<f64>(&parsed, omega, current))?,
+        "f32" => py.detach(|| replay::<f32>(&parsed, omega, current))?,
+        other => return Err(unknown_precision(other)),
+    };
+    Ok((
+        dis.into_pyarray(py).into_any(),
+        ext.into_pyarray(py).into_any(),
+    ))
+}
+
+/// `(a, b0, b1)` of `g/(s+g)` discretised at period `ts` by `method`.
+#[pyfunction]
+#[pyo3(signature = (cutoff, ts, method = "zoh"))]
+fn lowpass_coefficients(cutoff: f64, ts: f64, method: &str) -> PyResult<(f64, f64, f64)> {
+    let method = stribeck_core::Method::parse(method).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "method = {method:?} is not known: must be one of \"zoh\", \"bilinear\", \"backward_diff\""
+        ))
+    })?;
+    stribeck_core::lowpass::coefficients("cutoff", cutoff, ts, method).map_err(config::value_error)
+}
+
+/// Checks a config without running anything (raises `ValueError` if it is out of range).
+#[pyfunction]
+fn validate(config: &Bound<'_, PyAny>) -> PyResult<()> {
+    let parsed = parse(config)?;
+    parsed.closed_loop::<f64>().map(|_| ())
+}
+
+#[pymodule]
+fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    m.add("__version__", env!("CARGO_PKG_VERSION"))?;
+    m.add(
+        "build_profile",
+        if cfg!(debug_assertions) {
+            "debug"
+        } else {
+            "release"
+        },
+    )?;
+    m.add_function(wrap_pyfunction!(simulate, m)?)?;
+    m.add_function(wrap_pyfunction!(observe, m)?)?;
+    m.add_function(wrap_pyfunction!(validate, m)?)?;
+    m.add_function(wrap_pyfunction!(lowpass_coefficients, m)?)?;
+    m.add_class::<controller::NativeController>()?;
+    Ok(())
+}

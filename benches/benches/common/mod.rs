@@ -1,0 +1,195 @@
+//! Set-up shared by the benchmarks and by `examples/step_cost.rs`: the
+//! paper's Table I motor and the two scenarios built on it.
+//!
+//! - the velocity controller (mode `velocity`, compensation `dob_rtob`,
+//!   Coulomb + viscous friction model) with one period of a test signal;
+//! - the "free inertia" closed loop: ideal current source, controller mode
+//!   `none`, compensation `dob_rtob`, a 0.01 N*m external-torque pulse for the
+//!   first 0.1 s.
+
+// Each target that includes this module uses a different part of it.
+#![allow(dead_code)]
+
+use stribeck_core::{
+    ClosedLoopConfig, Compensation, ControlMode, ControllerConfig, ControllerInput,
+    ControllerParams, Electrical, FrictionParams, Method, MotorConfig, MotorParams, ObserverParams,
+    PidParams, Sample, Scalar, SensorConfig, SensorParams,
+};
+
+/// Control period, s.
+pub const TS: f64 = 1e-4;
+/// Plant substeps per control period.
+pub const SUBSTEPS: u32 = 10;
+
+/// Table I: rotor inertia `J`, kg*m^2.
+pub const INERTIA: f64 = 9.1e-5;
+/// Table I: torque constant `Kt`, N*m/A.
+pub const TORQUE_CONSTANT: f64 = 0.134;
+/// Table I: Coulomb friction, N*m.
+pub const COULOMB: f64 = 0.0043119;
+/// Table I: viscous friction, N*m*s/rad.
+pub const VISCOUS: f64 = 2.0054e-5;
+/// DOB and RTOB cutoff, rad/s.
+pub const OBSERVER_CUTOFF: f64 = 200.0;
+/// Width of the controller model's zero-speed ramp, rad/s.
+pub const ZERO_SPEED_BAND: f64 = 0.01;
+
+/// Control periods of the free-inertia run (10 s).
+pub const FREE_INERTIA_STEPS: usize = 100_000;
+/// External torque of the pulse, N*m.
+pub const PULSE_TORQUE: f64 = 0.01;
+/// Duration of the pulse, s.
+pub const PULSE_DURATION: f64 = 0.1;
+
+/// Length of a controller block (and period of the controller test signal).
+pub const BLOCK: usize = 1024;
+
+/// Table I friction: Coulomb + viscous, both directions alike.
+pub fn table_i_friction() -> FrictionParams {
+    FrictionParams::coulomb_viscous(COULOMB, VISCOUS)
+}
+
+/// Table I motor driven by an ideal current source.
+pub fn table_i_motor() -> MotorParams {
+    MotorParams {
+        inertia: INERTIA,
+        torque_constant: TORQUE_CONSTANT,
+        electrical: Electrical::IdealCurrent,
+        friction: table_i_friction(),
+    }
+}
+
+/// Nominal plant = Table I, DOB cutoff 200 rad/s, zero-order hold.
+pub fn table_i_observer() -> ObserverParams {
+    ObserverParams {
+        nominal_inertia: INERTIA,
+        nominal_torque_constant: TORQUE_CONSTANT,
+        cutoff: OBSERVER_CUTOFF,
+        method: Method::Zoh,
+    }
+}
+
+/// A PID that is switched off.
+fn no_pid() -> PidParams {
+    PidParams {
+        kp: 0.0,
+        ki: 0.0,
+        kd: 0.0,
+        derivative_filter: 0.0,
+        integral_limit: f64::INFINITY,
+    }
+}
+
+/// Controller on the Table I motor with DOB and RTOB at 200 rad/s and the
+/// Table I friction as its model. The velocity PID puts the nominal velocity
+/// loop at 100 rad/s (`Kp = Jn*100/Ktn`, integral corner at 20 rad/s).
+pub fn controller_params(mode: ControlMode, compensation: Compensation) -> ControllerParams {
+    let kp = INERTIA * 100.0 / TORQUE_CONSTANT;
+    ControllerParams {
+        mode,
+        compensation,
+        velocity_pid: PidParams {
+            kp,
+            ki: kp * 20.0,
+            kd: 0.0,
+            derivative_filter: 0.0,
+            integral_limit: 1.0,
+        },
+        position_pid: no_pid(),
+        observer: table_i_observer(),
+        reaction_cutoff: OBSERVER_CUTOFF,
+        friction_model: table_i_friction(),
+        zero_speed_band: ZERO_SPEED_BAND,
+        friction_from_reference: false,
+        current_limit: 3.0,
+        speed_limit: f64::INFINITY,
+    }
+}
+
+/// The benchmarked controller: mode `velocity`, compensation `dob_rtob`.
+pub fn velocity_controller<T: Scalar>() -> ControllerConfig<T> {
+    let params = controller_params(ControlMode::Velocity, Compensation::DobRtob);
+    ControllerConfig::new(&params, TS).unwrap_or_else(|e| panic!("velocity controller: {e}"))
+}
+
+/// One period ([`BLOCK`] samples) of the controller's test signal: a 10 rad/s
+/// sine as speed reference, measured with 8 samples of lag; zero mean error,
+/// so the integrator stays bounded however many periods are run.
+pub fn velocity_inputs<T: Scalar>() -> Vec<ControllerInput<T>> {
+    let w = core::f64::consts::TAU / BLOCK as f64;
+    let mut theta = 0.0;
+    (0..BLOCK)
+        .map(|k| {
+            let omega_ref = 10.0 * (w * k as f64).sin();
+            let omega = 10.0 * (w * (k as f64 - 8.0)).sin();
+            theta += omega * TS;
+            ControllerInput {
+                omega: T::from_f64(omega),
+                theta: T::from_f64(theta),
+                omega_ref: T::from_f64(omega_ref),
+                theta_ref: T::ZERO,
+            }
+        })
+        .collect()
+}
+
+/// The free-inertia loop: Table I plant with [`SUBSTEPS`] substeps, ideal
+/// sensor, controller mode `none` with compensation `dob_rtob`.
+pub fn free_inertia<T: Scalar>() -> ClosedLoopConfig<T> {
+    let params = controller_params(ControlMode::None, Compensation::DobRtob);
+    ClosedLoopConfig {
+        motor: MotorConfig::new(table_i_motor(), TS, SUBSTEPS)
+            .unwrap_or_else(|e| panic!("free-inertia motor: {e}")),
+        sensor: SensorConfig::new(&SensorParams::default(), TS)
+            .unwrap_or_else(|e| panic!("free-inertia sensor: {e}")),
+        controller: ControllerConfig::new(&params, TS)
+            .unwrap_or_else(|e| panic!("free-inertia controller: {e}")),
+    }
+}
+
+/// External torque of the free-inertia run, one value per control period:
+/// [`PULSE_TORQUE`] during the first [`PULSE_DURATION`], then 0.
+///
+/// Starts from `vec![0.0; steps]` (zeroed pages from the allocator), so its
+/// cost does not grow with `steps` beyond the pulse itself.
+pub fn pulse(steps: usize) -> Vec<f64> {
+    let mut tau = vec![0.0; steps];
+    let on = (PULSE_DURATION / TS).round() as usize;
+    for v in tau.iter_mut().take(on) {
+        *v = PULSE_TORQUE;
+    }
+    tau
+}
+
+/// Preallocated recording of a closed-loop run.
+pub struct Recording {
+    /// True speed, rad/s.
+    pub omega: Vec<f64>,
+    /// True angle, rad.
+    pub theta: Vec<f64>,
+    /// Current command, A.
+    pub i_ref: Vec<f64>,
+    /// RTOB estimate of the external torque, N*m.
+    pub tau_ext_hat: Vec<f64>,
+}
+
+impl Recording {
+    /// Room for `steps` samples.
+    pub fn new(steps: usize) -> Self {
+        Self {
+            omega: vec![0.0; steps],
+            theta: vec![0.0; steps],
+            i_ref: vec![0.0; steps],
+            tau_ext_hat: vec![0.0; steps],
+        }
+    }
+
+    /// Stores sample `k` (the `record` closure of `ClosedLoopConfig::run`).
+    #[inline(always)]
+    pub fn store(&mut self, k: usize, s: &Sample) {
+        self.omega[k] = s.omega;
+        self.theta[k] = s.theta;
+        self.i_ref[k] = s.i_ref;
+        self.tau_ext_hat[k] = s.tau_ext_hat;
+    }
+}

@@ -1,0 +1,251 @@
+//! Reads the Python dataclasses (`stribeck.Config` and its parts) into core parameters.
+//!
+//! Python has already checked the types (`__post_init__`); the core checks the
+//! ranges. Here only the mode strings are parsed.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use stribeck_core::{
+    ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
+    DirectionFriction, Electrical, FrictionParams, Method, MotorConfig, MotorParams,
+    ObserverParams, PidParams, Scalar, SensorConfig, SensorParams, VelocitySource,
+};
+
+#[derive(FromPyObject)]
+struct PyMotor {
+    inertia: f64,
+    torque_constant: f64,
+    electrical: String,
+    current_time_constant: f64,
+    resistance: f64,
+    inductance: f64,
+    back_emf_constant: Option<f64>,
+    current_loop_bandwidth: f64,
+}
+
+#[derive(FromPyObject)]
+struct PyFriction {
+    coulomb: f64,
+    viscous: f64,
+    #[pyo3(attribute("static"))]
+    static_: Option<f64>,
+    stribeck_velocity: f64,
+    stribeck_exponent: f64,
+    coulomb_negative: Option<f64>,
+    viscous_negative: Option<f64>,
+    static_negative: Option<f64>,
+    zero_speed_band: f64,
+}
+
+#[derive(FromPyObject)]
+struct PyObserver {
+    cutoff: f64,
+    reaction_cutoff: Option<f64>,
+    method: String,
+    nominal_inertia: Option<f64>,
+    nominal_torque_constant: Option<f64>,
+}
+
+#[derive(FromPyObject)]
+struct PyPid {
+    kp: f64,
+    ki: f64,
+    kd: f64,
+    derivative_filter: f64,
+    integral_limit: Option<f64>,
+}
+
+#[derive(FromPyObject)]
+struct PySensor {
+    counts_per_revolution: u32,
+    velocity: String,
+    velocity_filter_cutoff: Option<f64>,
+    computation_delay: bool,
+}
+
+#[derive(FromPyObject)]
+struct PyConfig {
+    motor: PyMotor,
+    friction: PyFriction,
+    friction_model: Option<PyFriction>,
+    observer: PyObserver,
+    velocity_pid: PyPid,
+    position_pid: PyPid,
+    sensor: PySensor,
+    ts: f64,
+    substeps: u32,
+    controller: String,
+    compensation: String,
+    current_limit: Option<f64>,
+    speed_limit: Option<f64>,
+    friction_from_reference: bool,
+}
+
+/// A `ValueError` naming the parameter and its allowed range.
+pub fn value_error(e: ConfigError) -> PyErr {
+    PyValueError::new_err(e.to_string())
+}
+
+fn unknown(parameter: &str, value: &str, allowed: &str) -> PyErr {
+    PyValueError::new_err(format!(
+        "{parameter} = {value:?} is not known: must be one of {allowed}"
+    ))
+}
+
+impl PyFriction {
+    fn params(&self) -> (FrictionParams, f64) {
+        let positive = DirectionFriction {
+            coulomb: self.coulomb,
+            breakaway: self.static_.unwrap_or(self.coulomb),
+            viscous: self.viscous,
+        };
+        let coulomb_negative = self.coulomb_negative.unwrap_or(self.coulomb);
+        let negative = DirectionFriction {
+            coulomb: coulomb_negative,
+            breakaway: self
+                .static_negative
+                .or(self.static_)
+                .unwrap_or(coulomb_negative),
+            viscous: self.viscous_negative.unwrap_or(self.viscous),
+        };
+        let params = FrictionParams {
+            positive,
+            negative,
+            stribeck_velocity: self.stribeck_velocity,
+            stribeck_exponent: self.stribeck_exponent,
+        };
+        (params, self.zero_speed_band)
+    }
+}
+
+impl PyPid {
+    fn params(&self) -> PidParams {
+        PidParams {
+            kp: self.kp,
+            ki: self.ki,
+            kd: self.kd,
+            derivative_filter: self.derivative_filter,
+            integral_limit: self.integral_limit.unwrap_or(f64::INFINITY),
+        }
+    }
+}
+
+/// Everything a run needs, in core types.
+pub struct Parsed {
+    pub motor: MotorParams,
+    pub sensor: SensorParams,
+    pub controller: ControllerParams,
+    pub ts: f64,
+    pub substeps: u32,
+}
+
+pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
+    let c: PyConfig = config.extract()?;
+    let (friction, _) = c.friction.params();
+    let (friction_model, zero_speed_band) =
+        c.friction_model.as_ref().unwrap_or(&c.friction).params();
+    let m = &c.motor;
+    let electrical = match m.electrical.as_str() {
+        "ideal" => Electrical::IdealCurrent,
+        "lag" => Electrical::CurrentLag {
+            time_constant: m.current_time_constant,
+        },
+        "voltage" => Electrical::Voltage {
+            resistance: m.resistance,
+            inductance: m.inductance,
+            back_emf_constant: m.back_emf_constant.unwrap_or(m.torque_constant),
+            current_loop_bandwidth: m.current_loop_bandwidth,
+        },
+        other => {
+            return Err(unknown(
+                "motor.electrical",
+                other,
+                "\"ideal\", \"lag\", \"voltage\"",
+            ))
+        }
+    };
+    let method = Method::parse(&c.observer.method).ok_or_else(|| {
+        unknown(
+            "observer.method",
+            &c.observer.method,
+            "\"zoh\", \"bilinear\", \"backward_diff\"",
+        )
+    })?;
+    let mode = ControlMode::parse(&c.controller).ok_or_else(|| {
+        unknown(
+            "controller",
+            &c.controller,
+            "\"none\", \"velocity\", \"position\"",
+        )
+    })?;
+    let compensation = Compensation::parse(&c.compensation).ok_or_else(|| {
+        unknown(
+            "compensation",
+            &c.compensation,
+            "\"none\", \"model\", \"dob\", \"dob_rtob\"",
+        )
+    })?;
+    let velocity = match c.sensor.velocity.as_str() {
+        "ideal" => VelocitySource::Ideal,
+        "difference" => VelocitySource::Difference,
+        other => {
+            return Err(unknown(
+                "sensor.velocity",
+                other,
+                "\"ideal\", \"difference\"",
+            ))
+        }
+    };
+    let observer = ObserverParams {
+        nominal_inertia: c.observer.nominal_inertia.unwrap_or(m.inertia),
+        nominal_torque_constant: c
+            .observer
+            .nominal_torque_constant
+            .unwrap_or(m.torque_constant),
+        cutoff: c.observer.cutoff,
+        method,
+    };
+    Ok(Parsed {
+        motor: MotorParams {
+            inertia: m.inertia,
+            torque_constant: m.torque_constant,
+            electrical,
+            friction,
+        },
+        sensor: SensorParams {
+            counts_per_revolution: c.sensor.counts_per_revolution,
+            velocity,
+            velocity_filter_cutoff: c.sensor.velocity_filter_cutoff.unwrap_or(0.0),
+            computation_delay: c.sensor.computation_delay,
+        },
+        controller: ControllerParams {
+            mode,
+            compensation,
+            velocity_pid: c.velocity_pid.params(),
+            position_pid: c.position_pid.params(),
+            observer,
+            reaction_cutoff: c.observer.reaction_cutoff.unwrap_or(c.observer.cutoff),
+            friction_model,
+            zero_speed_band,
+            friction_from_reference: c.friction_from_reference,
+            current_limit: c.current_limit.unwrap_or(f64::INFINITY),
+            speed_limit: c.speed_limit.unwrap_or(f64::INFINITY),
+        },
+        ts: c.ts,
+        substeps: c.substeps,
+    })
+}
+
+impl Parsed {
+    pub fn controller<T: Scalar>(&self) -> PyResult<ControllerConfig<T>> {
+        ControllerConfig::new(&self.controller, self.ts).map_err(value_error)
+    }
+
+    pub fn closed_loop<T: Scalar>(&self) -> PyResult<ClosedLoopConfig<T>> {
+        Ok(ClosedLoopConfig {
+            motor: MotorConfig::new(self.motor, self.ts, self.substeps).map_err(value_error)?,
+            sensor: SensorConfig::new(&self.sensor, self.ts).map_err(value_error)?,
+            controller: self.controller()?,
+        })
+    }
+}

@@ -1,0 +1,114 @@
+//! A stateful controller for hardware-in-the-loop use from Python.
+
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use stribeck_core::{ControllerConfig, ControllerInput, ControllerOutput, ControllerState, Scalar};
+
+use crate::config::parse;
+
+enum Precision {
+    F64(ControllerConfig<f64>, ControllerState<f64>),
+    F32(ControllerConfig<f32>, ControllerState<f32>),
+}
+
+/// The core controller with its state; `configure` swaps the config and keeps the state.
+#[pyclass(module = "stribeck._native", name = "Controller")]
+pub struct NativeController {
+    inner: Precision,
+}
+
+fn step<T: Scalar>(
+    config: &ControllerConfig<T>,
+    state: &mut ControllerState<T>,
+    values: [f64; 4],
+) -> ControllerOutput<f64> {
+    let [omega, theta, omega_ref, theta_ref] = values.map(T::from_f64);
+    let o = config.step(
+        state,
+        &ControllerInput {
+            omega,
+            theta,
+            omega_ref,
+            theta_ref,
+        },
+    );
+    ControllerOutput {
+        current: o.current.to_f64(),
+        p: o.p.to_f64(),
+        i: o.i.to_f64(),
+        d: o.d.to_f64(),
+        compensation: o.compensation.to_f64(),
+        tau_dis_hat: o.tau_dis_hat.to_f64(),
+        tau_ext_hat: o.tau_ext_hat.to_f64(),
+        omega_ref: o.omega_ref.to_f64(),
+    }
+}
+
+#[pymethods]
+impl NativeController {
+    #[new]
+    #[pyo3(signature = (config, precision = "f64"))]
+    fn new(config: &Bound<'_, PyAny>, precision: &str) -> PyResult<Self> {
+        let parsed = parse(config)?;
+        let inner = match precision {
+            "f64" => Precision::F64(parsed.controller()?, ControllerState::default()),
+            "f32" => Precision::F32(parsed.controller()?, ControllerState::default()),
+            other => return Err(crate::unknown_precision(other)),
+        };
+        Ok(Self { inner })
+    }
+
+    /// Replaces the config and keeps the state (bumpless).
+    fn configure(&mut self, config: &Bound<'_, PyAny>) -> PyResult<()> {
+        let parsed = parse(config)?;
+        match &mut self.inner {
+            Precision::F64(c, _) => *c = parsed.controller()?,
+            Precision::F32(c, _) => *c = parsed.controller()?,
+        }
+        Ok(())
+    }
+
+    /// One control period; returns the command and its parts as a tuple
+    /// `(current, p, i, d, compensation, tau_dis_hat, tau_ext_hat, omega_ref)`.
+    fn step(
+        &mut self,
+        omega: f64,
+        theta: f64,
+        omega_ref: f64,
+        theta_ref: f64,
+    ) -> PyResult<(f64, f64, f64, f64, f64, f64, f64, f64)> {
+        let values = [omega, theta, omega_ref, theta_ref];
+        for (name, v) in ["omega", "theta", "omega_ref", "theta_ref"]
+            .iter()
+            .zip(values)
+        {
+            if !v.is_finite() {
+                return Err(PyValueError::new_err(format!(
+                    "{name} = {v} must be finite"
+                )));
+            }
+        }
+        let o = match &mut self.inner {
+            Precision::F64(c, s) => step(c, s, values),
+            Precision::F32(c, s) => step(c, s, values),
+        };
+        Ok((
+            o.current,
+            o.p,
+            o.i,
+            o.d,
+            o.compensation,
+            o.tau_dis_hat,
+            o.tau_ext_hat,
+            o.omega_ref,
+        ))
+    }
+
+    /// Back to rest.
+    fn reset(&mut self) {
+        match &mut self.inner {
+            Precision::F64(_, s) => s.reset(),
+            Precision::F32(_, s) => s.reset(),
+        }
+    }
+}

@@ -1,0 +1,38 @@
+"""stribeck: DC-motor friction compensation with a disturbance observer.
+
+A Rust core (the same code a firmware loop runs) with a Python face:
+simulate a motor with friction under a discrete-time controller, estimate
+disturbance and external torque with a DOB and an RTOB, and compare
+friction compensators. See the README for the equations and conventions.
+"""
+
+from . import _native, scenarios
+from ._config import Config, Friction, Motor, Observer, Pid, Sensor
+from ._simulate import SimulationResult, lowpass_coefficients, observe, simulate, validate
+from .controller import Controller, ControllerStep
+from .presets import RPM, paper_table1
+
+__version__: str = _native.__version__
+#: "release" or "debug": how the extension was compiled.
+build_profile: str = _native.build_profile
+
+__all__ = [
+    "Config",
+    "Controller",
+    "ControllerStep",
+    "Friction",
+    "Motor",
+    "Observer",
+    "Pid",
+    "RPM",
+    "Sensor",
+    "SimulationResult",
+    "__version__",
+    "build_profile",
+    "lowpass_coefficients",
+    "observe",
+    "paper_table1",
+    "scenarios",
+    "simulate",
+    "validate",
+]

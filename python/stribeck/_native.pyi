@@ -1,0 +1,46 @@
+"""Type stubs of the Rust extension (hand-written; keep in step with crates/stribeck-py)."""
+
+from typing import Any, Dict, Literal, Tuple, Union
+
+import numpy as np
+import numpy.typing as npt
+
+_Precision = Literal["f64", "f32"]
+_Signal = Union[float, npt.NDArray[np.float64]]
+
+__version__: str
+build_profile: Literal["debug", "release"]
+
+def simulate(
+    config: Any,
+    steps: int,
+    tau_ext: _Signal,
+    omega_ref: _Signal,
+    theta_ref: _Signal,
+    current_noise: _Signal,
+    velocity_noise: _Signal,
+    precision: _Precision = "f64",
+) -> Dict[str, Any]:
+    """Run `steps` control periods; a dict of float64 arrays plus "loop_seconds"."""
+
+def observe(
+    config: Any,
+    omega: npt.NDArray[np.float64],
+    i_ref: npt.NDArray[np.float64],
+    precision: _Precision = "f64",
+) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
+    """DOB and RTOB replayed over logs: (tau_dis_hat, tau_ext_hat)."""
+
+def lowpass_coefficients(cutoff: float, ts: float, method: str = "zoh") -> Tuple[float, float, float]:
+    """(a, b0, b1) of g/(s+g): y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]."""
+
+def validate(config: Any) -> None:
+    """Raise ValueError if any parameter of `config` is out of range."""
+
+class Controller:
+    def __init__(self, config: Any, precision: _Precision = "f64") -> None: ...
+    def configure(self, config: Any) -> None: ...
+    def step(
+        self, omega: float, theta: float, omega_ref: float, theta_ref: float
+    ) -> Tuple[float, float, float, float, float, float, float, float]: ...
+    def reset(self) -> None: ...

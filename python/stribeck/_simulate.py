@@ -1,0 +1,210 @@
+"""Running the closed loop and replaying the observers over logs."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Tuple, Union
+
+import numpy as np
+
+from . import _native
+from ._config import Config
+
+__all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coefficients"]
+
+ArrayLike = Union[float, np.ndarray]
+
+_PRECISIONS = ("f64", "f32")
+
+
+@dataclass(frozen=True, eq=False)
+class SimulationResult:
+    """One run of :func:`simulate`: equal-length 1-D float64 arrays, one value per control period.
+
+    Sample ``k`` holds the plant's state at ``t[k] = k*ts`` and what was
+    applied over the period that starts there.
+
+    Attributes
+    ----------
+    t : time, s.
+    theta, omega : true angle (rad) and speed (rad/s).
+    theta_meas, omega_meas : what the controller measured.
+    i_ref : current command after saturation, A.
+    current : armature current, A.
+    tau_dis_hat : DOB estimate of the disturbance torque, N*m.
+    tau_ext_hat : RTOB estimate of the external torque, N*m.
+    tau_fric : true friction torque, N*m.
+    tau_ext : applied external torque, N*m.
+    p, i, d : velocity-PID parts of the command, A.
+    compensation : friction-compensation part of the command, A.
+    omega_ref : speed reference the velocity loop followed, rad/s.
+    config : the configuration that was run.
+    precision : number type of the controller (``"f64"`` or ``"f32"``).
+    loop_seconds : wall time of the loop in Rust, s.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    theta_meas: np.ndarray
+    omega_meas: np.ndarray
+    i_ref: np.ndarray
+    current: np.ndarray
+    tau_dis_hat: np.ndarray
+    tau_ext_hat: np.ndarray
+    tau_fric: np.ndarray
+    tau_ext: np.ndarray
+    p: np.ndarray
+    i: np.ndarray
+    d: np.ndarray
+    compensation: np.ndarray
+    omega_ref: np.ndarray
+    config: Config
+    precision: str
+    loop_seconds: float
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+
+def _check_config(config: object) -> Config:
+    if not isinstance(config, Config):
+        raise TypeError(f"config must be a stribeck.Config, got {type(config).__name__}")
+    return config
+
+
+def _check_precision(precision: object) -> str:
+    if precision not in _PRECISIONS:
+        raise ValueError(f"precision = {precision!r} is not known: must be one of {_PRECISIONS}")
+    return precision  # type: ignore[return-value]
+
+
+def _signal(name: str, value: object, steps: int) -> ArrayLike:
+    """A float, or a C-contiguous float64 array of one value per control period."""
+    if isinstance(value, (bool, np.bool_)):
+        raise TypeError(f"{name} must be a float or a 1-D array of floats, got bool")
+    if isinstance(value, (int, float, np.integer, np.floating)):
+        return float(value)
+    array = np.asarray(value)
+    if array.dtype.kind not in "iuf":
+        raise TypeError(f"{name} must be a float or a 1-D array of real numbers, got dtype {array.dtype}")
+    if array.ndim != 1:
+        raise ValueError(f"{name} must be 1-D with one value per control step ({steps}), got shape {array.shape}")
+    return np.ascontiguousarray(array, dtype=np.float64)
+
+
+def _noise(std: float, seed: int, stream: int, steps: int) -> ArrayLike:
+    if std == 0.0:
+        return 0.0
+    return np.random.default_rng([seed, stream]).normal(0.0, std, steps)
+
+
+def simulate(
+    config: Config,
+    duration: float,
+    *,
+    tau_ext: ArrayLike = 0.0,
+    omega_ref: ArrayLike = 0.0,
+    theta_ref: ArrayLike = 0.0,
+    precision: str = "f64",
+) -> SimulationResult:
+    """Simulate the motor under its controller for ``duration`` seconds.
+
+    The loop runs in Rust with the GIL released; nothing happens in Python
+    per step.
+
+    Parameters
+    ----------
+    config : Config
+        Plant, sensor and controller.
+    duration : float
+        Simulated time, s; ``round(duration/ts)`` control periods.
+    tau_ext : float or array
+        External torque on the rotor, N*m, positive when it accelerates the
+        rotor forward; a float or one value per control period.
+    omega_ref : float or array
+        Speed reference, rad/s (velocity mode; feedforward in position mode).
+    theta_ref : float or array
+        Angle reference, rad (position mode).
+    precision : {"f64", "f32"}
+        Number type the controller runs in (the plant is always f64).
+
+    Returns
+    -------
+    SimulationResult
+    """
+    config = _check_config(config)
+    precision = _check_precision(precision)
+    steps = config.steps(duration)
+    sensor = config.sensor
+    out = _native.simulate(
+        config,
+        steps,
+        _signal("tau_ext", tau_ext, steps),
+        _signal("omega_ref", omega_ref, steps),
+        _signal("theta_ref", theta_ref, steps),
+        _noise(sensor.current_noise, sensor.seed, 0, steps),
+        _noise(sensor.velocity_noise, sensor.seed, 1, steps),
+        precision,
+    )
+    loop_seconds = out.pop("loop_seconds")
+    return SimulationResult(
+        t=np.arange(steps, dtype=np.float64) * config.ts,
+        config=config,
+        precision=precision,
+        loop_seconds=loop_seconds,
+        **out,
+    )
+
+
+def observe(
+    config: Config, omega: np.ndarray, i_ref: np.ndarray, *, precision: str = "f64"
+) -> Tuple[np.ndarray, np.ndarray]:
+    """Replay the core's DOB and RTOB over logged arrays.
+
+    ``i_ref[k]`` is the command applied from sample ``k`` to ``k+1`` and
+    ``omega[k]`` the speed measured at sample ``k``, both at the config's
+    period ``ts``. Any consistent units work (rotary or linear: kg for
+    inertia, N for torque, N/V for the torque constant, ...).
+
+    Returns
+    -------
+    tau_dis_hat, tau_ext_hat : ndarray
+        DOB and RTOB estimates, in the config's torque unit.
+    """
+    config = _check_config(config)
+    precision = _check_precision(precision)
+    arrays = []
+    for name, value in (("omega", omega), ("i_ref", i_ref)):
+        array = np.asarray(value)
+        if array.dtype.kind not in "iuf":
+            raise TypeError(f"{name} must be a 1-D array of real numbers, got dtype {array.dtype}")
+        if array.ndim != 1:
+            raise ValueError(f"{name} must be 1-D, got shape {array.shape}")
+        arrays.append(np.ascontiguousarray(array, dtype=np.float64))
+    return _native.observe(config, arrays[0], arrays[1], precision)
+
+
+def validate(config: Config) -> Config:
+    """Check every range of ``config`` (``ValueError`` naming the parameter); return it."""
+    _native.validate(_check_config(config))
+    return config
+
+
+def lowpass_coefficients(cutoff: float, ts: float, method: str = "zoh") -> Tuple[np.ndarray, np.ndarray]:
+    """The core's discretisation of ``g/(s+g)``, as scipy's ``(num, den)``.
+
+    ``y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]`` gives ``num = [b0, b1]`` and
+    ``den = [1, -a]``, the form :func:`scipy.signal.cont2discrete` returns
+    for ``([cutoff], [1, cutoff])``.
+
+    Parameters
+    ----------
+    cutoff : float
+        ``g``, rad/s.
+    ts : float
+        Sample period, s.
+    method : {"zoh", "bilinear", "backward_diff"}
+    """
+    a, b0, b1 = _native.lowpass_coefficients(float(cutoff), float(ts), str(method))
+    return np.array([b0, b1]), np.array([1.0, -a])

@@ -1,0 +1,75 @@
+"""The core's controller, one step at a time, for hardware-in-the-loop use."""
+
+from __future__ import annotations
+
+from typing import NamedTuple
+
+from . import _native
+from ._config import Config
+from ._simulate import _check_config, _check_precision
+
+__all__ = ["Controller", "ControllerStep"]
+
+
+class ControllerStep(NamedTuple):
+    """The command of one control period and its parts."""
+
+    #: Current command after saturation, A.
+    current: float
+    #: Velocity-PID parts, A.
+    p: float
+    i: float
+    d: float
+    #: Friction compensation, A.
+    compensation: float
+    #: DOB estimate, N*m.
+    tau_dis_hat: float
+    #: RTOB estimate, N*m.
+    tau_ext_hat: float
+    #: Speed reference the velocity loop followed, rad/s.
+    omega_ref: float
+
+
+class Controller:
+    """The same controller :func:`stribeck.simulate` runs, stepped from Python.
+
+    Call :meth:`step` once per control period ``config.ts`` with the
+    measurements; send the returned ``current`` to the drive. The observers
+    are fed the command of the previous call, as in the simulation.
+
+    Parameters
+    ----------
+    config : Config
+        Only the controller's parts are used (observer, PIDs, friction model,
+        modes, limits, ``ts``).
+    precision : {"f64", "f32"}
+        Number type of the controller.
+    """
+
+    def __init__(self, config: Config, *, precision: str = "f64") -> None:
+        self._config = _check_config(config)
+        self._precision = _check_precision(precision)
+        self._native = _native.Controller(config, precision)
+
+    @property
+    def config(self) -> Config:
+        return self._config
+
+    @property
+    def precision(self) -> str:
+        return self._precision
+
+    def step(
+        self, omega: float, *, theta: float = 0.0, omega_ref: float = 0.0, theta_ref: float = 0.0
+    ) -> ControllerStep:
+        """One control period: measured ``omega`` (rad/s) and ``theta`` (rad), references."""
+        return ControllerStep(*self._native.step(float(omega), float(theta), float(omega_ref), float(theta_ref)))
+
+    def configure(self, config: Config) -> None:
+        """Swap in a new config between steps; the state is kept, so the output does not jump."""
+        self._native.configure(_check_config(config))
+        self._config = config
+
+    def reset(self) -> None:
+        """Back to rest: observers, integrators and the last command are zeroed."""
+        self._native.reset()

@@ -1,0 +1,63 @@
+"""Ready-made configurations."""
+
+from __future__ import annotations
+
+import math
+
+from ._config import Config, Friction, Motor, Observer, Pid
+
+__all__ = ["paper_table1", "RPM"]
+
+#: One revolution per minute in rad/s.
+RPM = 2 * math.pi / 60.0
+
+
+def paper_table1() -> Config:
+    """The paper's Table I, in SI units.
+
+    From the table:
+
+    - ``J = Jn = 9.1e-5 kg*m^2``, ``Kt = Ktn = 0.134 N*m/A``;
+    - viscous friction ``B = 2.1e-6 N*m/rpm = 2.0054e-5 N*m*s/rad``;
+    - static friction ``0.0043119 N*m``, used as the Coulomb level ``Tc``
+      (the paper's Fig. 2 shows no Stribeck peak, so ``Ts = Tc``);
+    - velocity PID ``Kp = 0.001 A/(rad/s)``, ``Ki = 0.0001 A/rad``,
+      ``Kd = 0.00001 A*s/rad`` (the table's "rad/s" units read as the
+      gains of a loop from speed in rad/s to current in A);
+    - observer cutoff 200: the table says Hz, the text says angular cutoff
+      frequency; this preset uses ``g = 200 rad/s`` for the DOB and the RTOB.
+
+    Assumed, since the paper does not give them:
+
+    - control period ``ts = 1e-4 s`` (10 kHz) with 10 plant substeps;
+    - an ideal current source (the paper's model); for
+      ``Motor(electrical="voltage")`` the armature is ``R = 1.9 ohm``,
+      ``L = 0.6 mH``, ``Ke = Kt = 0.134 V*s/rad`` with a 1 kHz current loop;
+    - current limit 2 A (about 0.27 N*m, 60 times the friction);
+    - derivative filter 1 ms, zero-speed band of the friction model 0.1 rad/s,
+      observers discretised by ``"zoh"``;
+    - controller ``"none"`` (torque mode) and compensation ``"dob_rtob"``:
+      the paper's free-inertia experiments (Figs. 10-13).
+    """
+    friction = Friction(coulomb=0.0043119, viscous=2.1e-6 / RPM, zero_speed_band=0.1)
+    return Config(
+        motor=Motor(
+            inertia=9.1e-5,
+            torque_constant=0.134,
+            electrical="ideal",
+            resistance=1.9,
+            inductance=0.6e-3,
+            back_emf_constant=0.134,
+            current_loop_bandwidth=2 * math.pi * 1000.0,
+        ),
+        friction=friction,
+        friction_model=None,
+        observer=Observer(cutoff=200.0, reaction_cutoff=200.0, method="zoh"),
+        velocity_pid=Pid(kp=0.001, ki=0.0001, kd=0.00001, derivative_filter=1e-3),
+        position_pid=Pid(kp=10.0),
+        ts=1e-4,
+        substeps=10,
+        controller="none",
+        compensation="dob_rtob",
+        current_limit=2.0,
+    )
