@@ -1,0 +1,54 @@
+"""f32 against f64, and determinism."""
+
+from dataclasses import replace
+
+import numpy as np
+
+import stribeck
+from stribeck import scenarios
+
+# Stated bound: on the paper's scenarios an f32 controller keeps the speed
+# within 1e-4 of its f64 peak, and the command within 1e-4 of its f64 peak.
+F32_BOUND = 1e-4
+
+
+def paper_runs(config):
+    single = scenarios.pulse(config, 3.0)
+    two_way = scenarios.pulse_train(config, 4.0, period=2.0)
+    return [(3.0, single), (4.0, two_way)]
+
+
+def test_f32_controller_tracks_f64(table1):
+    for cfg in (table1, replace(table1, controller="velocity", velocity_pid=stribeck.Pid(kp=0.05, ki=0.5))):
+        for duration, tau in paper_runs(cfg):
+            a = stribeck.simulate(cfg, duration, tau_ext=tau, precision="f64")
+            b = stribeck.simulate(cfg, duration, tau_ext=tau, precision="f32")
+            peak = np.max(np.abs(a.omega))
+            assert np.max(np.abs(a.omega - b.omega)) <= F32_BOUND * peak
+            assert np.max(np.abs(a.i_ref - b.i_ref)) <= F32_BOUND * np.max(np.abs(a.i_ref))
+            assert not np.array_equal(a.i_ref, b.i_ref), "f32 must really run in f32"
+
+
+def test_reruns_are_bit_identical(table1):
+    cfg = replace(
+        table1,
+        sensor=stribeck.Sensor(counts_per_revolution=4096, velocity="difference", current_noise=1e-3, seed=7),
+    )
+    tau = scenarios.pulse(cfg, 1.0)
+    for precision in ("f64", "f32"):
+        a = stribeck.simulate(cfg, 1.0, tau_ext=tau, precision=precision)
+        b = stribeck.simulate(cfg, 1.0, tau_ext=tau, precision=precision)
+        for name in ("omega", "theta", "i_ref", "tau_dis_hat", "tau_ext_hat", "tau_fric"):
+            assert np.array_equal(getattr(a, name), getattr(b, name)), name
+    c = stribeck.simulate(replace(cfg, sensor=replace(cfg.sensor, seed=8)), 1.0, tau_ext=tau)
+    assert not np.array_equal(a.omega, c.omega), "the seed must matter"
+
+
+def test_noise_has_the_requested_spread(table1):
+    cfg = replace(table1, compensation="none", friction=stribeck.Friction(),
+                  sensor=stribeck.Sensor(velocity_noise=0.5, seed=3))
+    r = stribeck.simulate(cfg, 2.0)
+    # the rotor does not move (no torque): the measured speed is the noise
+    assert np.std(r.omega_meas) == np.float64(np.std(r.omega_meas))
+    assert abs(np.std(r.omega_meas) - 0.5) < 0.02
+    assert np.all(r.omega == 0.0)
