@@ -19,7 +19,8 @@
 //! Stiction: while `omega == 0` the rotor stays stuck as long as the net
 //! applied torque `|Kt*i + tau_ext|` does not exceed the breakaway friction of
 //! its direction; a substep that would carry `omega` through zero ends at
-//! `omega = 0`, so the rotor sticks instead of chattering.
+//! `omega = 0` when the net torque there cannot break the rotor away, so it
+//! sticks instead of chattering (without friction nothing is clamped).
 
 use nalgebra::SMatrix;
 
@@ -369,10 +370,10 @@ impl MotorConfig {
             let omega = x.get(1).copied().unwrap_or(0.0);
             if coulomb_only && omega > 0.0 {
                 x = linear.forward.apply_with(&x, &forward_input);
-                stop_at_zero(&mut x, omega);
+                self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
             } else if coulomb_only && omega < 0.0 {
                 x = linear.backward.apply_with(&x, &backward_input);
-                stop_at_zero(&mut x, omega);
+                self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
             } else {
                 self.substep(linear, &mut x, i_ref, tau_ext);
             }
@@ -384,6 +385,29 @@ impl MotorConfig {
             full[2] = i_ref;
         }
         first
+    }
+
+    /// A substep that carried the rotor through zero ends there if the
+    /// rotor sticks at zero: the net applied torque does not exceed the
+    /// breakaway friction of its direction. Otherwise (always, without
+    /// friction) it moves on, and the plant stays linear.
+    #[inline(always)]
+    fn stick_at_zero<const D: usize>(
+        &self,
+        x: &mut [f64; D],
+        heading: f64,
+        i_ref: f64,
+        tau_ext: f64,
+    ) {
+        let current = x.get(2).copied().unwrap_or(i_ref);
+        if let Some(omega) = x.get_mut(1) {
+            if *omega * heading <= 0.0 {
+                let drive = self.params.torque_constant * current + tau_ext;
+                if libm::fabs(drive) <= self.params.friction.direction(drive).breakaway {
+                    *omega = 0.0;
+                }
+            }
+        }
     }
 
     /// One substep in general: stiction, breakaway and the Stribeck curve.
@@ -423,22 +447,12 @@ impl MotorConfig {
                 *omega_next = 0.0;
             }
         } else {
-            stop_at_zero(&mut next, heading);
+            self.stick_at_zero(&mut next, heading, i_ref, tau_ext);
         }
         *x = next;
         MotorStep {
             friction: total,
             current,
-        }
-    }
-}
-
-/// A substep that would carry the rotor through zero ends there: it sticks.
-#[inline(always)]
-fn stop_at_zero(x: &mut [f64], heading: f64) {
-    if let Some(omega) = x.get_mut(1) {
-        if *omega * heading <= 0.0 {
-            *omega = 0.0;
         }
     }
 }

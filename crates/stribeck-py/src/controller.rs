@@ -6,10 +6,15 @@ use stribeck_core::{ControllerConfig, ControllerInput, ControllerOutput, Control
 
 use crate::config::parse;
 
+// One per Python object, never moved in a hot loop: the size difference is harmless.
+#[allow(clippy::large_enum_variant)]
 enum Precision {
     F64(ControllerConfig<f64>, ControllerState<f64>),
     F32(ControllerConfig<f32>, ControllerState<f32>),
 }
+
+/// `(current, p, i, d, compensation, tau_dis_hat, tau_ext_hat, omega_ref)`.
+type StepTuple = (f64, f64, f64, f64, f64, f64, f64, f64);
 
 /// The core controller with its state; `configure` swaps the config and keeps the state.
 #[pyclass(module = "stribeck._native", name = "Controller")]
@@ -76,7 +81,7 @@ impl NativeController {
         theta: f64,
         omega_ref: f64,
         theta_ref: f64,
-    ) -> PyResult<(f64, f64, f64, f64, f64, f64, f64, f64)> {
+    ) -> PyResult<StepTuple> {
         let values = [omega, theta, omega_ref, theta_ref];
         for (name, v) in ["omega", "theta", "omega_ref", "theta_ref"]
             .iter()

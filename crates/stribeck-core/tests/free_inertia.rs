@@ -1,0 +1,114 @@
+//! The paper's free-inertia experiment (Figs. 10-11) through the Rust API alone.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing)] // test code may panic
+
+use stribeck_core::*;
+
+const J: f64 = 9.1e-5;
+const KT: f64 = 0.134;
+const TC: f64 = 0.0043119;
+const TS: f64 = 1e-4;
+
+fn table1<T: Scalar>(compensation: Compensation) -> ClosedLoopConfig<T> {
+    let friction = FrictionParams::coulomb_viscous(TC, 2.0054e-5);
+    let pid = PidParams {
+        kp: 0.001,
+        ki: 0.0001,
+        kd: 0.00001,
+        derivative_filter: 1e-3,
+        integral_limit: f64::INFINITY,
+    };
+    let controller = ControllerParams {
+        mode: ControlMode::None,
+        compensation,
+        velocity_pid: pid,
+        position_pid: pid,
+        observer: ObserverParams {
+            nominal_inertia: J,
+            nominal_torque_constant: KT,
+            cutoff: 200.0,
+            method: Method::Zoh,
+        },
+        reaction_cutoff: 200.0,
+        friction_model: friction,
+        zero_speed_band: 0.1,
+        friction_from_reference: false,
+        current_limit: 2.0,
+        speed_limit: f64::INFINITY,
+    };
+    let motor = MotorParams {
+        inertia: J,
+        torque_constant: KT,
+        electrical: Electrical::IdealCurrent,
+        friction,
+    };
+    ClosedLoopConfig {
+        motor: MotorConfig::new(motor, TS, 10).unwrap(),
+        sensor: SensorConfig::new(&SensorParams::default(), TS).unwrap(),
+        controller: ControllerConfig::new(&controller, TS).unwrap(),
+    }
+}
+
+/// Speed trace of a 0.01 N*m, 0.1 s pulse starting at t = 0.
+fn pulse_run<T: Scalar>(compensation: Compensation, steps: usize) -> Vec<f64> {
+    let config = table1::<T>(compensation);
+    let tau: Vec<f64> = (0..steps)
+        .map(|k| if k < 1000 { 0.01 } else { 0.0 })
+        .collect();
+    let inputs = Inputs {
+        tau_ext: Signal::Series(&tau),
+        ..Inputs::default()
+    };
+    let mut omega = Vec::with_capacity(steps);
+    let mut state = ClosedLoopState::default();
+    config
+        .run(&mut state, steps, &inputs, |_, s| omega.push(s.omega))
+        .unwrap();
+    omega
+}
+
+#[test]
+fn dob_rtob_leaves_the_rotor_at_impulse_over_inertia() {
+    let omega = pulse_run::<f64>(Compensation::DobRtob, 30_000);
+    let free = 0.001 / J;
+    let after = omega[3000];
+    assert!((after / free - 1.0).abs() < 0.03, "{after} vs {free}");
+    let drift = omega[3000..]
+        .iter()
+        .map(|w| (w - after).abs())
+        .fold(0.0, f64::max);
+    assert!(drift < 0.005 * after);
+}
+
+#[test]
+fn without_compensation_the_rotor_stops() {
+    let omega = pulse_run::<f64>(Compensation::None, 5_000);
+    let end = omega[1000];
+    let stop = omega[1000..].iter().position(|&w| w == 0.0).unwrap() as f64 * TS;
+    assert!(stop <= end * J / TC + TS);
+}
+
+#[test]
+fn f32_controller_stays_within_its_bound_of_f64() {
+    let a = pulse_run::<f64>(Compensation::DobRtob, 20_000);
+    let b = pulse_run::<f32>(Compensation::DobRtob, 20_000);
+    let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-4 * peak, "{worst}");
+}
+
+#[test]
+fn a_mismatched_series_is_refused_not_read_past() {
+    let config = table1::<f64>(Compensation::None);
+    let short = [0.0; 3];
+    let inputs = Inputs {
+        omega_ref: Signal::Series(&short),
+        ..Inputs::default()
+    };
+    let mut state = ClosedLoopState::default();
+    let err = config.run(&mut state, 10, &inputs, |_, _| {}).unwrap_err();
+    assert_eq!(err, "omega_ref");
+}
