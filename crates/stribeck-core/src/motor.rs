@@ -128,6 +128,9 @@ impl<const D: usize> Discrete<D> {
 struct Linear<const D: usize> {
     forward: Discrete<D>,
     backward: Discrete<D>,
+    /// The same over a whole control period (all substeps at once).
+    forward_period: Discrete<D>,
+    backward_period: Discrete<D>,
 }
 
 impl<const D: usize> Linear<D> {
@@ -136,10 +139,14 @@ impl<const D: usize> Linear<D> {
         backward: &SMatrix<f64, N, N>,
         b: &SMatrix<f64, N, 2>,
         h: f64,
+        substeps: u32,
     ) -> Self {
+        let period = h * substeps as f64;
         Self {
             forward: Discrete::exact(forward, b, h),
             backward: Discrete::exact(backward, b, h),
+            forward_period: Discrete::exact(forward, b, period),
+            backward_period: Discrete::exact(backward, b, period),
         }
     }
 }
@@ -147,6 +154,8 @@ impl<const D: usize> Linear<D> {
 /// The linear part, sized for the electrical model so the substep loop is
 /// fully unrolled.
 #[derive(Clone, Copy, Debug, PartialEq)]
+// Built once per config, never moved in a loop: the size difference is harmless.
+#[allow(clippy::large_enum_variant)]
 enum Plant {
     Ideal(Linear<2>),
     Lag(Linear<3>),
@@ -298,9 +307,9 @@ impl MotorConfig {
         backward_a[(1, 1)] = -params.friction.negative.viscous / j;
         let (f, r) = (&forward_a, &backward_a);
         let plant = match kind {
-            2 => Plant::Ideal(Linear::new(f, r, &b, h)),
-            3 => Plant::Lag(Linear::new(f, r, &b, h)),
-            _ => Plant::Voltage(Linear::new(f, r, &b, h)),
+            2 => Plant::Ideal(Linear::new(f, r, &b, h, substeps)),
+            3 => Plant::Lag(Linear::new(f, r, &b, h, substeps)),
+            _ => Plant::Voltage(Linear::new(f, r, &b, h, substeps)),
         };
         Ok(Self {
             params,
@@ -356,26 +365,46 @@ impl MotorConfig {
             *v = *f;
         }
         let friction = &self.params.friction;
+        let coulomb_only = !friction.has_stribeck();
+        if D == 2 && coulomb_only {
+            if let Some(first) = self.slide_whole_period(linear, &mut x, i_ref, tau_ext) {
+                for (f, v) in full.iter_mut().zip(x) {
+                    *f = v;
+                }
+                full[2] = i_ref;
+                return first;
+            }
+        }
         let first = self.substep(linear, &mut x, i_ref, tau_ext);
         // Sliding with Coulomb friction, the input over a substep depends only
         // on the direction: hoist it out of the loop.
-        let coulomb_only = !friction.has_stribeck();
         let forward_input = linear
             .forward
             .input([i_ref, tau_ext - friction.positive.coulomb]);
         let backward_input = linear
             .backward
             .input([i_ref, tau_ext + friction.negative.coulomb]);
-        for _ in 1..self.substeps {
+        let mut n = 1;
+        while n < self.substeps {
             let omega = x.get(1).copied().unwrap_or(0.0);
-            if coulomb_only && omega > 0.0 {
-                x = linear.forward.apply_with(&x, &forward_input);
-                self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
-            } else if coulomb_only && omega < 0.0 {
-                x = linear.backward.apply_with(&x, &backward_input);
-                self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
+            if coulomb_only && omega != 0.0 {
+                let (discrete, input) = if omega > 0.0 {
+                    (&linear.forward, &forward_input)
+                } else {
+                    (&linear.backward, &backward_input)
+                };
+                // Slide while the direction holds: the hot loop of a run.
+                while n < self.substeps {
+                    x = discrete.apply_with(&x, input);
+                    n += 1;
+                    if x.get(1).copied().unwrap_or(0.0) * omega <= 0.0 {
+                        self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
+                        break;
+                    }
+                }
             } else {
                 self.substep(linear, &mut x, i_ref, tau_ext);
+                n += 1;
             }
         }
         for (f, v) in full.iter_mut().zip(x) {
@@ -385,6 +414,43 @@ impl MotorConfig {
             full[2] = i_ref;
         }
         first
+    }
+
+    /// Ideal current source and Coulomb friction: while the rotor slides one
+    /// way, `J domega/dt = Kt*i - B*omega -+ Tc + tau_ext` has constant inputs,
+    /// so `omega` moves monotonically towards its equilibrium and the substeps
+    /// have no zero crossing to find if the sign at the end of the period is
+    /// the sign at its start. Then the period is one exact step (equal to the
+    /// substeps to rounding); otherwise `None` and `x` is untouched.
+    #[inline(always)]
+    fn slide_whole_period<const D: usize>(
+        &self,
+        linear: &Linear<D>,
+        x: &mut [f64; D],
+        i_ref: f64,
+        tau_ext: f64,
+    ) -> Option<MotorStep> {
+        let omega = x.get(1).copied().unwrap_or(0.0);
+        if omega == 0.0 {
+            return None;
+        }
+        let friction = &self.params.friction;
+        let (period, direction) = if omega > 0.0 {
+            (&linear.forward_period, &friction.positive)
+        } else {
+            (&linear.backward_period, &friction.negative)
+        };
+        let kinetic = friction.kinetic(omega);
+        let next = period.apply(x, [i_ref, tau_ext - kinetic]);
+        if next.get(1).copied().unwrap_or(0.0) * omega > 0.0 {
+            *x = next;
+            Some(MotorStep {
+                friction: kinetic + direction.viscous * omega,
+                current: i_ref,
+            })
+        } else {
+            None
+        }
     }
 
     /// A substep that carried the rotor through zero ends there if the
@@ -501,6 +567,24 @@ mod tests {
         for _ in 0..100 {
             m.step(&mut s, 0.0, 0.0);
             assert_eq!(s.omega, 0.0);
+        }
+    }
+
+    #[test]
+    fn sliding_with_coulomb_and_viscous_follows_the_exponential() {
+        let (tc, b, j) = (0.004, 2e-5, 9.1e-5);
+        let m = MotorConfig::new(rotor(FrictionParams::coulomb_viscous(tc, b)), 1e-3, 10).unwrap();
+        let mut s = MotorState {
+            omega: 50.0,
+            ..MotorState::default()
+        };
+        let (i, tau) = (0.02, 0.001);
+        let omega_inf = (0.134 * i + tau - tc) / b;
+        for k in 1..=200 {
+            m.step(&mut s, i, tau);
+            let t = k as f64 * 1e-3;
+            let expect = omega_inf + (50.0 - omega_inf) * libm::exp(-b * t / j);
+            assert!((s.omega - expect).abs() < 1e-9 * expect.abs(), "k={k}");
         }
     }
 

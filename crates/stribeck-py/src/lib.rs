@@ -3,7 +3,7 @@
 //! Thin on purpose: read the config, check array inputs, release the GIL, call
 //! the core, hand the recorded arrays to numpy without copying.
 
-use numpy::{IntoPyArray, PyReadonlyArray1};
+use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -96,26 +96,30 @@ fn fields(s: &Sample) -> [f64; 15] {
     ]
 }
 
+/// Runs the loop with the GIL released, writing each sample straight into
+/// the numpy arrays `traces` (one per entry of [`SIGNALS`], `steps` long).
 fn run<T: Scalar + Send + Sync>(
     py: Python<'_>,
     parsed: &Parsed,
     steps: usize,
     inputs: &Inputs<'_>,
-) -> PyResult<(Vec<Vec<f64>>, f64)> {
+    traces: &mut [&mut [f64]],
+) -> PyResult<f64> {
     let config = parsed.closed_loop::<T>()?;
-    let mut traces: Vec<Vec<f64>> = SIGNALS.iter().map(|_| Vec::with_capacity(steps)).collect();
     let (result, seconds) = py.detach(|| {
         let start = std::time::Instant::now();
         let mut state = ClosedLoopState::<T>::default();
-        let result = config.run(&mut state, steps, inputs, |_, sample| {
+        let result = config.run(&mut state, steps, inputs, |k, sample| {
             for (trace, value) in traces.iter_mut().zip(fields(sample)) {
-                trace.push(value);
+                if let Some(slot) = trace.get_mut(k) {
+                    *slot = value;
+                }
             }
         });
         (result, start.elapsed().as_secs_f64())
     });
     result.map_err(|name| PyValueError::new_err(format!("{name} has the wrong length")))?;
-    Ok((traces, seconds))
+    Ok(seconds)
 }
 
 /// Simulates `steps` control periods of `config`; returns a dict of arrays.
@@ -149,14 +153,32 @@ fn simulate<'py>(
         current_noise: current_noise.signal(),
         velocity_noise: velocity_noise.signal(),
     };
-    let (traces, seconds) = match precision {
-        "f64" => run::<f64>(py, &parsed, steps, &signals)?,
-        "f32" => run::<f32>(py, &parsed, steps, &signals)?,
+    // numpy.empty: no zero-fill (every sample is written), and numpy asks for
+    // transparent huge pages on large arrays.
+    let empty = py.import("numpy")?.getattr("empty")?;
+    let arrays = SIGNALS
+        .iter()
+        .map(|_| Ok(empty.call1((steps,))?.cast_into::<PyArray1<f64>>()?))
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut guards = arrays
+        .iter()
+        .map(|a| a.try_readwrite())
+        .collect::<Result<Vec<_>, _>>()
+        .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    let mut traces = guards
+        .iter_mut()
+        .map(|g| g.as_slice_mut())
+        .collect::<Result<Vec<_>, _>>()?;
+    let seconds = match precision {
+        "f64" => run::<f64>(py, &parsed, steps, &signals, &mut traces)?,
+        "f32" => run::<f32>(py, &parsed, steps, &signals, &mut traces)?,
         other => return Err(unknown_precision(other)),
     };
+    drop(traces);
+    drop(guards);
     let out = PyDict::new(py);
-    for (name, trace) in SIGNALS.iter().zip(traces) {
-        out.set_item(*name, trace.into_pyarray(py))?;
+    for (name, array) in SIGNALS.iter().zip(arrays) {
+        out.set_item(*name, array)?;
     }
     out.set_item("loop_seconds", seconds)?;
     Ok(out)
