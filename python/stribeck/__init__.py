@@ -7,7 +7,7 @@ friction compensators. See the README for the equations and conventions.
 """
 
 from . import _native, scenarios
-from ._config import Config, Friction, Motor, Observer, Pid, Sensor
+from ._config import Config, Friction, Motor, Observer, Pid, Ranges, Sensor
 from ._simulate import SimulationResult, lowpass_coefficients, observe, simulate, validate
 from .controller import Controller, ControllerStep
 from .presets import RPM, paper_table1
@@ -25,6 +25,7 @@ __all__ = [
     "Observer",
     "Pid",
     "RPM",
+    "Ranges",
     "Sensor",
     "SimulationResult",
     "__version__",

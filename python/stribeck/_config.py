@@ -14,7 +14,7 @@ from typing import Optional
 
 import numpy as np
 
-__all__ = ["Motor", "Friction", "Observer", "Pid", "Sensor", "Config"]
+__all__ = ["Motor", "Friction", "Observer", "Pid", "Sensor", "Ranges", "Config"]
 
 
 def _check_types(obj: object, group: str) -> None:
@@ -257,6 +257,30 @@ class Sensor:
 
 
 @dataclass(frozen=True)
+class Ranges:
+    """The signal ranges a fixed-point (``precision="q"``) controller is scaled for.
+
+    In Q7.24 each signal is stored in units of its range, so it may reach 128
+    times the range before it saturates, with a resolution of 6e-8 of the
+    range. Current is scaled by ``Config.current_limit`` and torque by the
+    torque at that limit.
+
+    Parameters
+    ----------
+    speed : float
+        Largest speed, rad/s (> 0); resolution ``speed * 6e-8``.
+    position : float
+        Largest angle, rad (> 0); resolution ``position * 6e-8``.
+    """
+
+    speed: float = _real(2 * math.pi * 3000 / 60)
+    position: float = _real(2 * math.pi * 100)
+
+    def __post_init__(self) -> None:
+        _check_types(self, "ranges")
+
+
+@dataclass(frozen=True)
 class Config:
     """A motor, its friction, the controller and how to run them.
 
@@ -289,6 +313,8 @@ class Config:
         Limit of the position loop's speed command, rad/s; ``None``: none.
     friction_from_reference : bool
         Evaluate the ``"model"`` feedforward at the reference speed.
+    ranges : Ranges
+        Signal ranges for the fixed-point controller (``precision="q"``).
     """
 
     motor: Motor = field(default_factory=Motor, metadata={"kind": Motor})
@@ -307,6 +333,7 @@ class Config:
     current_limit: Optional[float] = _real(None, optional=True)  # type: ignore[arg-type]
     speed_limit: Optional[float] = _real(None, optional=True)  # type: ignore[arg-type]
     friction_from_reference: bool = _bool(False)
+    ranges: Ranges = field(default_factory=Ranges, metadata={"kind": Ranges})
 
     def __post_init__(self) -> None:
         _check_types(self, "")

@@ -5,7 +5,7 @@ from typing import Any, Dict, Literal, Tuple, Union
 import numpy as np
 import numpy.typing as npt
 
-_Precision = Literal["f64", "f32"]
+_Precision = Literal["f64", "f32", "q"]
 _Signal = Union[float, npt.NDArray[np.float64]]
 
 __version__: str

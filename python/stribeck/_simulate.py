@@ -14,7 +14,7 @@ __all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coeff
 
 ArrayLike = Union[float, np.ndarray]
 
-_PRECISIONS = ("f64", "f32")
+_PRECISIONS = ("f64", "f32", "q")
 
 
 @dataclass(frozen=True, eq=False)
@@ -39,7 +39,7 @@ class SimulationResult:
     compensation : friction-compensation part of the command, A.
     omega_ref : speed reference the velocity loop followed, rad/s.
     config : the configuration that was run.
-    precision : number type of the controller (``"f64"`` or ``"f32"``).
+    precision : number type of the controller (``"f64"``, ``"f32"`` or ``"q"``).
     loop_seconds : wall time of the loop in Rust, s.
     """
 
@@ -126,8 +126,10 @@ def simulate(
         Speed reference, rad/s (velocity mode; feedforward in position mode).
     theta_ref : float or array
         Angle reference, rad (position mode).
-    precision : {"f64", "f32"}
-        Number type the controller runs in (the plant is always f64).
+    precision : {"f64", "f32", "q"}
+        Number type the controller runs in (the plant is always f64): IEEE
+        double, single, or Q7.24 fixed point (i32, saturating) on per-unit
+        signals scaled by ``config.ranges`` and ``config.current_limit``.
 
     Returns
     -------

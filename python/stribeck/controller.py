@@ -42,8 +42,9 @@ class Controller:
     config : Config
         Only the controller's parts are used (observer, PIDs, friction model,
         modes, limits, ``ts``).
-    precision : {"f64", "f32"}
-        Number type of the controller.
+    precision : {"f64", "f32", "q"}
+        Number type of the controller (``"q"``: Q7.24 fixed point scaled by
+        ``config.ranges``; inputs and outputs stay in SI units).
     """
 
     def __init__(self, config: Config, *, precision: str = "f64") -> None:

@@ -10,10 +10,11 @@
 //! 4. the sample recorded for `k` holds the state at `t` and what was applied
 //!    over the period that starts there.
 //!
-//! The plant is `f64`; the controller runs in any [`Scalar`], converted at the
-//! boundary, so an `f32` controller sees exactly the rounding firmware would.
+//! The plant is `f64`; the controller runs in any [`Scalar`] and in the units
+//! of its [`crate::Scaling`], converted at the boundary, so an `f32` or fixed-point
+//! controller sees exactly the rounding firmware would.
 
-use crate::compensator::{ControllerConfig, ControllerInput, ControllerState};
+use crate::compensator::{ControllerConfig, ControllerState};
 use crate::motor::{MotorConfig, MotorState};
 use crate::scalar::Scalar;
 use crate::sensor::{SensorConfig, SensorState};
@@ -181,16 +182,14 @@ impl<T: Scalar> ClosedLoopConfig<T> {
         let meas = self
             .sensor
             .measure(&mut state.sensor, theta, omega, input.velocity_noise);
-        let out = self.controller.step(
-            &mut state.controller,
-            &ControllerInput {
-                omega: T::from_f64(meas.omega),
-                theta: T::from_f64(meas.theta),
-                omega_ref: T::from_f64(input.omega_ref),
-                theta_ref: T::from_f64(input.theta_ref),
-            },
-        );
-        let command = out.current.to_f64();
+        let controller_input =
+            self.controller
+                .input_from_si(meas.omega, meas.theta, input.omega_ref, input.theta_ref);
+        let raw = self
+            .controller
+            .step(&mut state.controller, &controller_input);
+        let out = self.controller.output_to_si(&raw);
+        let command = out.current;
         let applied = if self.sensor.computation_delay() {
             core::mem::replace(&mut state.pending_current, command)
         } else {
@@ -208,15 +207,15 @@ impl<T: Scalar> ClosedLoopConfig<T> {
             omega_meas: meas.omega,
             i_ref: command,
             current: plant.current,
-            tau_dis_hat: out.tau_dis_hat.to_f64(),
-            tau_ext_hat: out.tau_ext_hat.to_f64(),
+            tau_dis_hat: out.tau_dis_hat,
+            tau_ext_hat: out.tau_ext_hat,
             tau_fric: plant.friction,
             tau_ext: input.tau_ext,
-            p: out.p.to_f64(),
-            i: out.i.to_f64(),
-            d: out.d.to_f64(),
-            compensation: out.compensation.to_f64(),
-            omega_ref: out.omega_ref.to_f64(),
+            p: out.p,
+            i: out.i,
+            d: out.d,
+            compensation: out.compensation,
+            omega_ref: out.omega_ref,
         }
     }
 

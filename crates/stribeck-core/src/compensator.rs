@@ -24,6 +24,7 @@ use crate::friction::{FrictionModel, FrictionParams};
 use crate::pid::{PidConfig, PidNames, PidParams, PidState};
 use crate::rtob::RtobConfig;
 use crate::scalar::Scalar;
+use crate::scaling::Scaling;
 
 /// Which loop the controller closes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -116,6 +117,9 @@ pub struct ControllerConfig<T> {
     friction_from_reference: bool,
     current_limit: T,
     speed_limit: T,
+    scaling: Scaling,
+    /// Reciprocals of the bases.
+    per_unit: Scaling,
 }
 
 /// The controller's memory.
@@ -191,34 +195,112 @@ const POSITION_NAMES: PidNames = PidNames {
 };
 
 impl<T: Scalar> ControllerConfig<T> {
-    /// Builds the controller for control period `ts` (s).
+    /// Builds the controller for control period `ts` (s), signals in SI units.
     pub fn new(params: &ControllerParams, ts: f64) -> Result<Self, ConfigError> {
-        let model = FrictionModel::new(&params.friction_model, params.zero_speed_band)?;
+        Self::new_scaled(params, ts, Scaling::SI)
+    }
+
+    /// The same with every signal (inputs, outputs, state) in the units of
+    /// `scaling`: `omega` and `omega_ref` in `scaling.omega`, angles in
+    /// `scaling.theta`, the command in `scaling.current`, the estimates in
+    /// `scaling.torque`. Fixed point runs this way.
+    pub fn new_scaled(
+        params: &ControllerParams,
+        ts: f64,
+        scaling: Scaling,
+    ) -> Result<Self, ConfigError> {
+        let s = &scaling;
+        let model = FrictionModel::new_scaled(&params.friction_model, params.zero_speed_band, s)?;
         let reaction = ObserverParams {
             cutoff: params.reaction_cutoff,
             ..params.observer
         };
-        let dob = DobConfig::new(&params.observer, ts, "observer.cutoff")?;
+        let dob = DobConfig::new_scaled(&params.observer, ts, "observer.cutoff", s)?;
+        let ktn = params.observer.nominal_torque_constant;
         Ok(Self {
             mode: params.mode,
             compensation: params.compensation,
-            velocity_pid: PidConfig::new(&params.velocity_pid, ts, &VELOCITY_NAMES)?,
-            position_pid: PidConfig::new(&params.position_pid, ts, &POSITION_NAMES)?,
+            velocity_pid: PidConfig::new_scaled(
+                &params.velocity_pid,
+                ts,
+                &VELOCITY_NAMES,
+                s.omega,
+                s.current,
+            )?,
+            position_pid: PidConfig::new_scaled(
+                &params.position_pid,
+                ts,
+                &POSITION_NAMES,
+                s.theta,
+                s.omega,
+            )?,
             dob,
-            rtob: RtobConfig::new(&reaction, model, ts)?,
-            inv_torque_constant: T::from_f64(1.0 / params.observer.nominal_torque_constant),
+            rtob: RtobConfig::new_scaled(&reaction, model, ts, s)?,
+            inv_torque_constant: T::from_f64(s.torque / (ktn * s.current)),
             friction_from_reference: params.friction_from_reference,
-            current_limit: T::from_f64(limit(
-                "current_limit",
-                params.current_limit,
-                "> 0 A (None or inf for no limit)",
-            )?),
-            speed_limit: T::from_f64(limit(
-                "speed_limit",
-                params.speed_limit,
-                "> 0 rad/s (None or inf for no limit)",
-            )?),
+            current_limit: T::from_f64(
+                limit(
+                    "current_limit",
+                    params.current_limit,
+                    "> 0 A (None or inf for no limit)",
+                )? / s.current,
+            ),
+            speed_limit: T::from_f64(
+                limit(
+                    "speed_limit",
+                    params.speed_limit,
+                    "> 0 rad/s (None or inf for no limit)",
+                )? / s.omega,
+            ),
+            scaling,
+            per_unit: Scaling {
+                omega: 1.0 / s.omega,
+                theta: 1.0 / s.theta,
+                current: 1.0 / s.current,
+                torque: 1.0 / s.torque,
+            },
         })
+    }
+
+    /// The units the signals are in.
+    pub fn scaling(&self) -> &Scaling {
+        &self.scaling
+    }
+
+    /// Measurements and references in SI units (rad/s, rad) converted to the
+    /// controller's units and number type.
+    #[inline]
+    pub fn input_from_si(
+        &self,
+        omega: f64,
+        theta: f64,
+        omega_ref: f64,
+        theta_ref: f64,
+    ) -> ControllerInput<T> {
+        let u = &self.per_unit;
+        ControllerInput {
+            omega: T::from_f64(omega * u.omega),
+            theta: T::from_f64(theta * u.theta),
+            omega_ref: T::from_f64(omega_ref * u.omega),
+            theta_ref: T::from_f64(theta_ref * u.theta),
+        }
+    }
+
+    /// An output converted to SI units (A, N*m, rad/s) in `f64`.
+    #[inline]
+    pub fn output_to_si(&self, out: &ControllerOutput<T>) -> ControllerOutput<f64> {
+        let s = &self.scaling;
+        let amps = |v: T| v.to_f64() * s.current;
+        ControllerOutput {
+            current: amps(out.current),
+            p: amps(out.p),
+            i: amps(out.i),
+            d: amps(out.d),
+            compensation: amps(out.compensation),
+            tau_dis_hat: out.tau_dis_hat.to_f64() * s.torque,
+            tau_ext_hat: out.tau_ext_hat.to_f64() * s.torque,
+            omega_ref: out.omega_ref.to_f64() * s.omega,
+        }
     }
 
     /// The disturbance observer.

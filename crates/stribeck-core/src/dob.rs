@@ -31,9 +31,10 @@
 //! Not checked in the step: that `omega` and `i` are finite and within the
 //! ranges the number type can hold.
 
-use crate::error::{positive, ConfigError};
+use crate::error::{coefficient, positive, ConfigError};
 use crate::lowpass::{coefficients, Method};
 use crate::scalar::Scalar;
+use crate::scaling::Scaling;
 
 /// Physical parameters of an observer.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -80,11 +81,21 @@ impl<T: Scalar> DobState<T> {
 }
 
 impl<T: Scalar> DobConfig<T> {
-    /// Builds the observer; `cutoff_name` names `g` in errors.
+    /// Builds the observer in SI units; `cutoff_name` names `g` in errors.
     pub fn new(
         params: &ObserverParams,
         ts: f64,
         cutoff_name: &'static str,
+    ) -> Result<Self, ConfigError> {
+        Self::new_scaled(params, ts, cutoff_name, &Scaling::SI)
+    }
+
+    /// The same with current, speed and torque in the units of `scaling`.
+    pub fn new_scaled(
+        params: &ObserverParams,
+        ts: f64,
+        cutoff_name: &'static str,
+        scaling: &Scaling,
     ) -> Result<Self, ConfigError> {
         let jn = positive(
             "observer.nominal_inertia",
@@ -106,8 +117,23 @@ impl<T: Scalar> DobConfig<T> {
             a: T::from_f64(a),
             b_now: T::from_f64(b_now),
             b_prev: T::from_f64(b_prev),
-            torque_constant: T::from_f64(ktn),
-            pseudo_gain: T::from_f64(c),
+            torque_constant: coefficient(
+                "observer.nominal_torque_constant",
+                ktn * scaling.current / scaling.torque,
+                "within the number type's range in the controller's units",
+            )?,
+            pseudo_gain: coefficient(
+                cutoff_name,
+                c * scaling.omega / scaling.torque,
+                "",
+            )
+            .map_err(|_| {
+                ConfigError::new(
+                    cutoff_name,
+                    g,
+                    "small enough that nominal_inertia*cutoff*ranges.speed/torque unit fits the number type",
+                )
+            })?,
         })
     }
 

@@ -76,3 +76,17 @@ pub(crate) fn limit(
         Err(ConfigError::new(parameter, value, allowed))
     }
 }
+
+/// Converts a finite coefficient to `T`, refusing one beyond `T`'s range
+/// (fixed point with ill-chosen units); `allowed` explains the range.
+pub(crate) fn coefficient<T: crate::Scalar>(
+    parameter: &'static str,
+    value: f64,
+    allowed: &'static str,
+) -> Result<T, ConfigError> {
+    if value.is_finite() && libm::fabs(value) <= T::MAX {
+        Ok(T::from_f64(value))
+    } else {
+        Err(ConfigError::new(parameter, value, allowed))
+    }
+}

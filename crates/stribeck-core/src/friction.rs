@@ -14,8 +14,9 @@
 //! the Stribeck bump by a piecewise-linear interpolant built when the config
 //! is built; [`FrictionModel::stribeck_error`] reports its largest error.
 
-use crate::error::{non_negative, positive, ConfigError};
+use crate::error::{coefficient, non_negative, positive, ConfigError};
 use crate::scalar::Scalar;
+use crate::scaling::Scaling;
 
 /// Friction magnitudes in one direction of motion (all `>= 0`).
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -220,8 +221,10 @@ pub struct FrictionModel<T> {
     pub positive: DirectionModel<T>,
     /// For `omega < 0` (magnitudes).
     pub negative: DirectionModel<T>,
-    /// `1/omega_eps`, s/rad: the zero-speed ramp's slope.
-    pub inv_zero_speed_band: T,
+    /// `1/omega_eps` per speed unit, as two factors (each within the number
+    /// type's range, so fixed point can have a narrow band): the ramp is
+    /// `sat((omega * ramp_gain[0]) * ramp_gain[1])`.
+    pub ramp_gain: [T; 2],
     /// Knots of `phi`, rad/s, ascending from 0.
     pub knots: [T; STRIBECK_KNOTS],
     /// Slope changes of `phi` at each knot, s/rad.
@@ -233,18 +236,64 @@ pub struct FrictionModel<T> {
 }
 
 impl<T: Scalar> FrictionModel<T> {
-    /// Builds the model of `params`; `zero_speed_band` is `omega_eps` (rad/s, > 0).
+    /// Builds the model of `params` in SI units; `zero_speed_band` is `omega_eps` (rad/s, > 0).
     pub fn new(params: &FrictionParams, zero_speed_band: f64) -> Result<Self, ConfigError> {
+        Self::new_scaled(params, zero_speed_band, &Scaling::SI)
+    }
+
+    /// The same for speed and torque in the units of `scaling`.
+    pub fn new_scaled(
+        params: &FrictionParams,
+        zero_speed_band: f64,
+        scaling: &Scaling,
+    ) -> Result<Self, ConfigError> {
         params.validate(FrictionRole::Model)?;
         let eps = positive(
             "friction_model.zero_speed_band",
             zero_speed_band,
             "finite and > 0 rad/s",
         )?;
+        let (w, t) = (scaling.omega, scaling.torque);
+        let slope = w / eps;
+        let ramp_gain = if slope <= T::MAX / 2.0 {
+            [T::from_f64(slope), T::ONE]
+        } else {
+            let root = libm::sqrt(slope);
+            if root > T::MAX / 2.0 {
+                return Err(ConfigError::new(
+                    "friction_model.zero_speed_band",
+                    eps,
+                    "wider for this number type: (speed unit / zero_speed_band) must not exceed \
+                     (max value / 2)^2, i.e. at least ranges.speed / 4096 in fixed point",
+                ));
+            }
+            let g = T::from_f64(root);
+            [g, g]
+        };
+        for (name, value) in [
+            (
+                "friction_model.coulomb",
+                params.positive.coulomb.max(params.negative.coulomb) / t,
+            ),
+            (
+                "friction_model.static",
+                params.positive.breakaway.max(params.negative.breakaway) / t,
+            ),
+            (
+                "friction_model.viscous",
+                params.positive.viscous.max(params.negative.viscous) * w / t,
+            ),
+        ] {
+            coefficient::<T>(
+                name,
+                value,
+                "within the number type's range in the controller's units",
+            )?;
+        }
         let dir = |d: &DirectionFriction| DirectionModel {
-            coulomb: T::from_f64(d.coulomb),
-            stribeck_excess: T::from_f64(d.breakaway - d.coulomb),
-            viscous: T::from_f64(d.viscous),
+            coulomb: T::from_f64(d.coulomb / t),
+            stribeck_excess: T::from_f64((d.breakaway - d.coulomb) / t),
+            viscous: T::from_f64(d.viscous * w / t),
         };
         let mut knots = [0.0; STRIBECK_KNOTS];
         let mut slope_changes = [0.0; STRIBECK_KNOTS];
@@ -273,13 +322,18 @@ impl<T: Scalar> FrictionModel<T> {
                 }
                 previous_slope = slope;
             }
-            let model = Self::assemble(dir, params, eps, &knots, &slope_changes, true, 0.0);
-            stribeck_error = model.max_shape_error(params, x_end);
+            // knots in speed units, slopes per speed unit
+            for (x, c) in knots.iter_mut().zip(slope_changes.iter_mut()) {
+                *x /= w;
+                *c *= w;
+            }
+            let model = Self::assemble(dir, params, ramp_gain, &knots, &slope_changes, true, 0.0);
+            stribeck_error = model.max_shape_error(params, x_end, w);
         }
         Ok(Self::assemble(
             dir,
             params,
-            eps,
+            ramp_gain,
             &knots,
             &slope_changes,
             has_stribeck,
@@ -290,7 +344,7 @@ impl<T: Scalar> FrictionModel<T> {
     fn assemble(
         dir: impl Fn(&DirectionFriction) -> DirectionModel<T>,
         params: &FrictionParams,
-        eps: f64,
+        ramp_gain: [T; 2],
         knots: &[f64; STRIBECK_KNOTS],
         slope_changes: &[f64; STRIBECK_KNOTS],
         has_stribeck: bool,
@@ -299,7 +353,7 @@ impl<T: Scalar> FrictionModel<T> {
         Self {
             positive: dir(&params.positive),
             negative: dir(&params.negative),
-            inv_zero_speed_band: T::from_f64(1.0 / eps),
+            ramp_gain,
             knots: knots.map(T::from_f64),
             slope_changes: slope_changes.map(T::from_f64),
             has_stribeck,
@@ -307,12 +361,13 @@ impl<T: Scalar> FrictionModel<T> {
         }
     }
 
-    fn max_shape_error(&self, params: &FrictionParams, x_end: f64) -> f64 {
+    fn max_shape_error(&self, params: &FrictionParams, x_end: f64, speed_unit: f64) -> f64 {
         let n = 64 * STRIBECK_KNOTS;
         (0..=n)
             .map(|j| {
                 let x = 1.5 * x_end * j as f64 / n as f64;
-                libm::fabs(self.shape(T::from_f64(x)).to_f64() - params.stribeck_shape(x))
+                let model = self.shape(T::from_f64(x / speed_unit)).to_f64();
+                libm::fabs(model - params.stribeck_shape(x))
             })
             .fold(0.0, f64::max)
     }
@@ -335,7 +390,9 @@ impl<T: Scalar> FrictionModel<T> {
         } else {
             (&self.negative, -omega)
         };
-        let ramp = (omega * self.inv_zero_speed_band).clamp_to(-T::ONE, T::ONE);
+        let [g0, g1] = self.ramp_gain;
+        // Saturating fixed point keeps the sign when omega*g0*g1 overflows.
+        let ramp = ((omega * g0) * g1).clamp_to(-T::ONE, T::ONE);
         let magnitude = if self.has_stribeck {
             d.coulomb + d.stribeck_excess * self.shape(speed)
         } else {

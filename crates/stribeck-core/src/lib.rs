@@ -6,12 +6,14 @@ pub mod closed_loop;
 pub mod compensator;
 pub mod dob;
 pub mod error;
+pub mod fixed;
 pub mod friction;
 pub mod lowpass;
 pub mod motor;
 pub mod pid;
 pub mod rtob;
 pub mod scalar;
+pub mod scaling;
 pub mod sensor;
 
 pub use closed_loop::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Signal, StepInput};
@@ -21,10 +23,12 @@ pub use compensator::{
 };
 pub use dob::{DobConfig, DobState, ObserverParams};
 pub use error::ConfigError;
+pub use fixed::{Fixed, Q24};
 pub use friction::{DirectionFriction, FrictionModel, FrictionParams};
 pub use lowpass::{LowpassConfig, LowpassState, Method};
 pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};
 pub use pid::{PidConfig, PidParams, PidState};
 pub use rtob::RtobConfig;
 pub use scalar::Scalar;
+pub use scaling::Scaling;
 pub use sensor::{SensorConfig, SensorParams, SensorState, VelocitySource};

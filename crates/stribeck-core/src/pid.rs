@@ -16,7 +16,7 @@
 //! after a reset `y[k-1] = y[k]`. `Ki*ts*z/(z-1)` is the integrator (backward
 //! Euler). Not checked in the step: finiteness of its inputs.
 
-use crate::error::{limit, non_negative, ConfigError};
+use crate::error::{coefficient, limit, non_negative, ConfigError};
 use crate::scalar::Scalar;
 
 /// PID gains in SI units of the loop they close.
@@ -98,8 +98,20 @@ pub struct PidOutput<T> {
 }
 
 impl<T: Scalar> PidConfig<T> {
-    /// Builds the PID for period `ts` (s, validated by the caller).
+    /// Builds the PID for period `ts` (s, validated by the caller), SI units.
     pub fn new(params: &PidParams, ts: f64, names: &PidNames) -> Result<Self, ConfigError> {
+        Self::new_scaled(params, ts, names, 1.0, 1.0)
+    }
+
+    /// The same with the input in units of `input_unit` and the output in
+    /// units of `output_unit` (both in the loop's SI units).
+    pub fn new_scaled(
+        params: &PidParams,
+        ts: f64,
+        names: &PidNames,
+        input_unit: f64,
+        output_unit: f64,
+    ) -> Result<Self, ConfigError> {
         let kp = non_negative(names.kp, params.kp, "finite and >= 0")?;
         let ki = non_negative(names.ki, params.ki, "finite and >= 0 (1/s)")?;
         let kd = non_negative(names.kd, params.kd, "finite and >= 0 (s)")?;
@@ -113,12 +125,14 @@ impl<T: Scalar> PidConfig<T> {
             params.integral_limit,
             "> 0 (inf for no limit)",
         )?;
+        let gain = input_unit / output_unit;
+        let fits = "within the number type's range in the controller's units";
         Ok(Self {
-            kp: T::from_f64(kp),
-            ki_ts: T::from_f64(ki * ts),
+            kp: coefficient(names.kp, kp * gain, fits)?,
+            ki_ts: coefficient(names.ki, ki * ts * gain, fits)?,
             alpha: T::from_f64(tau / (tau + ts)),
-            beta: T::from_f64(kd / (tau + ts)),
-            integral_limit: T::from_f64(limit),
+            beta: coefficient(names.kd, kd / (tau + ts) * gain, fits)?,
+            integral_limit: T::from_f64(limit / output_unit),
         })
     }
 

@@ -13,6 +13,7 @@ use crate::dob::{DobConfig, DobState, ObserverParams};
 use crate::error::ConfigError;
 use crate::friction::FrictionModel;
 use crate::scalar::Scalar;
+use crate::scaling::Scaling;
 
 /// The reaction torque observer built for a control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -24,14 +25,24 @@ pub struct RtobConfig<T> {
 }
 
 impl<T: Scalar> RtobConfig<T> {
-    /// Builds the RTOB from observer parameters and a friction model.
+    /// Builds the RTOB from observer parameters and a friction model (SI units).
     pub fn new(
         params: &ObserverParams,
         friction: FrictionModel<T>,
         ts: f64,
     ) -> Result<Self, ConfigError> {
+        Self::new_scaled(params, friction, ts, &Scaling::SI)
+    }
+
+    /// The same in the units of `scaling` (the friction model must use them too).
+    pub fn new_scaled(
+        params: &ObserverParams,
+        friction: FrictionModel<T>,
+        ts: f64,
+        scaling: &Scaling,
+    ) -> Result<Self, ConfigError> {
         Ok(Self {
-            observer: DobConfig::new(params, ts, "observer.reaction_cutoff")?,
+            observer: DobConfig::new_scaled(params, ts, "observer.reaction_cutoff", scaling)?,
             friction,
         })
     }

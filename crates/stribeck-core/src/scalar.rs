@@ -25,6 +25,9 @@ pub trait Scalar:
     const ZERO: Self;
     /// Multiplicative identity.
     const ONE: Self;
+    /// The largest representable magnitude, as `f64` (configs refuse
+    /// coefficients beyond it).
+    const MAX: f64;
 
     /// Converts a constant computed in `f64`. Called when configs are built
     /// and at the boundary of a simulation; fixed-point types saturate.
@@ -69,6 +72,7 @@ pub trait Scalar:
 impl Scalar for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MAX: f64 = f64::MAX;
     #[inline(always)]
     fn from_f64(value: f64) -> Self {
         value
@@ -82,6 +86,7 @@ impl Scalar for f64 {
 impl Scalar for f32 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
+    const MAX: f64 = f32::MAX as f64;
     #[inline(always)]
     fn from_f64(value: f64) -> Self {
         value as f32

@@ -8,7 +8,7 @@ const KT: f64 = 0.134;
 const TC: f64 = 0.0043119;
 const TS: f64 = 1e-4;
 
-fn table1<T: Scalar>(compensation: Compensation) -> ClosedLoopConfig<T> {
+fn table1<T: Scalar>(compensation: Compensation, scaling: Scaling) -> ClosedLoopConfig<T> {
     let friction = FrictionParams::coulomb_viscous(TC, 2.0054e-5);
     let pid = PidParams {
         kp: 0.001,
@@ -44,13 +44,13 @@ fn table1<T: Scalar>(compensation: Compensation) -> ClosedLoopConfig<T> {
     ClosedLoopConfig {
         motor: MotorConfig::new(motor, TS, 10).unwrap(),
         sensor: SensorConfig::new(&SensorParams::default(), TS).unwrap(),
-        controller: ControllerConfig::new(&controller, TS).unwrap(),
+        controller: ControllerConfig::new_scaled(&controller, TS, scaling).unwrap(),
     }
 }
 
 /// Speed trace of a 0.01 N*m, 0.1 s pulse starting at t = 0.
-fn pulse_run<T: Scalar>(compensation: Compensation, steps: usize) -> Vec<f64> {
-    let config = table1::<T>(compensation);
+fn pulse_run<T: Scalar>(compensation: Compensation, steps: usize, scaling: Scaling) -> Vec<f64> {
+    let config = table1::<T>(compensation, scaling);
     let tau: Vec<f64> = (0..steps)
         .map(|k| if k < 1000 { 0.01 } else { 0.0 })
         .collect();
@@ -68,7 +68,7 @@ fn pulse_run<T: Scalar>(compensation: Compensation, steps: usize) -> Vec<f64> {
 
 #[test]
 fn dob_rtob_leaves_the_rotor_at_impulse_over_inertia() {
-    let omega = pulse_run::<f64>(Compensation::DobRtob, 30_000);
+    let omega = pulse_run::<f64>(Compensation::DobRtob, 30_000, Scaling::SI);
     let free = 0.001 / J;
     let after = omega[3000];
     assert!((after / free - 1.0).abs() < 0.03, "{after} vs {free}");
@@ -81,7 +81,7 @@ fn dob_rtob_leaves_the_rotor_at_impulse_over_inertia() {
 
 #[test]
 fn without_compensation_the_rotor_stops() {
-    let omega = pulse_run::<f64>(Compensation::None, 5_000);
+    let omega = pulse_run::<f64>(Compensation::None, 5_000, Scaling::SI);
     let end = omega[1000];
     let stop = omega[1000..].iter().position(|&w| w == 0.0).unwrap() as f64 * TS;
     assert!(stop <= end * J / TC + TS);
@@ -89,8 +89,8 @@ fn without_compensation_the_rotor_stops() {
 
 #[test]
 fn f32_controller_stays_within_its_bound_of_f64() {
-    let a = pulse_run::<f64>(Compensation::DobRtob, 20_000);
-    let b = pulse_run::<f32>(Compensation::DobRtob, 20_000);
+    let a = pulse_run::<f64>(Compensation::DobRtob, 20_000, Scaling::SI);
+    let b = pulse_run::<f32>(Compensation::DobRtob, 20_000, Scaling::SI);
     let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
     let worst = a
         .iter()
@@ -102,7 +102,7 @@ fn f32_controller_stays_within_its_bound_of_f64() {
 
 #[test]
 fn a_mismatched_series_is_refused_not_read_past() {
-    let config = table1::<f64>(Compensation::None);
+    let config = table1::<f64>(Compensation::None, Scaling::SI);
     let short = [0.0; 3];
     let inputs = Inputs {
         omega_ref: Signal::Series(&short),
@@ -111,4 +111,36 @@ fn a_mismatched_series_is_refused_not_read_past() {
     let mut state = ClosedLoopState::default();
     let err = config.run(&mut state, 10, &inputs, |_, _| {}).unwrap_err();
     assert_eq!(err, "omega_ref");
+}
+
+#[test]
+fn q24_controller_stays_within_half_a_percent_of_f64() {
+    let scaling = Scaling::from_ranges(300.0, 1000.0, 2.0, KT).unwrap();
+    let a = pulse_run::<f64>(Compensation::DobRtob, 50_000, Scaling::SI);
+    let b = pulse_run::<Q24>(Compensation::DobRtob, 50_000, scaling);
+    let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 5e-3 * peak, "{worst} of {peak}");
+}
+
+#[test]
+fn si_scaling_changes_nothing_in_f64() {
+    let scaled = Scaling {
+        omega: 100.0,
+        theta: 10.0,
+        current: 2.0,
+        torque: 0.25,
+    };
+    let a = pulse_run::<f64>(Compensation::DobRtob, 10_000, Scaling::SI);
+    let b = pulse_run::<f64>(Compensation::DobRtob, 10_000, scaled);
+    let worst = a
+        .iter()
+        .zip(&b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    assert!(worst < 1e-9, "{worst}");
 }

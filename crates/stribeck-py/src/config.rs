@@ -8,7 +8,7 @@ use pyo3::prelude::*;
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
     DirectionFriction, Electrical, FrictionParams, Method, MotorConfig, MotorParams,
-    ObserverParams, PidParams, Scalar, SensorConfig, SensorParams, VelocitySource,
+    ObserverParams, PidParams, Scalar, Scaling, SensorConfig, SensorParams, VelocitySource, Q24,
 };
 
 #[derive(FromPyObject)]
@@ -64,6 +64,12 @@ struct PySensor {
 }
 
 #[derive(FromPyObject)]
+struct PyRanges {
+    speed: f64,
+    position: f64,
+}
+
+#[derive(FromPyObject)]
 struct PyConfig {
     motor: PyMotor,
     friction: PyFriction,
@@ -79,6 +85,7 @@ struct PyConfig {
     current_limit: Option<f64>,
     speed_limit: Option<f64>,
     friction_from_reference: bool,
+    ranges: PyRanges,
 }
 
 /// A `ValueError` naming the parameter and its allowed range.
@@ -137,6 +144,8 @@ pub struct Parsed {
     pub controller: ControllerParams,
     pub ts: f64,
     pub substeps: u32,
+    /// `Config.ranges`: (speed rad/s, position rad).
+    pub ranges: (f64, f64),
 }
 
 pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
@@ -233,15 +242,49 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
         },
         ts: c.ts,
         substeps: c.substeps,
+        ranges: (c.ranges.speed, c.ranges.position),
     })
 }
 
+/// The number types a controller can run in.
+pub trait Precision: Scalar + Send + Sync {
+    /// The units its signals are in for this config.
+    fn scaling(parsed: &Parsed) -> PyResult<Scaling>;
+}
+
+impl Precision for f64 {
+    fn scaling(_: &Parsed) -> PyResult<Scaling> {
+        Ok(Scaling::SI)
+    }
+}
+
+impl Precision for f32 {
+    fn scaling(_: &Parsed) -> PyResult<Scaling> {
+        Ok(Scaling::SI)
+    }
+}
+
+impl Precision for Q24 {
+    /// Per-unit signals from `Config.ranges` and the current limit.
+    fn scaling(parsed: &Parsed) -> PyResult<Scaling> {
+        let (speed, position) = parsed.ranges;
+        Scaling::from_ranges(
+            speed,
+            position,
+            parsed.controller.current_limit,
+            parsed.controller.observer.nominal_torque_constant,
+        )
+        .map_err(value_error)
+    }
+}
+
 impl Parsed {
-    pub fn controller<T: Scalar>(&self) -> PyResult<ControllerConfig<T>> {
-        ControllerConfig::new(&self.controller, self.ts).map_err(value_error)
+    pub fn controller<T: Precision>(&self) -> PyResult<ControllerConfig<T>> {
+        ControllerConfig::new_scaled(&self.controller, self.ts, T::scaling(self)?)
+            .map_err(value_error)
     }
 
-    pub fn closed_loop<T: Scalar>(&self) -> PyResult<ClosedLoopConfig<T>> {
+    pub fn closed_loop<T: Precision>(&self) -> PyResult<ClosedLoopConfig<T>> {
         Ok(ClosedLoopConfig {
             motor: MotorConfig::new(self.motor, self.ts, self.substeps).map_err(value_error)?,
             sensor: SensorConfig::new(&self.sensor, self.ts).map_err(value_error)?,

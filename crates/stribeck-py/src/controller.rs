@@ -2,7 +2,7 @@
 
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
-use stribeck_core::{ControllerConfig, ControllerInput, ControllerOutput, ControllerState, Scalar};
+use stribeck_core::{ControllerConfig, ControllerOutput, ControllerState, Scalar, Q24};
 
 use crate::config::parse;
 
@@ -11,6 +11,7 @@ use crate::config::parse;
 enum Precision {
     F64(ControllerConfig<f64>, ControllerState<f64>),
     F32(ControllerConfig<f32>, ControllerState<f32>),
+    Q(ControllerConfig<Q24>, ControllerState<Q24>),
 }
 
 /// `(current, p, i, d, compensation, tau_dis_hat, tau_ext_hat, omega_ref)`.
@@ -25,28 +26,10 @@ pub struct NativeController {
 fn step<T: Scalar>(
     config: &ControllerConfig<T>,
     state: &mut ControllerState<T>,
-    values: [f64; 4],
+    [omega, theta, omega_ref, theta_ref]: [f64; 4],
 ) -> ControllerOutput<f64> {
-    let [omega, theta, omega_ref, theta_ref] = values.map(T::from_f64);
-    let o = config.step(
-        state,
-        &ControllerInput {
-            omega,
-            theta,
-            omega_ref,
-            theta_ref,
-        },
-    );
-    ControllerOutput {
-        current: o.current.to_f64(),
-        p: o.p.to_f64(),
-        i: o.i.to_f64(),
-        d: o.d.to_f64(),
-        compensation: o.compensation.to_f64(),
-        tau_dis_hat: o.tau_dis_hat.to_f64(),
-        tau_ext_hat: o.tau_ext_hat.to_f64(),
-        omega_ref: o.omega_ref.to_f64(),
-    }
+    let input = config.input_from_si(omega, theta, omega_ref, theta_ref);
+    config.output_to_si(&config.step(state, &input))
 }
 
 #[pymethods]
@@ -58,6 +41,7 @@ impl NativeController {
         let inner = match precision {
             "f64" => Precision::F64(parsed.controller()?, ControllerState::default()),
             "f32" => Precision::F32(parsed.controller()?, ControllerState::default()),
+            "q" => Precision::Q(parsed.controller()?, ControllerState::default()),
             other => return Err(crate::unknown_precision(other)),
         };
         Ok(Self { inner })
@@ -69,6 +53,7 @@ impl NativeController {
         match &mut self.inner {
             Precision::F64(c, _) => *c = parsed.controller()?,
             Precision::F32(c, _) => *c = parsed.controller()?,
+            Precision::Q(c, _) => *c = parsed.controller()?,
         }
         Ok(())
     }
@@ -96,6 +81,7 @@ impl NativeController {
         let o = match &mut self.inner {
             Precision::F64(c, s) => step(c, s, values),
             Precision::F32(c, s) => step(c, s, values),
+            Precision::Q(c, s) => step(c, s, values),
         };
         Ok((
             o.current,
@@ -114,6 +100,7 @@ impl NativeController {
         match &mut self.inner {
             Precision::F64(_, s) => s.reset(),
             Precision::F32(_, s) => s.reset(),
+            Precision::Q(_, s) => s.reset(),
         }
     }
 }

@@ -7,12 +7,12 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use stribeck_core::{ClosedLoopState, DobState, Inputs, Sample, Scalar, Signal};
+use stribeck_core::{ClosedLoopState, DobState, Inputs, Sample, Signal, Q24};
 
 mod config;
 mod controller;
 
-use config::{parse, Parsed};
+use config::{parse, Parsed, Precision};
 
 /// An input that is either one float for every step or one value per step.
 enum Input<'py> {
@@ -98,7 +98,7 @@ fn fields(s: &Sample) -> [f64; 15] {
 
 /// Runs the loop with the GIL released, writing each sample straight into
 /// the numpy arrays `traces` (one per entry of [`SIGNALS`], `steps` long).
-fn run<T: Scalar + Send + Sync>(
+fn run<T: Precision>(
     py: Python<'_>,
     parsed: &Parsed,
     steps: usize,
@@ -172,6 +172,7 @@ fn simulate<'py>(
     let seconds = match precision {
         "f64" => run::<f64>(py, &parsed, steps, &signals, &mut traces)?,
         "f32" => run::<f32>(py, &parsed, steps, &signals, &mut traces)?,
+        "q" => run::<Q24>(py, &parsed, steps, &signals, &mut traces)?,
         other => return Err(unknown_precision(other)),
     };
     drop(traces);
@@ -186,17 +187,18 @@ fn simulate<'py>(
 
 fn unknown_precision(value: &str) -> PyErr {
     PyValueError::new_err(format!(
-        "precision = {value:?} is not known: must be one of \"f64\", \"f32\""
+        "precision = {value:?} is not known: must be one of \"f64\", \"f32\", \"q\""
     ))
 }
 
-fn replay<T: Scalar>(
+fn replay<T: Precision>(
     parsed: &Parsed,
     omega: &[f64],
     current: &[f64],
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let controller = parsed.controller::<T>()?;
     let (dob, rtob) = (controller.dob(), controller.rtob());
+    let units = *controller.scaling();
     let (mut dob_state, mut rtob_state) = (DobState::<T>::default(), DobState::<T>::default());
     let previous = std::iter::once(0.0).chain(current.iter().copied());
     let (mut dis, mut ext) = (
@@ -204,9 +206,9 @@ fn replay<T: Scalar>(
         Vec::with_capacity(omega.len()),
     );
     for (&w, i) in omega.iter().zip(previous) {
-        let (w, i) = (T::from_f64(w), T::from_f64(i));
-        dis.push(dob.step(&mut dob_state, i, w).to_f64());
-        ext.push(rtob.step(&mut rtob_state, i, w).to_f64());
+        let (w, i) = (T::from_f64(w / units.omega), T::from_f64(i / units.current));
+        dis.push(dob.step(&mut dob_state, i, w).to_f64() * units.torque);
+        ext.push(rtob.step(&mut rtob_state, i, w).to_f64() * units.torque);
     }
     Ok((dis, ext))
 }
@@ -238,6 +240,7 @@ fn observe<'py>(
     let (dis, ext) = match precision {
         "f64" => py.detach(|| replay::<f64>(&parsed, omega, current))?,
         "f32" => py.detach(|| replay::<f32>(&parsed, omega, current))?,
+        "q" => py.detach(|| replay::<Q24>(&parsed, omega, current))?,
         other => return Err(unknown_precision(other)),
     };
     Ok((
