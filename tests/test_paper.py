@@ -98,3 +98,28 @@ def test_dob_step_response_is_the_exact_first_order_lag(table1):
         expect = -tau * (1 - np.exp(-g * r.t))
         err = np.max(np.abs(r.tau_dis_hat - expect)) / tau
         assert err < tol, (method, err)
+
+
+def test_hardware_realistic_plant_with_the_fixed_point_controller():
+    """The Fig. 14 analogue: encoder, delay, noise, a saturating current loop
+    and a Q7.24 controller still give a nearly free inertia."""
+    cfg = stribeck.hardware_realistic()
+    assert cfg.motor.electrical == "voltage" and cfg.sensor.computation_delay
+    r = stribeck.simulate(cfg, 3.0, tau_ext=scenarios.pulse(cfg, 3.0), precision="q")
+    free = IMPULSE / cfg.motor.inertia
+    after = r.omega[index(r, 0.5)]
+    assert after == pytest.approx(free, rel=0.08)
+    assert abs(r.omega[-1] - after) < 0.03 * after
+    stuck = stribeck.simulate(replace(cfg, compensation="none"), 3.0, tau_ext=scenarios.pulse(cfg, 3.0), precision="q")
+    assert stuck.omega[-1] == 0.0 and stuck.theta[-1] < 2 * math.pi
+
+
+def test_supply_voltage_limits_the_current(table1):
+    motor = replace(table1.motor, electrical="voltage", supply_voltage=2.0)
+    cfg = replace(table1, motor=motor, friction=stribeck.Friction(), compensation="none",
+                  controller="velocity", velocity_pid=stribeck.Pid(kp=1.0), current_limit=None)
+    r = stribeck.simulate(cfg, 0.2, omega_ref=100.0)
+    # at steady state the 2 V supply holds omega below V/Ke
+    assert np.max(r.omega) <= 2.0 / motor.back_emf_constant * 1.001
+    free = stribeck.simulate(replace(cfg, motor=replace(motor, supply_voltage=None)), 0.2, omega_ref=100.0)
+    assert np.max(free.omega) > 50.0

@@ -10,7 +10,7 @@ from . import _native, scenarios
 from ._config import Config, Friction, Motor, Observer, Pid, Ranges, Sensor
 from ._simulate import SimulationResult, lowpass_coefficients, observe, simulate, validate
 from .controller import Controller, ControllerStep
-from .presets import RPM, paper_table1
+from .presets import RPM, hardware_realistic, paper_table1
 
 __version__: str = _native.__version__
 #: "release" or "debug": how the extension was compiled.
@@ -30,6 +30,7 @@ __all__ = [
     "SimulationResult",
     "__version__",
     "build_profile",
+    "hardware_realistic",
     "lowpass_coefficients",
     "observe",
     "paper_table1",

@@ -87,6 +87,9 @@ class Motor:
         ``Ke``, V*s/rad; ``None`` means ``Ke = Kt`` (true in SI units).
     current_loop_bandwidth : float
         Bandwidth of the PI current loop, rad/s (``"voltage"`` only).
+    supply_voltage : float or None
+        The PI current loop's output saturates at this voltage, V, and its
+        integrator holds meanwhile (``"voltage"`` only); ``None``: no limit.
     """
 
     inertia: float = _real(9.1e-5)
@@ -97,6 +100,7 @@ class Motor:
     inductance: float = _real(1e-3)
     back_emf_constant: Optional[float] = _real(None, optional=True)  # type: ignore[arg-type]
     current_loop_bandwidth: float = _real(2 * math.pi * 1000.0)
+    supply_voltage: Optional[float] = _real(None, optional=True)  # type: ignore[arg-type]
 
     def __post_init__(self) -> None:
         _check_types(self, "motor")

@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import math
 
-from ._config import Config, Friction, Motor, Observer, Pid
+from ._config import Config, Friction, Motor, Observer, Pid, Ranges, Sensor
 
-__all__ = ["paper_table1", "RPM"]
+__all__ = ["paper_table1", "hardware_realistic", "RPM"]
 
 #: One revolution per minute in rad/s.
 RPM = 2 * math.pi / 60.0
@@ -60,4 +60,48 @@ def paper_table1() -> Config:
         controller="none",
         compensation="dob_rtob",
         current_limit=2.0,
+    )
+
+
+def hardware_realistic(config: Config | None = None) -> Config:
+    """``config`` (default :func:`paper_table1`) on a plant and sensors like a real bench.
+
+    The paper's Fig. 14 was measured on hardware; this profile is the
+    simulated equivalent, with documented defaults:
+
+    - armature ``R = 1.9 ohm``, ``L = 0.6 mH``, ``Ke = Kt`` under a PI current
+      loop of 1 kHz bandwidth whose output saturates at a 24 V supply;
+    - a 17-bit encoder (131072 counts/rev), speed from the difference of the
+      counts, low-passed at 2000 rad/s;
+    - one sample of computation delay (the command computed at ``k`` is
+      applied at ``k+1``);
+    - white current noise of 5 mA rms on the current the motor receives,
+      seeded (``seed=1``);
+    - fixed-point ranges of 3000 rpm and 100 revolutions.
+
+    Everything else (controller, observer, friction, ``ts``) is kept.
+    """
+    from dataclasses import replace
+
+    base = paper_table1() if config is None else config
+    return replace(
+        base,
+        motor=replace(
+            base.motor,
+            electrical="voltage",
+            resistance=1.9,
+            inductance=0.6e-3,
+            back_emf_constant=base.motor.torque_constant,
+            current_loop_bandwidth=2 * math.pi * 1000.0,
+            supply_voltage=24.0,
+        ),
+        sensor=Sensor(
+            counts_per_revolution=2**17,
+            velocity="difference",
+            velocity_filter_cutoff=2000.0,
+            computation_delay=True,
+            current_noise=5e-3,
+            seed=1,
+        ),
+        ranges=Ranges(speed=3000 * RPM, position=2 * math.pi * 100),
     )

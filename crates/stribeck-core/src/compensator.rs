@@ -16,7 +16,9 @@
 //! ```
 //!
 //! The observers are fed `i[k-1]` after saturation, i.e. the current the
-//! plant was actually asked for.
+//! plant was actually asked for. With equal DOB and RTOB cutoffs the RTOB is
+//! evaluated as `tau_ext_hat = g/(s+g) F_hat(omega) - tau_dis_hat` (the same
+//! equation, one filter fewer).
 
 use crate::dob::{DobConfig, DobState, ObserverParams};
 use crate::error::{limit, ConfigError};
@@ -113,6 +115,7 @@ pub struct ControllerConfig<T> {
     position_pid: PidConfig<T>,
     dob: DobConfig<T>,
     rtob: RtobConfig<T>,
+    rtob_shares_dob_filter: bool,
     inv_torque_constant: T,
     friction_from_reference: bool,
     current_limit: T,
@@ -155,6 +158,17 @@ pub struct ControllerInput<T> {
     pub omega_ref: T,
     /// Angle reference (position mode only), rad.
     pub theta_ref: T,
+}
+
+/// What the observers estimate in one control period.
+#[derive(Clone, Copy, Debug, Default, PartialEq)]
+pub struct Estimates<T> {
+    /// DOB estimate, torque units.
+    pub tau_dis_hat: T,
+    /// RTOB estimate, torque units.
+    pub tau_ext_hat: T,
+    /// The friction model at the measured speed, torque units.
+    pub friction: T,
 }
 
 /// The command and every part of it.
@@ -236,6 +250,7 @@ impl<T: Scalar> ControllerConfig<T> {
             )?,
             dob,
             rtob: RtobConfig::new_scaled(&reaction, model, ts, s)?,
+            rtob_shares_dob_filter: params.reaction_cutoff == params.observer.cutoff,
             inv_torque_constant: T::from_f64(s.torque / (ktn * s.current)),
             friction_from_reference: params.friction_from_reference,
             current_limit: T::from_f64(
@@ -313,6 +328,31 @@ impl<T: Scalar> ControllerConfig<T> {
         &self.rtob
     }
 
+    /// The observers' part of a step: DOB and RTOB estimates from the last
+    /// command `state.current` and the measured speed `omega`.
+    ///
+    /// When the RTOB has the DOB's filter (same cutoff), its estimate is
+    /// computed as `g/(s+g) F_hat - tau_dis_hat`, which is the RTOB equation
+    /// rearranged (the filter is linear): one low-pass instead of a second
+    /// observer.
+    #[inline]
+    pub fn observe(&self, state: &mut ControllerState<T>, omega: T) -> Estimates<T> {
+        let previous = state.current;
+        let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
+        let friction = self.rtob.friction.torque(omega);
+        let tau_ext_hat = if self.rtob_shares_dob_filter {
+            self.dob.smooth(&mut state.rtob, friction) - tau_dis_hat
+        } else {
+            self.rtob
+                .step_with_friction(&mut state.rtob, previous, omega, friction)
+        };
+        Estimates {
+            tau_dis_hat,
+            tau_ext_hat,
+            friction,
+        }
+    }
+
     /// One control period: see the module docs for the equations.
     #[inline]
     pub fn step(
@@ -321,12 +361,11 @@ impl<T: Scalar> ControllerConfig<T> {
         input: &ControllerInput<T>,
     ) -> ControllerOutput<T> {
         let omega = input.omega;
-        let previous = state.current;
-        let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
-        let friction_measured = self.rtob.friction.torque(omega);
-        let tau_ext_hat =
-            self.rtob
-                .step_with_friction(&mut state.rtob, previous, omega, friction_measured);
+        let Estimates {
+            tau_dis_hat,
+            tau_ext_hat,
+            friction: friction_measured,
+        } = self.observe(state, omega);
         let omega_ref = match self.mode {
             ControlMode::Position => {
                 self.position_pid

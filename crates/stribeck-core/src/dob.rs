@@ -62,6 +62,8 @@ pub struct DobConfig<T> {
     pub torque_constant: T,
     /// Pseudo-differentiation gain `c` (see the module docs), N*m*s/rad.
     pub pseudo_gain: T,
+    /// Whether `b_prev` is non-zero.
+    pub uses_previous_input: bool,
 }
 
 /// The observer's memory.
@@ -117,6 +119,7 @@ impl<T: Scalar> DobConfig<T> {
             a: T::from_f64(a),
             b_now: T::from_f64(b_now),
             b_prev: T::from_f64(b_prev),
+            uses_previous_input: b_prev != 0.0,
             torque_constant: coefficient(
                 "observer.nominal_torque_constant",
                 ktn * scaling.current / scaling.torque,
@@ -137,16 +140,26 @@ impl<T: Scalar> DobConfig<T> {
         })
     }
 
+    /// The observer's low-pass alone, `a*y[k-1] + b_now*x[k] + b_prev*x[k-1]`
+    /// (the last term only for `"bilinear"`, the one method with `b_prev != 0`).
+    #[inline]
+    pub fn smooth(&self, state: &mut DobState<T>, x: T) -> T {
+        let mut y = self.a * state.y + self.b_now * x;
+        if self.uses_previous_input {
+            y = y + self.b_prev * state.u;
+        }
+        state.y = y;
+        state.u = x;
+        y
+    }
+
     /// One step of the filter with `friction` (N*m) removed from its input;
     /// returns `y[k] - c*omega[k]`.
     #[inline]
     pub(crate) fn filter(&self, state: &mut DobState<T>, current: T, omega: T, friction: T) -> T {
         let velocity_term = self.pseudo_gain * omega;
         let u = self.torque_constant * current + velocity_term - friction;
-        let y = self.a * state.y + self.b_now * u + self.b_prev * state.u;
-        state.y = y;
-        state.u = u;
-        y - velocity_term
+        self.smooth(state, u) - velocity_term
     }
 
     /// `tau_dis_hat[k]` (N*m) from the current `i[k-1]` (A) commanded over the

@@ -19,7 +19,7 @@ pub mod sensor;
 pub use closed_loop::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Signal, StepInput};
 pub use compensator::{
     Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerOutput,
-    ControllerParams, ControllerState,
+    ControllerParams, ControllerState, Estimates,
 };
 pub use dob::{DobConfig, DobState, ObserverParams};
 pub use error::ConfigError;

@@ -11,7 +11,9 @@
 //! - first-order current-loop lag: `tau_c di/dt = i_ref - i`;
 //! - voltage-driven armature `L di/dt = v - R*i - Ke*omega` with a continuous
 //!   PI current loop `v = Kp*(i_ref - i) + Ki*int(i_ref - i)`, tuned by
-//!   pole-zero cancellation (`Kp = L*wc`, `Ki = R*wc`) to bandwidth `wc`.
+//!   pole-zero cancellation (`Kp = L*wc`, `Ki = R*wc`) to bandwidth `wc`;
+//!   `v` saturates at the supply voltage (checked per substep; while
+//!   saturated the armature is driven by `+-V_max` and the integral holds).
 //!
 //! The linear part (including viscous friction) is discretised exactly over
 //! one substep `h = ts/substeps` with a matrix exponential when the config is
@@ -47,6 +49,9 @@ pub enum Electrical {
         back_emf_constant: f64,
         /// Current-loop bandwidth `wc`, rad/s.
         current_loop_bandwidth: f64,
+        /// Supply voltage `V_max`, V: the current loop's output saturates at
+        /// `+-V_max` and its integrator holds while saturated (`inf`: no limit).
+        supply_voltage: f64,
     },
 }
 
@@ -151,6 +156,16 @@ impl<const D: usize> Linear<D> {
     }
 }
 
+/// A supply voltage limit on the PI current loop.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct VoltageLimit {
+    kp: f64,
+    ki: f64,
+    supply: f64,
+    /// `[theta, omega, i]` driven by `[v, tau]`, for substeps in saturation.
+    saturated: Linear<3>,
+}
+
 /// The linear part, sized for the electrical model so the substep loop is
 /// fully unrolled.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -159,7 +174,7 @@ impl<const D: usize> Linear<D> {
 enum Plant {
     Ideal(Linear<2>),
     Lag(Linear<3>),
-    Voltage(Linear<4>),
+    Voltage(Linear<4>, Option<VoltageLimit>),
 }
 
 /// Matrix exponential by scaling and squaring of a Taylor series.
@@ -256,6 +271,7 @@ impl MotorConfig {
         b[(1, 1)] = 1.0 / j;
         let mut a = SMatrix::<f64, N, N>::zeros();
         a[(0, 1)] = 1.0;
+        let mut limit = None;
         let kind = match params.electrical {
             Electrical::IdealCurrent => {
                 b[(1, 0)] = kt / j;
@@ -277,6 +293,7 @@ impl MotorConfig {
                 inductance,
                 back_emf_constant,
                 current_loop_bandwidth,
+                supply_voltage,
             } => {
                 let r = positive("motor.resistance", resistance, "finite and > 0 ohm")?;
                 let l = positive("motor.inductance", inductance, "finite and > 0 H")?;
@@ -291,6 +308,29 @@ impl MotorConfig {
                     "finite and > 0 rad/s",
                 )?;
                 let (kp, ki) = (l * wc, r * wc);
+                if supply_voltage.is_nan() || supply_voltage <= 0.0 {
+                    return Err(ConfigError::new(
+                        "motor.supply_voltage",
+                        supply_voltage,
+                        "> 0 V (None or inf for no limit)",
+                    ));
+                }
+                if supply_voltage.is_finite() {
+                    // In saturation: L di/dt = v - R i - Ke omega, v an input.
+                    let mut a_sat = SMatrix::<f64, N, N>::zeros();
+                    a_sat[(0, 1)] = 1.0;
+                    a_sat[(1, 2)] = kt / j;
+                    a_sat[(2, 1)] = -ke / l;
+                    a_sat[(2, 2)] = -r / l;
+                    let mut b_sat = SMatrix::<f64, N, 2>::zeros();
+                    b_sat[(1, 1)] = 1.0 / j;
+                    b_sat[(2, 0)] = 1.0 / l;
+                    let mut forward_sat = a_sat;
+                    forward_sat[(1, 1)] = -params.friction.positive.viscous / j;
+                    let mut backward_sat = a_sat;
+                    backward_sat[(1, 1)] = -params.friction.negative.viscous / j;
+                    limit = Some((kp, ki, supply_voltage, forward_sat, backward_sat, b_sat));
+                }
                 a[(1, 2)] = kt / j;
                 a[(2, 1)] = -ke / l;
                 a[(2, 2)] = -(kp + r) / l;
@@ -309,7 +349,15 @@ impl MotorConfig {
         let plant = match kind {
             2 => Plant::Ideal(Linear::new(f, r, &b, h, substeps)),
             3 => Plant::Lag(Linear::new(f, r, &b, h, substeps)),
-            _ => Plant::Voltage(Linear::new(f, r, &b, h, substeps)),
+            _ => Plant::Voltage(
+                Linear::new(f, r, &b, h, substeps),
+                limit.map(|(kp, ki, supply, fs, bs, b_sat)| VoltageLimit {
+                    kp,
+                    ki,
+                    supply,
+                    saturated: Linear::new(&fs, &bs, &b_sat, h, substeps),
+                }),
+            ),
         };
         Ok(Self {
             params,
@@ -340,7 +388,10 @@ impl MotorConfig {
         let first = match &self.plant {
             Plant::Ideal(l) => self.integrate(l, &mut x, i_ref, tau_ext),
             Plant::Lag(l) => self.integrate(l, &mut x, i_ref, tau_ext),
-            Plant::Voltage(l) => self.integrate(l, &mut x, i_ref, tau_ext),
+            Plant::Voltage(l, None) => self.integrate(l, &mut x, i_ref, tau_ext),
+            Plant::Voltage(l, Some(limit)) => {
+                self.integrate_limited(l, limit, &mut x, i_ref, tau_ext)
+            }
         };
         [
             state.theta,
@@ -414,6 +465,34 @@ impl MotorConfig {
             full[2] = i_ref;
         }
         first
+    }
+
+    /// The voltage-driven motor with a supply limit: each substep checks the
+    /// PI output `v` and takes the saturated model while `|v| > V_max`.
+    fn integrate_limited(
+        &self,
+        linear: &Linear<4>,
+        limit: &VoltageLimit,
+        x: &mut [f64; N],
+        i_ref: f64,
+        tau_ext: f64,
+    ) -> MotorStep {
+        let mut first = None;
+        for _ in 0..self.substeps {
+            let [theta, omega, current, integral] = *x;
+            let v = limit.kp * (i_ref - current) + limit.ki * integral;
+            let step = if libm::fabs(v) <= limit.supply {
+                self.substep(linear, x, i_ref, tau_ext)
+            } else {
+                let mut armature = [theta, omega, current];
+                let v = v.clamp(-limit.supply, limit.supply);
+                let step = self.substep(&limit.saturated, &mut armature, v, tau_ext);
+                [x[0], x[1], x[2]] = armature;
+                step
+            };
+            first.get_or_insert(step);
+        }
+        first.unwrap_or_default()
     }
 
     /// Ideal current source and Coulomb friction: while the rotor slides one
@@ -623,6 +702,7 @@ mod tests {
             inductance: 1e-3,
             back_emf_constant: 0.134,
             current_loop_bandwidth: 2000.0,
+            supply_voltage: f64::INFINITY,
         };
         let m = MotorConfig::new(p, 5e-4, 10).unwrap();
         let mut s = MotorState::default();
@@ -631,6 +711,40 @@ mod tests {
             (s.current - (1.0 - libm::exp(-1.0))).abs() < 1e-3,
             "{}",
             s.current
+        );
+    }
+
+    #[test]
+    fn supply_voltage_limits_the_current_rise() {
+        let mut p = rotor(FrictionParams::frictionless());
+        p.inertia = 1e3; // locked rotor
+        let (r, l) = (1.0, 1e-3);
+        let electrical = |supply_voltage| Electrical::Voltage {
+            resistance: r,
+            inductance: l,
+            back_emf_constant: 0.134,
+            current_loop_bandwidth: 2000.0,
+            supply_voltage,
+        };
+        p.electrical = electrical(2.0);
+        let m = MotorConfig::new(p, 1e-4, 100).unwrap();
+        let mut s = MotorState::default();
+        // a 10 A step asks for 20 V at once; 2 V drive the R-L circuit
+        m.step(&mut s, 10.0, 0.0);
+        let expect = 2.0 / r * (1.0 - libm::exp(-r / l * 1e-4));
+        assert!(
+            (s.current - expect).abs() < 1e-3 * expect,
+            "{} vs {expect}",
+            s.current
+        );
+        assert_eq!(
+            s.current_error_integral, 0.0,
+            "the integrator holds in saturation"
+        );
+        p.electrical = electrical(0.0);
+        assert_eq!(
+            MotorConfig::new(p, 1e-4, 10).unwrap_err().parameter,
+            "motor.supply_voltage"
         );
     }
 

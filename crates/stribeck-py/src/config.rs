@@ -21,6 +21,7 @@ struct PyMotor {
     inductance: f64,
     back_emf_constant: Option<f64>,
     current_loop_bandwidth: f64,
+    supply_voltage: Option<f64>,
 }
 
 #[derive(FromPyObject)]
@@ -164,6 +165,7 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
             inductance: m.inductance,
             back_emf_constant: m.back_emf_constant.unwrap_or(m.torque_constant),
             current_loop_bandwidth: m.current_loop_bandwidth,
+            supply_voltage: m.supply_voltage.unwrap_or(f64::INFINITY),
         },
         other => {
             return Err(unknown(

@@ -7,7 +7,7 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use stribeck_core::{ClosedLoopState, DobState, Inputs, Sample, Signal, Q24};
+use stribeck_core::{ClosedLoopState, ControllerState, Inputs, Sample, Signal, Q24};
 
 mod config;
 mod controller;
@@ -197,18 +197,18 @@ fn replay<T: Precision>(
     current: &[f64],
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let controller = parsed.controller::<T>()?;
-    let (dob, rtob) = (controller.dob(), controller.rtob());
     let units = *controller.scaling();
-    let (mut dob_state, mut rtob_state) = (DobState::<T>::default(), DobState::<T>::default());
+    let mut state = ControllerState::<T>::default();
     let previous = std::iter::once(0.0).chain(current.iter().copied());
     let (mut dis, mut ext) = (
         Vec::with_capacity(omega.len()),
         Vec::with_capacity(omega.len()),
     );
     for (&w, i) in omega.iter().zip(previous) {
-        let (w, i) = (T::from_f64(w / units.omega), T::from_f64(i / units.current));
-        dis.push(dob.step(&mut dob_state, i, w).to_f64() * units.torque);
-        ext.push(rtob.step(&mut rtob_state, i, w).to_f64() * units.torque);
+        state.current = T::from_f64(i / units.current);
+        let e = controller.observe(&mut state, T::from_f64(w / units.omega));
+        dis.push(e.tau_dis_hat.to_f64() * units.torque);
+        ext.push(e.tau_ext_hat.to_f64() * units.torque);
     }
     Ok((dis, ext))
 }
