@@ -29,6 +29,13 @@ use nalgebra::SMatrix;
 use crate::error::{positive, ConfigError};
 use crate::friction::{FrictionParams, FrictionRole};
 
+mod linear;
+
+use linear::{Linear, N};
+
+#[cfg(test)]
+mod tests;
+
 /// How the current follows its reference.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub enum Electrical {
@@ -68,94 +75,6 @@ pub struct MotorParams {
     pub friction: FrictionParams,
 }
 
-/// Number of plant states: `[theta, omega, i, int(i_ref - i)]`.
-const N: usize = 4;
-
-/// `x[k+1] = phi*x[k] + gamma*[i_ref, tau]` over one substep, for the
-/// leading `D` plant states (2: ideal source, 3: current lag, 4: voltage).
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Discrete<const D: usize> {
-    phi: [[f64; D]; D],
-    gamma: [[f64; 2]; D],
-}
-
-impl<const D: usize> Discrete<D> {
-    /// Exact discretisation of `dx/dt = a x + b u` over `h` via the exponential
-    /// of the block matrix `[[a, b], [0, 0]] * h`. States beyond `D` must not
-    /// feed the first `D` (true for each electrical model).
-    #[allow(clippy::indexing_slicing)] // constant-bounded indices into fixed-size matrices
-    fn exact(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, 2>, h: f64) -> Self {
-        let mut m = SMatrix::<f64, 6, 6>::zeros();
-        m.fixed_view_mut::<N, N>(0, 0).copy_from(&(a * h));
-        m.fixed_view_mut::<N, 2>(0, N).copy_from(&(b * h));
-        let e = expm(&m);
-        let mut phi = [[0.0; D]; D];
-        let mut gamma = [[0.0; 2]; D];
-        for (r, (pr, gr)) in phi.iter_mut().zip(gamma.iter_mut()).enumerate() {
-            for (c, v) in pr.iter_mut().enumerate() {
-                *v = e[(r, c)];
-            }
-            for (c, v) in gr.iter_mut().enumerate() {
-                *v = e[(r, N + c)];
-            }
-        }
-        Self { phi, gamma }
-    }
-
-    /// `gamma*u`.
-    #[inline(always)]
-    fn input(&self, u: [f64; 2]) -> [f64; D] {
-        self.gamma.map(|g| g[0] * u[0] + g[1] * u[1])
-    }
-
-    /// `phi*x + gamma_u`.
-    #[inline(always)]
-    fn apply_with(&self, x: &[f64; D], gamma_u: &[f64; D]) -> [f64; D] {
-        let mut next = *gamma_u;
-        for (n, pr) in next.iter_mut().zip(&self.phi) {
-            for (p, xv) in pr.iter().zip(x) {
-                *n += p * xv;
-            }
-        }
-        next
-    }
-
-    /// `phi*x + gamma*u`.
-    #[inline(always)]
-    fn apply(&self, x: &[f64; D], u: [f64; 2]) -> [f64; D] {
-        self.apply_with(x, &self.input(u))
-    }
-}
-
-/// One discretisation for `omega >= 0` and one for `omega < 0`: the viscous
-/// coefficient may differ per direction.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct Linear<const D: usize> {
-    forward: Discrete<D>,
-    backward: Discrete<D>,
-    /// The same over a whole control period (all substeps at once).
-    forward_period: Discrete<D>,
-    backward_period: Discrete<D>,
-}
-
-impl<const D: usize> Linear<D> {
-    fn new(
-        forward: &SMatrix<f64, N, N>,
-        backward: &SMatrix<f64, N, N>,
-        b: &SMatrix<f64, N, 2>,
-        h: f64,
-        substeps: u32,
-    ) -> Self {
-        let period = h * substeps as f64;
-        Self {
-            forward: Discrete::exact(forward, b, h),
-            backward: Discrete::exact(backward, b, h),
-            forward_period: Discrete::exact(forward, b, period),
-            backward_period: Discrete::exact(backward, b, period),
-        }
-    }
-}
-
 /// A supply voltage limit on the PI current loop.
 #[derive(Clone, Copy, Debug, PartialEq)]
 struct VoltageLimit {
@@ -175,35 +94,6 @@ enum Plant {
     Ideal(Linear<2>),
     Lag(Linear<3>),
     Voltage(Linear<4>, Option<VoltageLimit>),
-}
-
-/// Matrix exponential by scaling and squaring of a Taylor series.
-///
-/// nalgebra's `exp` needs `std`; this core is `no_std`. After scaling to a
-/// norm <= 1/2, 20 Taylor terms leave a truncation error below 1e-25, so the
-/// result is exact to rounding for the small `A*h` of a substep.
-fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
-    let norm = m
-        .row_iter()
-        .map(|r| r.iter().map(|v| libm::fabs(*v)).sum::<f64>())
-        .fold(0.0, f64::max);
-    let mut squarings = 0;
-    let mut scale = 1.0;
-    while norm * scale > 0.5 && squarings < 64 {
-        scale *= 0.5;
-        squarings += 1;
-    }
-    let a = m * scale;
-    let mut term = SMatrix::<f64, 6, 6>::identity();
-    let mut sum = term;
-    for k in 1..=20 {
-        term = term * a / k as f64;
-        sum += term;
-    }
-    for _ in 0..squarings {
-        sum = sum * sum;
-    }
-    sum
 }
 
 /// The plant built for a control period: exact matrices, substep count, friction.
@@ -599,171 +489,5 @@ impl MotorConfig {
             friction: total,
             current,
         }
-    }
-}
-
-#[cfg(test)]
-mod tests {
-    use super::*;
-
-    fn rotor(friction: FrictionParams) -> MotorParams {
-        MotorParams {
-            inertia: 9.1e-5,
-            torque_constant: 0.134,
-            electrical: Electrical::IdealCurrent,
-            friction,
-        }
-    }
-
-    #[test]
-    fn frictionless_constant_torque_gives_the_closed_form() {
-        let m = MotorConfig::new(rotor(FrictionParams::frictionless()), 1e-3, 10).unwrap();
-        let mut s = MotorState::default();
-        for _ in 0..100 {
-            m.step(&mut s, 0.0, 0.01);
-        }
-        let t = 0.1;
-        assert!((s.omega - 0.01 * t / 9.1e-5).abs() < 1e-9);
-        assert!((s.theta - 0.5 * 0.01 * t * t / 9.1e-5).abs() < 1e-9);
-    }
-
-    #[test]
-    fn coulomb_rotor_stops_at_the_closed_form_time() {
-        let tc = 0.0043119;
-        let m =
-            MotorConfig::new(rotor(FrictionParams::coulomb_viscous(tc, 0.0)), 1e-4, 10).unwrap();
-        let mut s = MotorState {
-            omega: 5.0,
-            ..MotorState::default()
-        };
-        let stop = 5.0 * 9.1e-5 / tc;
-        let mut k = 0;
-        while s.omega > 0.0 {
-            m.step(&mut s, 0.0, 0.0);
-            k += 1;
-        }
-        assert!((k as f64 * 1e-4 - stop).abs() <= 1e-4, "{k} vs {stop}");
-        for _ in 0..100 {
-            m.step(&mut s, 0.0, 0.0);
-            assert_eq!(s.omega, 0.0);
-        }
-    }
-
-    #[test]
-    fn sliding_with_coulomb_and_viscous_follows_the_exponential() {
-        let (tc, b, j) = (0.004, 2e-5, 9.1e-5);
-        let m = MotorConfig::new(rotor(FrictionParams::coulomb_viscous(tc, b)), 1e-3, 10).unwrap();
-        let mut s = MotorState {
-            omega: 50.0,
-            ..MotorState::default()
-        };
-        let (i, tau) = (0.02, 0.001);
-        let omega_inf = (0.134 * i + tau - tc) / b;
-        for k in 1..=200 {
-            m.step(&mut s, i, tau);
-            let t = k as f64 * 1e-3;
-            let expect = omega_inf + (50.0 - omega_inf) * libm::exp(-b * t / j);
-            assert!((s.omega - expect).abs() < 1e-9 * expect.abs(), "k={k}");
-        }
-    }
-
-    #[test]
-    fn stuck_rotor_needs_more_than_breakaway() {
-        let mut f = FrictionParams::coulomb_viscous(0.004, 0.0);
-        f.positive.breakaway = 0.006;
-        f.negative.breakaway = 0.006;
-        let m = MotorConfig::new(rotor(f), 1e-3, 10).unwrap();
-        let mut s = MotorState::default();
-        let out = m.step(&mut s, 0.0, 0.0059);
-        assert_eq!(s.omega, 0.0);
-        assert_eq!(out.friction, 0.0059);
-        m.step(&mut s, 0.0, 0.0061);
-        assert!(s.omega > 0.0);
-    }
-
-    #[test]
-    fn current_lag_reaches_its_reference() {
-        let mut p = rotor(FrictionParams::frictionless());
-        p.electrical = Electrical::CurrentLag {
-            time_constant: 1e-3,
-        };
-        let m = MotorConfig::new(p, 1e-3, 10).unwrap();
-        let mut s = MotorState::default();
-        m.step(&mut s, 1.0, 0.0);
-        assert!((s.current - (1.0 - libm::exp(-1.0))).abs() < 1e-12);
-    }
-
-    #[test]
-    fn voltage_loop_tracks_current_with_its_bandwidth() {
-        let mut p = rotor(FrictionParams::frictionless());
-        p.inertia = 1e3; // nearly locked rotor: back-EMF negligible
-        p.electrical = Electrical::Voltage {
-            resistance: 1.0,
-            inductance: 1e-3,
-            back_emf_constant: 0.134,
-            current_loop_bandwidth: 2000.0,
-            supply_voltage: f64::INFINITY,
-        };
-        let m = MotorConfig::new(p, 5e-4, 10).unwrap();
-        let mut s = MotorState::default();
-        m.step(&mut s, 1.0, 0.0);
-        assert!(
-            (s.current - (1.0 - libm::exp(-1.0))).abs() < 1e-3,
-            "{}",
-            s.current
-        );
-    }
-
-    #[test]
-    fn supply_voltage_limits_the_current_rise() {
-        let mut p = rotor(FrictionParams::frictionless());
-        p.inertia = 1e3; // locked rotor
-        let (r, l) = (1.0, 1e-3);
-        let electrical = |supply_voltage| Electrical::Voltage {
-            resistance: r,
-            inductance: l,
-            back_emf_constant: 0.134,
-            current_loop_bandwidth: 2000.0,
-            supply_voltage,
-        };
-        p.electrical = electrical(2.0);
-        let m = MotorConfig::new(p, 1e-4, 100).unwrap();
-        let mut s = MotorState::default();
-        // a 10 A step asks for 20 V at once; 2 V drive the R-L circuit
-        m.step(&mut s, 10.0, 0.0);
-        let expect = 2.0 / r * (1.0 - libm::exp(-r / l * 1e-4));
-        assert!(
-            (s.current - expect).abs() < 1e-3 * expect,
-            "{} vs {expect}",
-            s.current
-        );
-        assert_eq!(
-            s.current_error_integral, 0.0,
-            "the integrator holds in saturation"
-        );
-        p.electrical = electrical(0.0);
-        assert_eq!(
-            MotorConfig::new(p, 1e-4, 10).unwrap_err().parameter,
-            "motor.supply_voltage"
-        );
-    }
-
-    #[test]
-    fn bad_parameters_are_named() {
-        let mut p = rotor(FrictionParams::frictionless());
-        p.inertia = -1.0;
-        assert_eq!(
-            MotorConfig::new(p, 1e-3, 10).unwrap_err().parameter,
-            "motor.inertia"
-        );
-        let p = rotor(FrictionParams::frictionless());
-        assert_eq!(
-            MotorConfig::new(p, 1e-3, 0).unwrap_err().parameter,
-            "substeps"
-        );
-        assert_eq!(
-            MotorConfig::new(p, f64::NAN, 10).unwrap_err().parameter,
-            "ts"
-        );
     }
 }
