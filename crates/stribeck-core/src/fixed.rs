@@ -50,14 +50,9 @@ impl<const F: u32> Fixed<F> {
     }
 }
 
+#[inline(always)]
 fn saturate(wide: i64) -> i32 {
-    if wide > i32::MAX as i64 {
-        i32::MAX
-    } else if wide < i32::MIN as i64 {
-        i32::MIN
-    } else {
-        wide as i32
-    }
+    wide.clamp(i32::MIN as i64, i32::MAX as i64) as i32
 }
 
 impl<const F: u32> Add for Fixed<F> {
