@@ -462,7 +462,9 @@ impl MotorConfig {
         // Direction of motion, or of the drive while stuck.
         let heading = if omega != 0.0 { omega } else { drive };
         let direction = friction.direction(heading);
-        let stuck = omega == 0.0 && libm::fabs(drive) <= direction.breakaway;
+        // Without friction nothing holds the rotor, not even at zero torque.
+        let stuck =
+            omega == 0.0 && direction.breakaway > 0.0 && libm::fabs(drive) <= direction.breakaway;
         let (nonlinear, total) = if stuck {
             (drive, drive)
         } else {
