@@ -39,12 +39,12 @@ pub trait Scalar:
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
-        if self < lo {
-            lo
-        } else if self > hi {
+        // Two independent selects compile to max/min instructions.
+        let above = if self < lo { lo } else { self };
+        if above > hi {
             hi
         } else {
-            self
+            above
         }
     }
 
