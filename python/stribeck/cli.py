@@ -1,8 +1,11 @@
 """The ``stribeck`` command line.
 
-``stribeck paper --out DIR`` runs the paper's pulse experiments on
-``paper_table1()``, writes each trace as CSV plus ``report.json``, and prints a
-summary with the closed-form figure each result is held against.
+``stribeck paper --out DIR`` reproduces the paper on ``paper_table1()``: the
+friction sweep (Fig. 2), eq. 13 and the stability of the loop (Fig. 9), the
+pulse experiments (Figs. 10-13), the four compensation modes and the
+observers; it writes CSV traces, every figure as PNG, ``report.md`` and
+``report.json``. ``stribeck identify LOG ...`` identifies friction on a
+user's own log and writes a fit report and a figure.
 """
 
 from __future__ import annotations
@@ -11,20 +14,27 @@ import argparse
 import json
 import math
 import sys
+import time
 from dataclasses import replace
 from pathlib import Path
-from typing import Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence
 
 import numpy as np
 
 from . import __version__, scenarios
+from ._config import Pid, Sensor
 from ._simulate import SimulationResult, simulate
-from .presets import paper_table1
+from .presets import hardware_realistic, paper_table1
 
 _COLUMNS = ("t", "theta", "omega", "omega_meas", "i_ref", "tau_ext", "tau_fric", "tau_dis_hat", "tau_ext_hat",
             "p", "i", "d", "compensation")
 
 AMPLITUDE, START, WIDTH, PERIOD = 0.01, 0.1, 0.1, 3.0  # N*m, s, s, s
+#: The "noisy" sweep: quantised encoder, speed from the count difference, seeded current noise.
+NOISY_SENSOR = Sensor(counts_per_revolution=10000, velocity="difference", velocity_filter_cutoff=1000.0,
+                      current_noise=0.01, seed=1)
+SWEEP_BANDWIDTH = 50.0  # rad/s, velocity loop of the sweep
+MODES_BANDWIDTH = 20.0  # rad/s, velocity loop of the compensation-mode comparison
 
 
 def write_csv(result: SimulationResult, path: Path) -> None:
@@ -33,19 +43,31 @@ def write_csv(result: SimulationResult, path: Path) -> None:
     np.savetxt(path, data, delimiter=",", header=",".join(_COLUMNS), comments="", fmt="%.9g")
 
 
-def paper(out: Path) -> Dict[str, Dict[str, float]]:
-    """Run Figs. 10-13 and return the key numbers."""
-    out.mkdir(parents=True, exist_ok=True)
+def _num(x: Any) -> Optional[float]:
+    """A JSON-safe float: None for inf and NaN."""
+    x = float(x)
+    return x if math.isfinite(x) else None
+
+
+def _save(fig: Any, path: Path, figures: List[str]) -> None:
+    fig.savefig(path, dpi=110)
+    figures.append(path.name)
+    if "matplotlib.pyplot" in sys.modules:
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
+
+
+def _pulses(out: Path, report: Dict[str, Any]) -> Dict[str, SimulationResult]:
     cfg = paper_table1()
     j, tc, g = cfg.motor.inertia, cfg.friction.coulomb, cfg.observer.cutoff
     impulse = AMPLITUDE * WIDTH
-    report: Dict[str, Dict[str, float]] = {}
-
     duration = 5.5
     tau = scenarios.pulse(cfg, duration, amplitude=AMPLITUDE, start=START, width=WIDTH)
     end = int(round((START + WIDTH) / cfg.ts))
+    runs: Dict[str, SimulationResult] = {}
     for compensation in ("none", "dob_rtob"):
-        r = simulate(replace(cfg, compensation=compensation), duration, tau_ext=tau)
+        r = runs[compensation] = simulate(replace(cfg, compensation=compensation), duration, tau_ext=tau)
         write_csv(r, out / f"pulse_{compensation}.csv")
         entry = {
             "impulse_over_inertia_rad_s": impulse / j,
@@ -64,21 +86,243 @@ def paper(out: Path) -> Dict[str, Dict[str, float]]:
 
     duration = START + PERIOD + WIDTH + 5.5
     tau = scenarios.pulse_train(cfg, duration, amplitude=AMPLITUDE, start=START, width=WIDTH, period=PERIOD)
-    r = simulate(cfg, duration, tau_ext=tau)
+    r = runs["two_way"] = simulate(cfg, duration, tau_ext=tau)
     write_csv(r, out / "two_way_pulses.csv")
-    peak = float(np.max(np.abs(r.omega)))
     after = int(round((START + PERIOD + WIDTH + 0.5) / cfg.ts))
     report["two_way_pulses"] = {
-        "peak_speed_rad_s": peak,
+        "peak_speed_rad_s": float(np.max(np.abs(r.omega))),
         "largest_speed_from_0.5_s_after_second_pulse_rad_s": float(np.max(np.abs(r.omega[after:]))),
         "speed_at_end_rad_s": float(r.omega[-1]),
     }
+    return runs
+
+
+def _sweeps(report: Dict[str, Any]) -> Dict[str, Any]:
+    from .analysis import tune_velocity_pid
+    from .identify import velocity_sweep
+
+    cfg = paper_table1()
+    true = {"coulomb": cfg.friction.coulomb, "viscous": cfg.friction.viscous}
+    cases = {"ideal": cfg, "noisy": replace(cfg, sensor=NOISY_SENSOR), "hardware_realistic": hardware_realistic(cfg)}
+    fits: Dict[str, Any] = {}
+    entry: Dict[str, Any] = {
+        "true_coulomb_N_m": true["coulomb"],
+        "true_viscous_N_m_s_rad": true["viscous"],
+        "velocity_loop_kp_A_s_rad": tune_velocity_pid(cfg, bandwidth=SWEEP_BANDWIDTH).kp,
+        "velocity_loop_bandwidth_rad_s": SWEEP_BANDWIDTH,
+    }
+    for name, c in cases.items():
+        sweep = velocity_sweep(c, bandwidth=SWEEP_BANDWIDTH)
+        fit = fits[name] = sweep.fit()
+        e: Dict[str, Any] = {"points": int(sweep.converged.size), "converged": int(sweep.converged.sum()),
+                             "r_squared": fit.r_squared, "largest_settle_time_s": float(sweep.settle_time.max())}
+        for n in fit.names:
+            e[n] = fit[n]
+            e[f"{n}_stderr"] = fit.error(n)
+            e[f"{n}_error_percent"] = 100.0 * (fit[n] / true[n.replace("_negative", "")] - 1.0)
+        e["sweep"] = sweep
+        entry[name] = e
+    report["friction_sweep"] = entry
+    return fits
+
+
+def _stability(report: Dict[str, Any]) -> Dict[str, Any]:
+    from . import analysis
+
+    cfg = paper_table1()
+    eq13 = analysis.compensated_plant(cfg)
+    ideal = analysis.compensated_plant(replace(cfg, friction=replace(cfg.friction, viscous=0.0),
+                                               friction_model=replace(cfg.friction, viscous=0.0)))
+    report["eq13"] = {
+        "gain_1_per_kg_m2": eq13.gain,
+        "minus_one_over_Jn_1_per_kg_m2": -1.0 / cfg.motor.inertia,
+        "gain_without_viscous_1_per_kg_m2": ideal.gain,
+        "poles_1_per_s": sorted(float(p.real) for p in eq13.stability.poles),
+        "pole_at_origin_without_viscous_1_per_s": float(ideal.stability.poles.real[0]),
+        "verdict": eq13.stability.verdict,
+    }
+    stiff = replace(cfg, controller="velocity", compensation="dob",
+                    velocity_pid=analysis.tune_velocity_pid(cfg, bandwidth=SWEEP_BANDWIDTH))
+    loops = {"preset_pid_dob_rtob": replace(cfg, controller="velocity"), "sweep_loop_dob": stiff}
+    report["velocity_loop"] = {}
+    for name, c in loops.items():
+        for delay in (False, True):
+            st = analysis.check_stability(analysis.linearize(c, delay=delay))
+            m = analysis.margins(c, delay=delay)
+            s_plane = np.log(st.poles[np.abs(st.poles) > 0]) / c.ts  # continuous equivalents, 1/s
+            report["velocity_loop"][f"{name}{'_delay' if delay else ''}"] = {
+                "verdict": st.verdict, "largest_pole_magnitude": st.margin,
+                "slowest_poles_1_per_s": sorted(float(p) for p in s_plane.real)[-2:],
+                "gain_margin": _num(m.gain_margin), "phase_margin_deg": _num(m.phase_margin),
+                "gain_crossover_rad_s": _num(m.gain_crossover), "phase_crossover_rad_s": _num(m.phase_crossover),
+                "sensitivity_peak": _num(m.sensitivity_peak),
+            }
+    encoder = replace(stiff, sensor=Sensor(velocity="difference"))
+    mismatch = replace(stiff, observer=replace(stiff.observer, nominal_inertia=2 * cfg.motor.inertia))
+    report["max_stable_cutoff_rad_s"] = {"note": "searched up to 5/ts; the core accepts g*ts <= 1 (zoh)"}
+    for name, c in {"preset": cfg, "sweep_loop_difference_speed": encoder, "sweep_loop_Jn_2J": mismatch}.items():
+        for delay in (False, True):
+            lim = analysis.max_stable_cutoff(c, delay=delay, upper=5.0 / c.ts)
+            report["max_stable_cutoff_rad_s"][f"{name}{'_delay' if delay else ''}"] = (
+                None if lim.bounded else lim.cutoff)
+    kp = analysis.root_locus(replace(cfg, controller="velocity", velocity_pid=Pid()), "velocity_pid.kp",
+                             np.geomspace(1e-5, 30.0, 60))
+    g = analysis.root_locus(replace(encoder, sensor=replace(encoder.sensor, computation_delay=True)),
+                            ("observer.cutoff", "observer.reaction_cutoff"), np.geomspace(20.0, 5.0 / cfg.ts, 60))
+    unstable = kp.values[~kp.stable]
+    report["root_locus"] = {"kp_first_unstable_A_s_rad": _num(unstable[0]) if unstable.size else None}
+    return {"kp": kp, "g": g}
+
+
+def _modes(out: Path, report: Dict[str, Any]) -> Dict[str, SimulationResult]:
+    from .analysis import tune_velocity_pid
+
+    cfg = paper_table1()
+    pid = tune_velocity_pid(cfg, bandwidth=MODES_BANDWIDTH)
+    base = replace(cfg, controller="velocity", velocity_pid=replace(pid, ki=pid.kp * MODES_BANDWIDTH / 4),
+                   friction_model=replace(cfg.friction, coulomb=0.9 * cfg.friction.coulomb))
+    duration = 4.0
+    ref = scenarios.sine(base, duration, amplitude=2.0, frequency=0.5)
+    tau = scenarios.step(base, duration, amplitude=0.002, start=2.5)
+    runs = {m: simulate(replace(base, compensation=m), duration, omega_ref=ref, tau_ext=tau)
+            for m in ("none", "model", "dob", "dob_rtob")}
+    step = int(round(2.5 / base.ts))
+    report["compensation_modes"] = {
+        "scenario": "velocity loop (20 rad/s), 2 rad/s sine at 0.5 Hz, friction model 10 % low, 2 mN*m step at 2.5 s",
+        **{f"{m}_rms_speed_error_before_step_rad_s": float(np.sqrt(np.mean((r.omega - ref)[:step] ** 2)))
+           for m, r in runs.items()},
+        **{f"{m}_rms_speed_error_after_step_rad_s": float(np.sqrt(np.mean((r.omega - ref)[step:] ** 2)))
+           for m, r in runs.items()},
+    }
+    return runs
+
+
+def _figures(out: Path, runs: Dict[str, Any], fits: Dict[str, Any], loci: Dict[str, Any],
+             report: Dict[str, Any]) -> List[str]:
+    from matplotlib.figure import Figure
+
+    from . import plot
+
+    figures: List[str] = []
+    sweep = report["friction_sweep"]
+    fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+    ax = fig.subplots()
+    for name, marker in (("ideal", "o"), ("noisy", "x")):
+        s = sweep[name]["sweep"]
+        plot.friction(s.speed, s.torque, fit=fits[name] if name == "ideal" else None, ax=ax,
+                      label=f"DOB, {name} sensors", marker=marker)
+    ax.set_title("Fig. 2: friction against speed, Table I motor")
+    _save(fig, out / "fig02_friction.png", figures)
+
+    fig = Figure(figsize=(11, 4.4), layout="constrained")
+    a, b = fig.subplots(1, 2)
+    plot.root_locus(loci["kp"], ax=a)
+    a.set_title("Fig. 9: compensated inertia under P speed control, over kp")
+    plot.root_locus(loci["g"], ax=b)
+    b.set_title("DOB loop, difference speed and delay, over g")
+    _save(fig, out / "fig09_root_locus.png", figures)
+
+    fig, _ = plot.traces({"no compensation": runs["none"], "DOB + RTOB": runs["dob_rtob"]}, ("tau_ext", "omega"),
+                         title="Figs. 10-11: a 0.01 N·m pulse for 0.1 s")
+    _save(fig, out / "fig10_11_pulse.png", figures)
+    fig, _ = plot.traces({"DOB + RTOB": runs["two_way"]}, ("tau_ext", "omega", "tau_ext_hat"),
+                         title="Figs. 12-13: a pulse, then the opposite one")
+    _save(fig, out / "fig12_13_two_way.png", figures)
+    fig, _ = plot.traces(runs["modes"], ("omega", "i_ref"),
+                         title="Compensation modes: 2 rad/s sine, model 10 % low, 2 mN·m step at 2.5 s")
+    _save(fig, out / "compensation_modes.png", figures)
+    fig, _ = plot.observers(runs["modes"]["dob_rtob"])
+    fig.axes[0].set_title("Observers against the truth (dob_rtob run of the mode comparison)")
+    _save(fig, out / "observers.png", figures)
+    return figures
+
+
+def paper(out: Path) -> Dict[str, Any]:
+    """Run everything ``stribeck paper`` reports; return the numbers written to report.json."""
+    out.mkdir(parents=True, exist_ok=True)
+    report: Dict[str, Any] = {}
+    runs: Dict[str, Any] = dict(_pulses(out, report))
+    fits = _sweeps(report)
+    loci = _stability(report)
+    runs["modes"] = _modes(out, report)
+    figures = _figures(out, runs, fits, loci, report)
+    for name in ("ideal", "noisy", "hardware_realistic"):
+        del report["friction_sweep"][name]["sweep"]
+    report["figures"] = figures
+    report = json.loads(json.dumps(report))  # what report.json holds, exactly
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
+    (out / "report.md").write_text(_markdown(report))
     return report
 
 
-def _print_paper(report: Dict[str, Dict[str, float]], out: Path) -> None:
+def _markdown(r: Dict[str, Any]) -> str:
+    sw, e13, vl, ms = r["friction_sweep"], r["eq13"], r["velocity_loop"], r["max_stable_cutoff_rad_s"]
+    none, comp, two, modes = r["pulse_none"], r["pulse_dob_rtob"], r["two_way_pulses"], r["compensation_modes"]
+
+    def fmt(x: Any, spec: str = ".4g") -> str:
+        return "inf" if x is None else format(x, spec)
+
+    lines = [f"# stribeck {__version__}: the paper reproduced on Table I", "",
+             "## Fig. 2: friction by constant-velocity sweep", "",
+             f"DOB as torque sensor, velocity loop kp = {sw['velocity_loop_kp_A_s_rad']:.4g} A·s/rad "
+             f"({sw['velocity_loop_bandwidth_rad_s']:g} rad/s) with DOB compensation, steady state detected per speed.",
+             "", "| sensors | Tc+ (mN·m) | Tc- (mN·m) | B+ (µN·m·s/rad) | B- (µN·m·s/rad) | worst error |",
+             "|---|---|---|---|---|---|",
+             f"| true | {1e3 * sw['true_coulomb_N_m']:.4f} | {1e3 * sw['true_coulomb_N_m']:.4f} | "
+             f"{1e6 * sw['true_viscous_N_m_s_rad']:.4f} | {1e6 * sw['true_viscous_N_m_s_rad']:.4f} | |"]
+    for name in ("ideal", "noisy", "hardware_realistic"):
+        s = sw[name]
+        worst = max(abs(s[f"{n}_error_percent"]) for n in ("coulomb", "coulomb_negative", "viscous",
+                                                             "viscous_negative"))
+        lines.append(f"| {name} | {1e3 * s['coulomb']:.4f} | {1e3 * s['coulomb_negative']:.4f} | "
+                     f"{1e6 * s['viscous']:.4f} | {1e6 * s['viscous_negative']:.4f} | {worst:.3f} % |")
+    lines += ["", "noisy: 10000 counts/rev, speed from the count difference low-passed at 1000 rad/s, "
+              "10 mA seeded current noise; hardware_realistic: `stribeck.presets.hardware_realistic()`.", "",
+              "![Fig. 2](fig02_friction.png)", "", "## Eq. 13 and Fig. 9: stability", "",
+              f"With DOB + RTOB compensation and no speed controller, disturbance to speed is "
+              f"`-1/(Jn s)` = {e13['minus_one_over_Jn_1_per_kg_m2']:.4g}/s; with the viscous term compensated through "
+              f"the observer's low-pass the residue at the origin is {e13['gain_1_per_kg_m2']:.4g} and the poles are "
+              f"{', '.join(fmt(p) for p in e13['poles_1_per_s'])} 1/s. One pole at the origin: "
+              f"**{e13['verdict']}**, not stable (a constant disturbance makes the speed ramp). "
+              f"The paper's -1.4e-21 is that pole, numerically zero "
+              f"(here {e13['pole_at_origin_without_viscous_1_per_s']:.2g}).",
+              "", "Closed loop with the velocity controller, discrete at ts = 0.1 ms:", "",
+              "| loop | verdict | max abs(z) | slowest poles ln(z)/ts (1/s) | gain margin | phase margin (deg) | "
+              "crossover (rad/s) | Ms |", "|---|---|---|---|---|---|---|---|"]
+    for name, v in vl.items():
+        slow = ", ".join(format(p, ".4g") for p in v["slowest_poles_1_per_s"])
+        lines.append(f"| {name} | {v['verdict']} | {v['largest_pole_magnitude']:.6f} | {slow} | "
+                     f"{fmt(v['gain_margin'])} | {fmt(v['phase_margin_deg'])} | {fmt(v['gain_crossover_rad_s'])} | "
+                     f"{fmt(v['sensitivity_peak'])} |")
+    lines += ["", "Largest stable observer cutoff g (rad/s; 'none' = stable up to 5/ts = 50000 rad/s):", ""]
+    lines += [f"- {k}: {'none' if v is None else format(v, '.4g')}" for k, v in ms.items() if k != "note"]
+    lines += ["", "![Fig. 9](fig09_root_locus.png)", "", "## Figs. 10-13: external torque pulses", "",
+              f"- impulse/J = {comp['impulse_over_inertia_rad_s']:.4f} rad/s; DOB+RTOB keeps "
+              f"{comp['speed_after_pulse_rad_s']:.4f} rad/s "
+              f"({100 * comp['speed_after_pulse_rad_s'] / comp['impulse_over_inertia_rad_s']:.1f} %), "
+              f"{comp['speed_at_end_rad_s']:.4f} rad/s 5 s later",
+              f"- no compensation: stops {none['stop_time_after_pulse_s']:.4f} s after the pulse "
+              f"(closed form {none['closed_form_stop_time_s']:.4f} s), {none['revolutions']:.3f} revolutions",
+              f"- two-way: peak {two['peak_speed_rad_s']:.4f} rad/s, then at most "
+              f"{two['largest_speed_from_0.5_s_after_second_pulse_rad_s']:.2e} rad/s", "",
+              "![Figs. 10-11](fig10_11_pulse.png)", "", "![Figs. 12-13](fig12_13_two_way.png)", "",
+              "## Compensation modes and observers", "", modes["scenario"] + ":", ""]
+    lines += ["| mode | rms speed error before the step (rad/s) | after (rad/s) |", "|---|---|---|"]
+    lines += [f"| {m} | {modes[f'{m}_rms_speed_error_before_step_rad_s']:.4g} | "
+              f"{modes[f'{m}_rms_speed_error_after_step_rad_s']:.4g} |" for m in ("none", "model", "dob", "dob_rtob")]
+    lines += ["", "`model` and `dob_rtob` evaluate the friction model at the measured speed, whose Coulomb term "
+              "fades to zero inside the zero-speed band: at each reversal the rotor sticks until the PI integrator "
+              "breaks it away (`friction_from_reference=True` avoids it). `dob` rejects the external step too; "
+              "`dob_rtob` lets it act, by design.", "",
+              "![modes](compensation_modes.png)", "", "![observers](observers.png)", ""]
+    return "\n".join(lines)
+
+
+def _print_paper(report: Dict[str, Any], out: Path, seconds: float) -> None:
     none, comp, two = report["pulse_none"], report["pulse_dob_rtob"], report["two_way_pulses"]
+    sw, e13 = report["friction_sweep"], report["eq13"]
+    worst = {n: max(abs(sw[n][f"{k}_error_percent"]) for k in ("coulomb", "coulomb_negative", "viscous",
+                                                                 "viscous_negative")) for n in ("ideal", "noisy")}
     lines = [
         f"stribeck {__version__}: the paper's pulse experiments on Table I (0.01 N*m for 0.1 s)",
         f"  impulse/J                          {comp['impulse_over_inertia_rad_s']:10.4f} rad/s",
@@ -92,21 +336,129 @@ def _print_paper(report: Dict[str, Dict[str, float]], out: Path) -> None:
         f"{none['revolutions']:.3f} revolutions in all",
         f"  two-way:  peak {two['peak_speed_rad_s']:.4f} rad/s, at most "
         f"{two['largest_speed_from_0.5_s_after_second_pulse_rad_s']:.2e} rad/s from 0.5 s after the second pulse",
-        f"  wrote {', '.join(sorted(p.name for p in out.iterdir()))} to {out}",
+        f"  sweep:    Tc, B within {worst['ideal']:.3f} % (ideal sensors), {worst['noisy']:.3f} % (quantised, noisy)",
+        f"  eq. 13:   -1/(Jn s) = {e13['minus_one_over_Jn_1_per_kg_m2']:.4g}/s, {e13['verdict']}",
+        f"  wrote {len(list(out.iterdir()))} files ({len(report['figures'])} figures, report.md, report.json) "
+        f"to {out} in {seconds:.1f} s",
     ]
     print("\n".join(lines))
 
 
-def main(argv: Optional[Sequence[str]] = None) -> int:
+# --- stribeck identify -----------------------------------------------------------------------
+
+
+def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
+    """``stribeck identify``: inverse dynamics (--position/--drive) or steady states (--speed/--torque)."""
+    from matplotlib.figure import Figure
+
+    from . import identify, io, plot
+
+    out: Path = args.out
+    out.mkdir(parents=True, exist_ok=True)
+    read = dict(time=args.time, ts=args.ts, time_scale=args.time_scale, skip=args.skip, delimiter=args.delimiter)
+    report: Dict[str, Any] = {"logs": [str(p) for p in args.log]}
+    if args.position or args.drive:
+        if not (args.position and args.drive):
+            raise SystemExit("stribeck identify: --position and --drive go together")
+        if len(args.log) != 1:
+            raise SystemExit("stribeck identify: inverse dynamics takes one LOG (and --validate for another)")
+        columns: Dict[str, Any] = {"position": args.position, "drive": args.drive}
+        gain = _gain(args.gain, columns)
+        log = io.load_log(args.log[0], columns, **read)
+        gain = float(log.scalars["gain"]) if gain is None else gain
+        fit = identify.inverse_dynamics(log.t, log["position"], log["drive"], gain=gain, cutoff=args.cutoff,
+                                        decimation=args.decimation, asymmetric=args.asymmetric, delay=args.delay)
+        report["inverse_dynamics"] = {
+            **{n: fit[n] for n in fit.names},
+            **{f"{n}_relative_stderr_percent": 100 * float(v) for n, v in zip(fit.names, fit.relative_stderr)},
+            "condition_number": fit.condition_number, "relative_error": fit.relative_error,
+            "cutoff_Hz": fit.cutoff, "decimation": fit.decimation, "gain": fit.gain, "delay_samples": fit.delay,
+        }
+        if args.validate:
+            other = io.load_log(args.validate, columns, **read)
+            report["inverse_dynamics"]["validation_relative_error"] = fit.validate(other.t, other["position"],
+                                                                                   other["drive"])
+        fig, _ = plot.torque_fit(fit, unit="N" if args.linear else "N·m")
+    elif args.speed and args.torque:
+        speeds, torques = [], []
+        for path in args.log:
+            log = io.load_log(path, {"speed": args.speed, "torque": args.torque}, **read)
+            edges = [log.t[0]] + [log.t[0] + s for s in args.split] + [log.t[-1]]
+            for a, b in zip(edges[:-1], edges[1:]):
+                found = identify.find_steady_state(log.t, log["speed"], log["torque"], window=args.window,
+                                                   tolerance=args.tolerance, start=a - log.t[0], stop=b - log.t[0])
+                if found is not None:
+                    speeds.append(found.speed)
+                    torques.append(found.torque)
+        fit = identify.fit_friction(speeds, torques, model=args.model, asymmetric=not args.symmetric)
+        report["friction_fit"] = {"model": fit.model, "points": len(speeds), "r_squared": fit.r_squared,
+                                  **{n: fit[n] for n in fit.names}, **{f"{n}_stderr": fit.error(n) for n in fit.names}}
+        fig = Figure(figsize=(6.4, 4.2), layout="constrained")
+        plot.friction(speeds, torques, fit=fit, unit="m/s" if args.linear else "rad/s",
+                      torque_unit="N" if args.linear else "N·m", ax=fig.subplots(), label="steady states")
+    else:
+        raise SystemExit("stribeck identify: give --position and --drive, or --speed and --torque")
+    report = json.loads(json.dumps(report))
+    (out / "fit.json").write_text(json.dumps(report, indent=2) + "\n")
+    fig.savefig(out / "fit.png", dpi=110)
+    numbers = next(v for k, v in report.items() if k != "logs")
+    rows = [f"| {k} | {v:.6g} |" if isinstance(v, float) else f"| {k} | {v} |" for k, v in numbers.items()]
+    (out / "fit.md").write_text("\n".join([f"# stribeck identify: {', '.join(Path(p).name for p in report['logs'])}",
+                                            "", "| quantity | value |", "|---|---|", *rows, "", "![fit](fit.png)", ""]))
+    return report
+
+
+def _gain(text: str, columns: Dict[str, Any]) -> Optional[float]:
+    try:
+        return float(text)
+    except ValueError:
+        columns["gain"] = text  # a variable of the log holding one number
+        return None
+
+
+def _parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="stribeck", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"stribeck {__version__}")
     commands = parser.add_subparsers(dest="command", required=True)
-    p = commands.add_parser("paper", help="reproduce the paper's pulse experiments (Figs. 10-13)")
-    p.add_argument("--out", type=Path, required=True, help="folder for the CSV traces and report.json")
-    args = parser.parse_args(argv)
+    p = commands.add_parser("paper", help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
+    p.add_argument("--out", type=Path, required=True, help="folder for the CSV traces, figures and reports")
+    i = commands.add_parser("identify", help="identify friction on your own log (CSV or .mat)")
+    i.add_argument("log", type=Path, nargs="+", help="the log file(s)")
+    i.add_argument("--out", type=Path, default=Path("identify-out"), help="folder for fit.json, fit.md and fit.png")
+    i.add_argument("--time", default="t", help="time column (default t; 'data:0' for column 0 of a .mat matrix)")
+    i.add_argument("--ts", type=float, default=None, help="sample period, s, when the log has no time column")
+    i.add_argument("--time-scale", type=float, default=1.0, help="factor to seconds (1e-3 for ms)")
+    i.add_argument("--skip", type=int, default=0, help="CSV lines before the header")
+    i.add_argument("--delimiter", default=None, help="CSV delimiter (default: guessed)")
+    i.add_argument("--linear", action="store_true", help="a linear axis: m, m/s and N in the figure labels")
+    i.add_argument("--position", help="inverse dynamics: position column (rad or m)")
+    i.add_argument("--drive", help="inverse dynamics: drive column (torque, current or voltage)")
+    i.add_argument("--gain", default="1", help="torque per drive unit, a number or a variable of the log")
+    i.add_argument("--cutoff", type=float, default=None, help="low-pass cutoff, Hz (default rate/20)")
+    i.add_argument("--decimation", type=int, default=None, help="decimation factor (default rate/(4 cutoff))")
+    i.add_argument("--delay", type=float, default=0.0, help="samples the drive acts after it is logged")
+    i.add_argument("--asymmetric", action="store_true", help="inverse dynamics: viscous per direction")
+    i.add_argument("--validate", type=Path, default=None, help="a second log for cross-validation")
+    i.add_argument("--speed", help="steady states: speed column")
+    i.add_argument("--torque", help="steady states: torque column")
+    i.add_argument("--window", type=float, default=1.0, help="steady-state window, s")
+    i.add_argument("--tolerance", type=float, default=0.01, help="relative steadiness tolerance")
+    i.add_argument("--split", type=float, nargs="*", default=[], help="times (s from the start) between segments")
+    i.add_argument("--model", choices=("coulomb_viscous", "stribeck"), default="coulomb_viscous")
+    i.add_argument("--symmetric", action="store_true", help="one parameter set for both directions")
+    return parser
+
+
+def main(argv: Optional[Sequence[str]] = None) -> int:
+    args = _parser().parse_args(argv)
+    started = time.perf_counter()
     if args.command == "paper":
         report = paper(args.out)
-        _print_paper(report, args.out)
+        _print_paper(report, args.out, time.perf_counter() - started)
+    else:
+        report = identify_log(args)
+        print(json.dumps(report, indent=2))
+        print(f"wrote fit.json, fit.md and fit.png to {args.out}")
     return 0
 
 

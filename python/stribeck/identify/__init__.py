@@ -1,0 +1,39 @@
+"""Friction identification: constant-velocity sweep (paper section IV) and inverse dynamics.
+
+Two routes to a friction law ``F(omega)`` the compensator can use:
+
+- :func:`velocity_sweep` holds a series of constant speeds with a velocity loop
+  and DOB compensation and averages the DOB estimate once the run is steady
+  (the DOB used as a torque sensor, as in the paper's Fig. 2);
+  :func:`fit_friction` then fits Coulomb + viscous or Stribeck per direction.
+  :func:`find_steady_state` is the detector, usable on measured logs too.
+- :func:`inverse_dynamics` fits ``J omega_dot = gain*u - B omega - Tc sgn(omega) - offset``
+  by least squares on an arbitrary log of position and drive signal (the
+  IDIM-LS method of Gautier and Janot: zero-phase low-pass of the position
+  before differentiating, the same filter on every column, decimation).
+
+Everything works in any consistent units, rotary (rad, N*m, kg*m^2) or linear
+(m, N, kg). scipy is needed (the ``analysis`` extra) and imported when used.
+
+Modules: :mod:`.steady_state` (the detector), :mod:`.sweep` (the
+constant-velocity sweep), :mod:`.friction_fit` (friction laws fitted to
+points), :mod:`.inverse_model` (IDIM-LS and the differentiating filter).
+"""
+
+from .friction_fit import FrictionFit, fit_friction
+from .inverse_model import InverseDynamicsFit, differentiate, inverse_dynamics
+from .steady_state import SteadyState, find_steady_state
+from .sweep import SweepResult, default_speeds, velocity_sweep
+
+__all__ = [
+    "SteadyState",
+    "SweepResult",
+    "FrictionFit",
+    "InverseDynamicsFit",
+    "default_speeds",
+    "find_steady_state",
+    "velocity_sweep",
+    "fit_friction",
+    "differentiate",
+    "inverse_dynamics",
+]
