@@ -1,20 +1,41 @@
 #!/usr/bin/env bash
-# Instructions per step, counted by valgrind's callgrind.
+# Instructions per step, counted by valgrind's callgrind (repeatable on noisy
+# machines, unlike wall time), for the README table.
 #
-# Each workload of examples/step_cost.rs runs once with 1 step and once with
-# 100001 steps; everything else (start-up, building the configs, the input
-# tables) is the same in both runs, so the difference of the two totals over
-# 100000 is the cost of one step. Prints a markdown table.
+# Each workload of examples/step_cost.rs makes CALLS measured calls through an
+# #[inline(never)] wrapper; the cost of a step is the INCLUSIVE cost
+# (callgrind_annotate --inclusive=yes) of the function doing the work, over the
+# number of steps it made, so the harness around it (input selection, the
+# loop, black_box, start-up, building configs) is not counted:
+#
+#   controller step     stribeck_core::...::ControllerConfig<T>::step
+#   block of 1024       the block wrapper (ControllerConfig::block inlined into
+#                       it: the loop over the block and the output stores count)
+#   closed-loop step    the ClosedLoopConfig::step wrapper (plant with 10
+#                       substeps, sensor, SI <-> controller-unit conversions,
+#                       controller in torque mode)
+#
+# When the optimiser inlines ControllerConfig<T>::step into its wrapper, the
+# wrapper is measured instead (marked *): it then holds the step and nothing else
+# but the call's prologue and epilogue.
+#
+# Then an ESTIMATE (not a measurement) of the loop rate on a 168 MHz Cortex-M4F.
 #
 # Usage: benches/callgrind.sh            (from anywhere in the workspace)
-#        STEPS=1000000 benches/callgrind.sh
+#        CALLS=1024000 benches/callgrind.sh
 set -euo pipefail
 
 root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$root"
 
-steps="${STEPS:-100000}"
-command -v valgrind >/dev/null || { echo "valgrind is not installed" >&2; exit 1; }
+calls="${CALLS:-102400}"
+if (( calls <= 0 || calls % 1024 != 0 )); then
+    echo "CALLS=$calls must be a positive multiple of 1024" >&2
+    exit 1
+fi
+for tool in valgrind callgrind_annotate; do
+    command -v "$tool" >/dev/null || { echo "$tool is not installed" >&2; exit 1; }
+done
 
 cargo build --quiet --release -p stribeck-benches --example step_cost
 bin="$root/target/release/examples/step_cost"
@@ -22,27 +43,82 @@ bin="$root/target/release/examples/step_cost"
 out="$(mktemp -d)"
 trap 'rm -rf "$out"' EXIT
 
-# Total instructions (Ir) of `step_cost $1 $2`.
-total() {
+# Profile of `step_cost $1 $2 $calls`, annotated with inclusive costs.
+profile() {
     local file="$out/callgrind.$1.$2"
-    valgrind --tool=callgrind --callgrind-out-file="$file" "$bin" "$1" "$2" \
-        >/dev/null 2>"$file.log" || { cat "$file.log" >&2; exit 1; }
-    awk '/^(summary|totals):/ { print $2; exit }' "$file"
+    if [[ ! -f "$file.txt" ]]; then
+        valgrind --tool=callgrind --callgrind-out-file="$file" "$bin" "$1" "$2" "$calls" \
+            >/dev/null 2>"$file.log" || { cat "$file.log" >&2; exit 1; }
+        callgrind_annotate --inclusive=yes --threshold=100 "$file" >"$file.txt"
+    fi
+    echo "$file.txt"
 }
 
-# Instructions per step of workload $1, one decimal.
+# Inclusive instructions of function $3 in workload $1 $2 (empty if not listed).
+inclusive() {
+    awk -v f=":$3 [" 'index($0, f) { gsub(",", "", $1); print $1; exit }' "$(profile "$1" "$2")"
+}
+
+# Instructions per step: inclusive cost of function $3 in workload $1 $2 over
+# the calls; with a 4th argument, that wrapper (marked *) if $3 was inlined.
 per_step() {
-    local small large
-    small="$(total "$1" 1)"
-    large="$(total "$1" "$((steps + 1))")"
-    awk -v a="$small" -v b="$large" -v n="$steps" 'BEGIN { printf "%.1f", (b - a) / n }'
+    local ir mark=""
+    ir="$(inclusive "$1" "$2" "$3")"
+    if [[ -z "$ir" && $# -eq 4 ]]; then
+        ir="$(inclusive "$1" "$2" "$4")"
+        mark="*"
+    fi
+    [[ -n "$ir" ]] || { echo "${4:-$3} is not in the $1 $2 profile" >&2; exit 1; }
+    awk -v ir="$ir" -v n="$calls" -v m="$mark" 'BEGIN { printf "%.1f%s", ir / n, m }'
 }
 
-echo "| step | instructions per step |"
-echo "|---|---:|"
-echo "| controller step, f32 (velocity, dob_rtob) | $(per_step f32) |"
-echo "| controller step, f64 (velocity, dob_rtob) | $(per_step f64) |"
-echo "| closed-loop control step, 10 substeps, f64 controller (free inertia) | $(per_step loop) |"
-echo "| closed-loop control step, 10 substeps, f32 controller (free inertia) | $(per_step loop32) |"
+step_fn='stribeck_core::compensator::ControllerConfig<T>::step'
+declare -A step block loop loop_ctl
+for t in f32 f64 q24; do
+    step[$t]="$(per_step step "$t" "$step_fn" "step_cost::step_$t")"
+    block[$t]="$(per_step block "$t" "step_cost::block_$t")"
+    loop[$t]="$(per_step loop "$t" "step_cost::loop_step_$t")"
+    loop_ctl[$t]="$(per_step loop "$t" "$step_fn" "step_cost::loop_step_$t")"
+done
+
+echo "Instructions per step on x86-64 (callgrind, inclusive cost of the step; fewer is better):"
 echo
-echo "(valgrind $(valgrind --version | sed 's/^valgrind-//'), $(rustc --version | cut -d' ' -f1-2), release profile; difference of totals at 1 and $((steps + 1)) steps over $steps)"
+echo "| workload | f32 | f64 | Q7.24 |"
+echo "|---|---:|---:|---:|"
+echo "| controller step: DOB + RTOB + PID + compensation (velocity, dob_rtob) | ${step[f32]} | ${step[f64]} | ${step[q24]} |"
+echo "| the same, per step of a block of 1024 (\`ControllerConfig::block\`) | ${block[f32]} | ${block[f64]} | ${block[q24]} |"
+echo "| closed-loop control step: plant (10 substeps), sensor, controller (torque mode, dob_rtob) | ${loop[f32]} | ${loop[f64]} | ${loop[q24]} |"
+echo "| of which \`ControllerConfig::step\` | ${loop_ctl[f32]} | ${loop_ctl[f64]} | ${loop_ctl[q24]} |"
+echo
+echo "(valgrind $(valgrind --version | sed 's/^valgrind-//'), $(rustc --version | cut -d' ' -f1-2), release profile, $calls calls each;"
+echo "* = the wrapper that holds the inlined function; targets: f32 <= 150, Q7.24 <= 200)"
+echo
+
+# The estimate: cycles per step = x86-64 instructions x an assumed number of
+# M4F cycles per x86-64 instruction, for the controller step alone (no ISR
+# entry and exit, ~12 + ~12 cycles, plus lazy FP stacking for f32).
+cpi=1.3
+estimate() {
+    awk -v ir="${1%\*}" -v cpi="$cpi" 'BEGIN {
+        cycles = ir * cpi
+        printf "| %.0f | %.0f kHz |", cycles, 168e6 / cycles / 1e3
+    }'
+}
+echo "ESTIMATE (not a measurement: there is no Cortex-M4 here) of the controller step on a"
+echo "168 MHz Cortex-M4F, assuming $cpi M4 cycles per x86-64 instruction:"
+echo
+echo "| number type | cycles per step | loop rate at 100 % CPU |"
+echo "|---|---:|---:|"
+echo "| f32 (FPU) $(estimate "${step[f32]}")"
+echo "| Q7.24 (integer) $(estimate "${step[q24]}")"
+echo "| f64 | - | not an option: the M4F has no double-precision FPU (soft-float calls) |"
+echo
+echo "Assumption: Thumb-2 needs about one instruction per x86-64 instruction (separate loads"
+echo "where x86 uses memory operands, but no moves between register files), at ~1.3 cycles"
+echo "each: single-precision VFP arithmetic issues in 1 cycle, loads take 1-2, taken branches"
+echo "1-3 (pipeline refill). For Q7.24 this is pessimistic: an i64 product is one SMULL (or"
+echo "SMLAL, accumulating the rounding constant) of 1 cycle plus a 64-bit shift (LSR/ORR) and a"
+echo "saturation test, about as many instructions as on x86-64, but each i32 saturating add or"
+echo "subtract, 5 x86-64 instructions (lea, sar, add, add, cmovo), is a single QADD/QSUB."
+echo "Not included: flash wait states (5 at 168 MHz, mostly hidden by the ART accelerator for"
+echo "straight-line code) and interrupt latency. Measure with the DWT cycle counter on hardware."

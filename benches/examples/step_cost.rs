@@ -1,15 +1,17 @@
-//! Runs `N` steps of one benchmarked workload, for instruction counting:
+//! Runs one benchmarked workload `N` times, for instruction counting under
+//! callgrind (see `callgrind.sh`):
 //!
 //! ```text
-//! step_cost f32 N      N periods of the velocity controller (dob_rtob) in f32
-//! step_cost f64 N      the same in f64
-//! step_cost loop N     N periods of the free-inertia closed loop (f64 controller)
-//! step_cost loop32 N   the same with an f32 controller
+//! step_cost step  f32|f64|q24 N   N calls of ControllerConfig::step (velocity, dob_rtob)
+//! step_cost block f32|f64|q24 N   N/1024 calls of ControllerConfig::block over 1024 inputs
+//! step_cost loop  f32|f64|q24 N   N calls of ClosedLoopConfig::step (free inertia, 10 substeps)
 //! ```
 //!
-//! Everything is built before the steps and costs the same for any `N`, so
-//! `(Ir(N = 100001) - Ir(N = 1)) / 100000` is the cost of one step (see
-//! `callgrind.sh`).
+//! Each measured call goes through an `#[inline(never)]` function named
+//! after it (`step_cost::step_f32`, `step_cost::block_q24`, ...), so
+//! `callgrind_annotate --inclusive=yes` attributes to that one symbol exactly
+//! the instructions of the call (its prologue, epilogue and the copy of its
+//! result included) and nothing of the harness around it.
 
 #[path = "../benches/common/mod.rs"]
 mod common;
@@ -17,65 +19,171 @@ mod common;
 use std::hint::black_box;
 use std::process::ExitCode;
 
-use stribeck_core::{ClosedLoopState, ControllerState, Inputs, Scalar, Signal};
+use common::Precision;
 
-fn controller<T: Scalar>(steps: usize) -> f64 {
+use stribeck_core::{
+    ClosedLoopConfig, ClosedLoopState, ControllerConfig, ControllerInput, ControllerOutput,
+    ControllerState, Sample, StepInput, Q24,
+};
+
+/// The measured calls for one number type, as plain (non-generic) functions
+/// so that each has a symbol of its own.
+macro_rules! measured {
+    ($t:ty, $step:ident, $block:ident, $loop_step:ident) => {
+        #[inline(never)]
+        fn $step(
+            config: &ControllerConfig<$t>,
+            state: &mut ControllerState<$t>,
+            input: &ControllerInput<$t>,
+        ) -> ControllerOutput<$t> {
+            config.step(state, input)
+        }
+
+        #[inline(never)]
+        fn $block(
+            config: &ControllerConfig<$t>,
+            state: &mut ControllerState<$t>,
+            inputs: &[ControllerInput<$t>],
+            outputs: &mut [ControllerOutput<$t>],
+        ) {
+            config.block(state, inputs, outputs)
+        }
+
+        #[inline(never)]
+        fn $loop_step(
+            config: &ClosedLoopConfig<$t>,
+            state: &mut ClosedLoopState<$t>,
+            input: &StepInput,
+        ) -> Sample {
+            config.step(state, input)
+        }
+    };
+}
+
+measured!(f32, step_f32, block_f32, loop_step_f32);
+measured!(f64, step_f64, block_f64, loop_step_f64);
+measured!(Q24, step_q24, block_q24, loop_step_q24);
+
+type StepFn<T> =
+    fn(&ControllerConfig<T>, &mut ControllerState<T>, &ControllerInput<T>) -> ControllerOutput<T>;
+type BlockFn<T> = fn(
+    &ControllerConfig<T>,
+    &mut ControllerState<T>,
+    &[ControllerInput<T>],
+    &mut [ControllerOutput<T>],
+);
+type LoopStepFn<T> = fn(&ClosedLoopConfig<T>, &mut ClosedLoopState<T>, &StepInput) -> Sample;
+
+/// The measured functions of one number type.
+struct Measured<T> {
+    step: StepFn<T>,
+    block: BlockFn<T>,
+    loop_step: LoopStepFn<T>,
+}
+
+fn steps<T: Precision>(m: &Measured<T>, n: usize) -> f64 {
     let config = common::velocity_controller::<T>();
-    let inputs = common::velocity_inputs::<T>();
+    let inputs = common::velocity_inputs(&config);
     let config = black_box(&config);
     let mut state = ControllerState::<T>::default();
     let mut last = T::ZERO;
-    for k in 0..steps {
-        let out = black_box(config.step(&mut state, black_box(&inputs[k % common::BLOCK])));
-        last = out.current;
+    for input in inputs.iter().cycle().take(n) {
+        last = black_box((m.step)(config, &mut state, black_box(input))).current;
     }
     last.to_f64()
 }
 
-fn closed_loop<T: Scalar>(steps: usize) -> f64 {
+fn blocks<T: Precision>(m: &Measured<T>, n: usize) -> f64 {
+    let config = common::velocity_controller::<T>();
+    let inputs = common::velocity_inputs(&config);
+    let mut outputs = vec![ControllerOutput::<T>::default(); common::BLOCK];
+    let config = black_box(&config);
+    let mut state = ControllerState::<T>::default();
+    for _ in 0..n.div_ceil(common::BLOCK) {
+        (m.block)(config, &mut state, black_box(&inputs), &mut outputs);
+        black_box(&mut outputs);
+    }
+    outputs.last().map_or(0.0, |o| o.current.to_f64())
+}
+
+fn loop_steps<T: Precision>(m: &Measured<T>, n: usize) -> f64 {
     let config = common::free_inertia::<T>();
-    let tau_ext = common::pulse(steps);
-    let inputs = Inputs {
-        tau_ext: Signal::Series(&tau_ext),
-        ..Inputs::default()
-    };
-    let mut recording = common::Recording::new(steps);
+    let tau_ext = common::pulse(n);
     let config = black_box(&config);
     let mut state = ClosedLoopState::<T>::default();
-    if let Err(name) = config.run(&mut state, steps, black_box(&inputs), |k, s| {
-        recording.store(k, s)
-    }) {
-        eprintln!("input series {name} does not have {steps} samples");
+    let mut last = 0.0;
+    for &tau in &tau_ext {
+        let input = StepInput {
+            tau_ext: tau,
+            ..StepInput::default()
+        };
+        last = black_box((m.loop_step)(config, &mut state, black_box(&input))).omega;
     }
-    black_box(&mut recording);
-    recording.omega.last().copied().unwrap_or_default()
+    last
 }
+
+fn run<T: Precision>(m: &Measured<T>, workload: &str, n: usize) -> Option<f64> {
+    match workload {
+        "step" => Some(steps(m, n)),
+        "block" => Some(blocks(m, n)),
+        "loop" => Some(loop_steps(m, n)),
+        _ => None,
+    }
+}
+
+const USAGE: &str = "usage: step_cost step|block|loop f32|f64|q24 N";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();
-    let (which, steps) = match args.as_slice() {
-        [which, steps] => match steps.parse::<usize>() {
-            Ok(n) => (which.as_str(), n),
-            Err(e) => {
-                eprintln!("step count {steps:?}: {e}");
-                return ExitCode::FAILURE;
-            }
-        },
-        _ => {
-            eprintln!("usage: step_cost f32|f64|loop|loop32 STEPS");
+    let [workload, number, n] = args.as_slice() else {
+        eprintln!("{USAGE}");
+        return ExitCode::FAILURE;
+    };
+    let n = match n.parse::<usize>() {
+        Ok(n) => n,
+        Err(e) => {
+            eprintln!("call count {n:?}: {e}");
             return ExitCode::FAILURE;
         }
     };
-    let last = match which {
-        "f32" => controller::<f32>(steps),
-        "f64" => controller::<f64>(steps),
-        "loop" => closed_loop::<f64>(steps),
-        "loop32" => closed_loop::<f32>(steps),
-        _ => {
-            eprintln!("unknown workload {which:?}: f32, f64, loop or loop32");
-            return ExitCode::FAILURE;
-        }
+    let last = match number.as_str() {
+        "f32" => run(
+            &Measured {
+                step: step_f32,
+                block: block_f32,
+                loop_step: loop_step_f32,
+            },
+            workload,
+            n,
+        ),
+        "f64" => run(
+            &Measured {
+                step: step_f64,
+                block: block_f64,
+                loop_step: loop_step_f64,
+            },
+            workload,
+            n,
+        ),
+        "q24" => run(
+            &Measured {
+                step: step_q24,
+                block: block_q24,
+                loop_step: loop_step_q24,
+            },
+            workload,
+            n,
+        ),
+        _ => None,
     };
-    println!("{which} {steps} steps: last value {last}");
-    ExitCode::SUCCESS
+    match last {
+        Some(v) => {
+            println!("{workload} {number} x{n}: last value {v}");
+            ExitCode::SUCCESS
+        }
+        None => {
+            eprintln!("{USAGE}");
+            ExitCode::FAILURE
+        }
+    }
 }

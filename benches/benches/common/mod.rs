@@ -1,5 +1,7 @@
 //! Set-up shared by the benchmarks and by `examples/step_cost.rs`: the
-//! paper's Table I motor and the two scenarios built on it.
+//! paper's Table I motor and the two scenarios built on it, for every number
+//! type the controller runs in ([`Precision`]: `f32` and `f64` in SI units,
+//! `Q24` per unit of the ranges below, as `precision="q"` builds it).
 //!
 //! - the velocity controller (mode `velocity`, compensation `dob_rtob`,
 //!   Coulomb + viscous friction model) with one period of a test signal;
@@ -13,7 +15,7 @@
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, ControllerConfig, ControllerInput,
     ControllerParams, Electrical, FrictionParams, Method, MotorConfig, MotorParams, ObserverParams,
-    PidParams, Sample, Scalar, SensorConfig, SensorParams,
+    PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams, Q24,
 };
 
 /// Control period, s.
@@ -31,8 +33,15 @@ pub const COULOMB: f64 = 0.0043119;
 pub const VISCOUS: f64 = 2.0054e-5;
 /// DOB and RTOB cutoff, rad/s.
 pub const OBSERVER_CUTOFF: f64 = 200.0;
-/// Width of the controller model's zero-speed ramp, rad/s.
-pub const ZERO_SPEED_BAND: f64 = 0.01;
+/// Width of the controller model's zero-speed ramp, rad/s (Table I preset;
+/// Q7.24 needs at least `MAX_SPEED / 4096`).
+pub const ZERO_SPEED_BAND: f64 = 0.1;
+/// Current limit, A.
+pub const CURRENT_LIMIT: f64 = 3.0;
+/// Fixed-point speed range, rad/s (3000 rpm, `stribeck.Ranges` default).
+pub const MAX_SPEED: f64 = 3000.0 * core::f64::consts::TAU / 60.0;
+/// Fixed-point angle range, rad (100 revolutions, `stribeck.Ranges` default).
+pub const MAX_ANGLE: f64 = 100.0 * core::f64::consts::TAU;
 
 /// Control periods of the free-inertia run (10 s).
 pub const FREE_INERTIA_STEPS: usize = 100_000;
@@ -43,6 +52,36 @@ pub const PULSE_DURATION: f64 = 0.1;
 
 /// Length of a controller block (and period of the controller test signal).
 pub const BLOCK: usize = 1024;
+
+/// A number type the controller runs in, with the units it runs in.
+pub trait Precision: Scalar {
+    /// Name in benchmark ids and tables.
+    const NAME: &'static str;
+    /// The signals' units.
+    fn scaling() -> Scaling;
+}
+
+impl Precision for f32 {
+    const NAME: &'static str = "f32";
+    fn scaling() -> Scaling {
+        Scaling::SI
+    }
+}
+
+impl Precision for f64 {
+    const NAME: &'static str = "f64";
+    fn scaling() -> Scaling {
+        Scaling::SI
+    }
+}
+
+impl Precision for Q24 {
+    const NAME: &'static str = "q24";
+    fn scaling() -> Scaling {
+        Scaling::from_ranges(MAX_SPEED, MAX_ANGLE, CURRENT_LIMIT, TORQUE_CONSTANT)
+            .unwrap_or_else(|e| panic!("Q7.24 scaling: {e}"))
+    }
+}
 
 /// Table I friction: Coulomb + viscous, both directions alike.
 pub fn table_i_friction() -> FrictionParams {
@@ -101,21 +140,23 @@ pub fn controller_params(mode: ControlMode, compensation: Compensation) -> Contr
         friction_model: table_i_friction(),
         zero_speed_band: ZERO_SPEED_BAND,
         friction_from_reference: false,
-        current_limit: 3.0,
+        current_limit: CURRENT_LIMIT,
         speed_limit: f64::INFINITY,
     }
 }
 
 /// The benchmarked controller: mode `velocity`, compensation `dob_rtob`.
-pub fn velocity_controller<T: Scalar>() -> ControllerConfig<T> {
+pub fn velocity_controller<T: Precision>() -> ControllerConfig<T> {
     let params = controller_params(ControlMode::Velocity, Compensation::DobRtob);
-    ControllerConfig::new(&params, TS).unwrap_or_else(|e| panic!("velocity controller: {e}"))
+    ControllerConfig::new_scaled(&params, TS, T::scaling())
+        .unwrap_or_else(|e| panic!("velocity controller: {e}"))
 }
 
 /// One period ([`BLOCK`] samples) of the controller's test signal: a 10 rad/s
 /// sine as speed reference, measured with 8 samples of lag; zero mean error,
-/// so the integrator stays bounded however many periods are run.
-pub fn velocity_inputs<T: Scalar>() -> Vec<ControllerInput<T>> {
+/// so the integrator stays bounded however many periods are run. In the
+/// units of `config`.
+pub fn velocity_inputs<T: Scalar>(config: &ControllerConfig<T>) -> Vec<ControllerInput<T>> {
     let w = core::f64::consts::TAU / BLOCK as f64;
     let mut theta = 0.0;
     (0..BLOCK)
@@ -123,26 +164,21 @@ pub fn velocity_inputs<T: Scalar>() -> Vec<ControllerInput<T>> {
             let omega_ref = 10.0 * (w * k as f64).sin();
             let omega = 10.0 * (w * (k as f64 - 8.0)).sin();
             theta += omega * TS;
-            ControllerInput {
-                omega: T::from_f64(omega),
-                theta: T::from_f64(theta),
-                omega_ref: T::from_f64(omega_ref),
-                theta_ref: T::ZERO,
-            }
+            config.input_from_si(omega, theta, omega_ref, 0.0)
         })
         .collect()
 }
 
 /// The free-inertia loop: Table I plant with [`SUBSTEPS`] substeps, ideal
 /// sensor, controller mode `none` with compensation `dob_rtob`.
-pub fn free_inertia<T: Scalar>() -> ClosedLoopConfig<T> {
+pub fn free_inertia<T: Precision>() -> ClosedLoopConfig<T> {
     let params = controller_params(ControlMode::None, Compensation::DobRtob);
     ClosedLoopConfig {
         motor: MotorConfig::new(table_i_motor(), TS, SUBSTEPS)
             .unwrap_or_else(|e| panic!("free-inertia motor: {e}")),
         sensor: SensorConfig::new(&SensorParams::default(), TS)
             .unwrap_or_else(|e| panic!("free-inertia sensor: {e}")),
-        controller: ControllerConfig::new(&params, TS)
+        controller: ControllerConfig::new_scaled(&params, TS, T::scaling())
             .unwrap_or_else(|e| panic!("free-inertia controller: {e}")),
     }
 }

@@ -7,8 +7,8 @@
 //! Rounding rule: a product is formed exactly in `i64` and rounded to nearest
 //! with ties towards `+inf` (add `2^(F-1)`, arithmetic shift right by `F`).
 //! Every result saturates at the `i32` limits instead of wrapping, so a step
-//! can neither overflow nor panic. Conversions from `f64` round to nearest and
-//! saturate; `NaN` converts to 0.
+//! can neither overflow nor panic. Conversions from `f64` (config time only)
+//! round to nearest with ties away from zero and saturate; `NaN` converts to 0.
 
 use core::fmt;
 use core::ops::{Add, Mul, Neg, Sub};
@@ -112,6 +112,11 @@ impl<const F: u32> Scalar for Fixed<F> {
     #[inline(always)]
     fn to_f64(self) -> f64 {
         self.0 as f64 / Self::SCALE
+    }
+
+    #[inline(always)]
+    fn clamp_to(self, lo: Self, hi: Self) -> Self {
+        Self(self.0.max(lo.0).min(hi.0))
     }
 }
 
