@@ -6,9 +6,11 @@ disturbance and external torque with a DOB and an RTOB, and compare
 friction compensators. See the README for the equations and conventions.
 """
 
-from . import _native, scenarios
+from . import _native, analysis, identify, io, scenarios
 from ._config import Config, Friction, Motor, Observer, Pid, Ranges, Sensor
+from ._robustness import RobustnessResult, robustness
 from ._simulate import SimulationResult, lowpass_coefficients, observe, simulate, validate
+from .batch import BatchResult, simulate_batch
 from .controller import Controller, ControllerStep
 from .presets import RPM, hardware_realistic, paper_table1
 
@@ -17,6 +19,7 @@ __version__: str = _native.__version__
 build_profile: str = _native.build_profile
 
 __all__ = [
+    "BatchResult",
     "Config",
     "Controller",
     "ControllerStep",
@@ -26,15 +29,21 @@ __all__ = [
     "Pid",
     "RPM",
     "Ranges",
+    "RobustnessResult",
     "Sensor",
     "SimulationResult",
     "__version__",
+    "analysis",
     "build_profile",
     "hardware_realistic",
+    "identify",
+    "io",
     "lowpass_coefficients",
     "observe",
     "paper_table1",
+    "robustness",
     "scenarios",
     "simulate",
+    "simulate_batch",
     "validate",
 ]

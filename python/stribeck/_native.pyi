@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (hand-written; keep in step with crates/stribeck-py)."""
 
-from typing import Any, Dict, Literal, Tuple, Union
+from typing import Any, Dict, Literal, Optional, Tuple, Union
 
 import numpy as np
 import numpy.typing as npt
@@ -22,6 +22,29 @@ def simulate(
     precision: _Precision = "f64",
 ) -> Dict[str, Any]:
     """Run `steps` control periods; a dict of float64 arrays plus "loop_seconds"."""
+
+def simulate_batch(
+    config: Any,
+    steps: int,
+    motors: int,
+    params: Dict[str, npt.NDArray[np.float64]],
+    tau_ext: _Signal,
+    omega_ref: _Signal,
+    theta_ref: _Signal,
+    current_noise: _Signal,
+    velocity_noise: _Signal,
+    out: Dict[str, npt.NDArray[np.float64]],
+    at: Optional[int] = None,
+    settling_band: float = 0.02,
+    threads: int = 0,
+    precision: _Precision = "f64",
+) -> Dict[str, Any]:
+    """Run `motors` closed loops of `steps` periods (GIL released, `threads` workers, 0: one per core).
+
+    `params` maps resolved parameter names to one value per motor; `out` maps
+    signal names to C-contiguous (motors, steps) arrays filled with the traces.
+    Returns one float64 array per metric plus "loop_seconds" and "threads".
+    """
 
 def observe(
     config: Any,

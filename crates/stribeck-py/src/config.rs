@@ -139,6 +139,7 @@ impl PyPid {
 }
 
 /// Everything a run needs, in core types.
+#[derive(Clone)]
 pub struct Parsed {
     pub motor: MotorParams,
     pub sensor: SensorParams,

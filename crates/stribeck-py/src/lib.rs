@@ -9,6 +9,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_core::{ClosedLoopState, ControllerState, Inputs, Sample, Signal, Q24};
 
+mod batch;
 mod config;
 mod controller;
 
@@ -281,6 +282,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(observe, m)?)?;
+    m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(lowpass_coefficients, m)?)?;
     m.add_class::<controller::NativeController>()?;

@@ -1,0 +1,326 @@
+//! Many closed loops in one call: per-motor parameters, split across cores.
+//!
+//! [`simulate`] runs `motors` closed loops of `stribeck-core` over the same
+//! inputs, each built by the caller's `build(m)` (typically the nominal config
+//! with some parameters replaced, see [`params`]). Motor `m` runs exactly the
+//! code of a single [`ClosedLoopConfig::run`] (the same `step`, on the same
+//! inputs, in the same order), so its trajectory is bit-identical to a single
+//! run of its config, whatever the number of threads or how motors are
+//! grouped.
+//!
+//! Scheduling: motors are taken in groups of [`LANES`]; a group steps its
+//! motors in lock-step (step `k` of every motor of the group, then step
+//! `k+1`), so that the independent dependency chains of its motors can
+//! overlap in the CPU (measured: a few per cent over one motor at a time; the
+//! step is bound by its ~360 instructions, not by latency). Groups are spread
+//! over a rayon pool built for the call with the number of threads asked for
+//! (the global pool is not used). Nothing is vectorised across motors: the
+//! step is branchy (stick state, saturation, the plant's zero-crossing rule),
+//! each motor has its own config, and the plant step is an out-of-line call
+//! per motor. (The few packed SSE2 instructions in the compiled loop are
+//! the compiler pairing two independent operations, not lanes of motors.)
+//!
+//! Each motor gets its [`Metrics`], computed online; with a [`Recording`],
+//! chosen signals are also written to caller-provided `motors x steps` arrays
+//! (row `m` is motor `m`).
+
+#![forbid(unsafe_code)]
+
+pub mod metrics;
+pub mod params;
+
+use rayon::prelude::*;
+use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q24};
+
+pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
+pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
+
+/// Motors stepped in lock-step by one worker.
+pub const LANES: usize = 4;
+
+/// A recorded signal of [`Sample`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum Field {
+    /// True angle, rad.
+    Theta,
+    /// True speed, rad/s.
+    Omega,
+    /// Measured angle, rad.
+    ThetaMeas,
+    /// Measured speed, rad/s.
+    OmegaMeas,
+    /// Current command, A.
+    IRef,
+    /// Armature current, A.
+    Current,
+    /// DOB estimate, N*m.
+    TauDisHat,
+    /// RTOB estimate, N*m.
+    TauExtHat,
+    /// True friction, N*m.
+    TauFric,
+    /// Applied external torque, N*m.
+    TauExt,
+    /// Velocity PID proportional part, A.
+    P,
+    /// Integral part, A.
+    I,
+    /// Derivative part, A.
+    D,
+    /// Compensation current, A.
+    Compensation,
+    /// Speed reference followed, rad/s.
+    OmegaRef,
+}
+
+/// Every field with its name (the names of `stribeck.SimulationResult`).
+pub const FIELDS: [(&str, Field); 15] = [
+    ("theta", Field::Theta),
+    ("omega", Field::Omega),
+    ("theta_meas", Field::ThetaMeas),
+    ("omega_meas", Field::OmegaMeas),
+    ("i_ref", Field::IRef),
+    ("current", Field::Current),
+    ("tau_dis_hat", Field::TauDisHat),
+    ("tau_ext_hat", Field::TauExtHat),
+    ("tau_fric", Field::TauFric),
+    ("tau_ext", Field::TauExt),
+    ("p", Field::P),
+    ("i", Field::I),
+    ("d", Field::D),
+    ("compensation", Field::Compensation),
+    ("omega_ref", Field::OmegaRef),
+];
+
+impl Field {
+    /// The field called `name`.
+    pub fn parse(name: &str) -> Option<Self> {
+        FIELDS.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
+    }
+
+    /// Its value in a sample.
+    #[inline(always)]
+    pub fn of(self, s: &Sample) -> f64 {
+        match self {
+            Field::Theta => s.theta,
+            Field::Omega => s.omega,
+            Field::ThetaMeas => s.theta_meas,
+            Field::OmegaMeas => s.omega_meas,
+            Field::IRef => s.i_ref,
+            Field::Current => s.current,
+            Field::TauDisHat => s.tau_dis_hat,
+            Field::TauExtHat => s.tau_ext_hat,
+            Field::TauFric => s.tau_fric,
+            Field::TauExt => s.tau_ext,
+            Field::P => s.p,
+            Field::I => s.i,
+            Field::D => s.d,
+            Field::Compensation => s.compensation,
+            Field::OmegaRef => s.omega_ref,
+        }
+    }
+}
+
+/// Signals to record and where: `rows[j]` holds `fields[j]` as a row-major
+/// `motors x steps` array.
+#[derive(Debug)]
+pub struct Recording<'o> {
+    /// The signals.
+    pub fields: Vec<Field>,
+    /// One `motors * steps` slice per field.
+    pub rows: Vec<&'o mut [f64]>,
+}
+
+/// What a batch runs.
+#[derive(Clone, Copy, Debug)]
+pub struct Job<'a> {
+    /// Number of motors.
+    pub motors: usize,
+    /// Control periods per motor.
+    pub steps: usize,
+    /// Inputs, shared by every motor.
+    pub inputs: Inputs<'a>,
+    /// How the metrics are computed.
+    pub metrics: MetricOptions,
+    /// Worker threads (0: one per core).
+    pub threads: usize,
+}
+
+/// Why a batch did not run (or not to the end).
+#[derive(Debug)]
+pub enum BatchError<E> {
+    /// An input series does not have `steps` values.
+    Input(&'static str),
+    /// A recording slice does not have `motors * steps` values (or fields and rows differ in number).
+    Recording {
+        /// Values expected.
+        expected: usize,
+        /// Values found.
+        found: usize,
+    },
+    /// The thread pool could not be built.
+    Threads(String),
+    /// `build(motor)` failed; the lowest such motor is reported.
+    Motor {
+        /// Its index.
+        motor: usize,
+        /// The builder's error.
+        error: E,
+    },
+}
+
+/// The metrics of every motor, and how many threads ran them.
+#[derive(Clone, Debug)]
+pub struct Outcome {
+    /// `metrics[m]` is motor `m`'s.
+    pub metrics: Vec<Metrics>,
+    /// Threads of the pool.
+    pub threads: usize,
+}
+
+/// Runs `job.motors` closed loops, motor `m` built by `build(m)`.
+///
+/// Builders run on the worker threads, one call per motor. If some fail,
+/// the others still run and the error of the lowest motor index is returned
+/// (the same whatever the thread count).
+pub fn simulate<T, E, B>(
+    job: &Job<'_>,
+    build: B,
+    recording: Option<Recording<'_>>,
+) -> Result<Outcome, BatchError<E>>
+where
+    T: Lane,
+    E: Send,
+    B: Fn(usize) -> Result<ClosedLoopConfig<T>, E> + Sync,
+{
+    let (motors, steps) = (job.motors, job.steps);
+    if let Some(name) = job.inputs.mismatch(steps) {
+        return Err(BatchError::Input(name));
+    }
+    let (fields, rows) = match recording {
+        Some(r) => (r.fields, r.rows),
+        None => (Vec::new(), Vec::new()),
+    };
+    let expected = motors.saturating_mul(steps);
+    if fields.len() != rows.len() {
+        return Err(BatchError::Recording {
+            expected: fields.len(),
+            found: rows.len(),
+        });
+    }
+    if let Some(bad) = rows.iter().find(|r| r.len() != expected) {
+        return Err(BatchError::Recording {
+            expected,
+            found: bad.len(),
+        });
+    }
+    let groups = motors.div_ceil(LANES);
+    // Per group, its LANES rows of every recorded field.
+    let mut parts: Vec<Vec<&mut [f64]>> = (0..groups).map(|_| Vec::new()).collect();
+    let group_len = (LANES * steps).max(1);
+    for row in rows {
+        for (part, chunk) in parts.iter_mut().zip(row.chunks_mut(group_len)) {
+            part.push(chunk);
+        }
+    }
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(job.threads)
+        .build()
+        .map_err(|e| BatchError::Threads(e.to_string()))?;
+    let reference = Reference::of(&job.inputs, steps);
+    let fields = &fields;
+    let build = &build;
+    let results: Vec<Result<[Metrics; LANES], (usize, E)>> = pool.install(|| {
+        parts
+            .into_par_iter()
+            .enumerate()
+            .map(|(g, mut rows)| {
+                let first = g * LANES;
+                let lanes = LANES.min(motors - first);
+                let mut configs = Vec::with_capacity(lanes);
+                for m in first..first + lanes {
+                    configs.push(build(m).map_err(|e| (m, e))?);
+                }
+                Ok(T::run_group(job, reference, &configs, fields, &mut rows))
+            })
+            .collect()
+    });
+    let mut metrics = Vec::with_capacity(motors);
+    for (g, result) in results.into_iter().enumerate() {
+        let group = result.map_err(|(motor, error)| BatchError::Motor { motor, error })?;
+        let lanes = LANES.min(motors - g * LANES);
+        metrics.extend(group.iter().take(lanes).copied());
+    }
+    Ok(Outcome {
+        metrics,
+        threads: pool.current_num_threads(),
+    })
+}
+
+/// A number type the controllers of a batch can run in.
+///
+/// Implemented for `f64`, `f32` and [`Q24`], each with its group loop compiled
+/// here, in this crate, so the optimiser's inlining of the closed-loop step
+/// into it does not depend on the crate that calls [`simulate`].
+pub trait Lane: Scalar + Send + Sync {
+    /// Up to [`LANES`] motors in lock-step; `rows[j]` is the group's part of field `j`.
+    fn run_group(
+        job: &Job<'_>,
+        reference: Reference,
+        configs: &[ClosedLoopConfig<Self>],
+        fields: &[Field],
+        rows: &mut [&mut [f64]],
+    ) -> [Metrics; LANES];
+}
+
+macro_rules! lane {
+    ($t:ty) => {
+        impl Lane for $t {
+            #[inline(never)]
+            fn run_group(
+                job: &Job<'_>,
+                reference: Reference,
+                configs: &[ClosedLoopConfig<Self>],
+                fields: &[Field],
+                rows: &mut [&mut [f64]],
+            ) -> [Metrics; LANES] {
+                run_group(job, reference, configs, fields, rows)
+            }
+        }
+    };
+}
+
+lane!(f64);
+lane!(f32);
+lane!(Q24);
+
+#[inline(always)]
+fn run_group<T: Scalar>(
+    job: &Job<'_>,
+    reference: Reference,
+    configs: &[ClosedLoopConfig<T>],
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+) -> [Metrics; LANES] {
+    let steps = job.steps;
+    let mut states = [ClosedLoopState::<T>::default(); LANES];
+    let mut accumulators = [Accumulator::new(job.metrics, reference); LANES];
+    for k in 0..steps {
+        let input = job.inputs.at(k);
+        for (lane, ((config, state), acc)) in configs
+            .iter()
+            .zip(states.iter_mut())
+            .zip(accumulators.iter_mut())
+            .enumerate()
+        {
+            let sample = config.step(state, &input);
+            acc.record(k, &sample);
+            for (row, field) in rows.iter_mut().zip(fields) {
+                if let Some(slot) = row.get_mut(lane * steps + k) {
+                    *slot = field.of(&sample);
+                }
+            }
+        }
+    }
+    accumulators.map(|a| a.finish())
+}

@@ -1,0 +1,201 @@
+//! `simulate_batch`: many motors in one call, through `stribeck-batch`.
+//!
+//! Thin like the rest of the binding: read the config and the per-motor
+//! parameter arrays, borrow the caller's output arrays, release the GIL, let
+//! `stribeck_batch::simulate` run, hand the metrics back as numpy arrays.
+
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use pyo3::exceptions::PyValueError;
+use pyo3::prelude::*;
+use pyo3::types::PyDict;
+use stribeck_batch::{
+    BatchError, Field, Job, Lane, MetricOptions, Overrides, Recording, FIELDS, METRIC_NAMES,
+};
+use stribeck_core::{ClosedLoopConfig, Inputs, MotorConfig, Q24};
+
+use crate::config::{parse, value_error, Parsed, Precision};
+use crate::Input;
+
+/// Runs the batch in number type `T` with the GIL released.
+fn run<T: Precision + Lane>(
+    py: Python<'_>,
+    parsed: &Parsed,
+    overrides: &Overrides<'_>,
+    job: &Job<'_>,
+    recording: Option<Recording<'_>>,
+) -> PyResult<(stribeck_batch::Outcome, f64)> {
+    let nominal: ClosedLoopConfig<T> = parsed.closed_loop::<T>()?;
+    let (plant, controller) = (overrides.touches_plant(), overrides.touches_controller());
+    let build = |m: usize| -> PyResult<ClosedLoopConfig<T>> {
+        if !plant && !controller {
+            return Ok(nominal);
+        }
+        let mut p = parsed.clone();
+        overrides.apply(m, &mut p.motor, &mut p.controller);
+        Ok(ClosedLoopConfig {
+            motor: if plant {
+                MotorConfig::new(p.motor, p.ts, p.substeps).map_err(value_error)?
+            } else {
+                nominal.motor
+            },
+            sensor: nominal.sensor,
+            controller: if controller {
+                p.controller::<T>()?
+            } else {
+                nominal.controller
+            },
+        })
+    };
+    let (result, seconds) = py.detach(|| {
+        let start = std::time::Instant::now();
+        let result = stribeck_batch::simulate(job, build, recording);
+        (result, start.elapsed().as_secs_f64())
+    });
+    let outcome = result.map_err(|e| match e {
+        BatchError::Input(name) => PyValueError::new_err(format!("{name} has the wrong length")),
+        BatchError::Recording { expected, found } => PyValueError::new_err(format!(
+            "an output array has {found} values: must have motors*steps ({expected})"
+        )),
+        BatchError::Threads(why) => {
+            PyValueError::new_err(format!("threads = {}: {why}", job.threads))
+        }
+        BatchError::Motor { motor, error } => PyValueError::new_err(format!(
+            "motor {motor} of {}: {}",
+            job.motors,
+            error.value(py)
+        )),
+    })?;
+    Ok((outcome, seconds))
+}
+
+/// Simulates `motors` closed loops of `steps` periods; returns a dict of
+/// per-motor metric arrays plus "loop_seconds" and "threads". `params` maps
+/// resolved parameter names to one float64 value per motor; `out` maps signal
+/// names to `(motors, steps)` float64 arrays that receive the traces.
+#[pyfunction]
+#[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64"))]
+#[allow(clippy::too_many_arguments)]
+pub fn simulate_batch<'py>(
+    py: Python<'py>,
+    config: &Bound<'py, PyAny>,
+    steps: usize,
+    motors: usize,
+    params: &Bound<'py, PyDict>,
+    tau_ext: &Bound<'py, PyAny>,
+    omega_ref: &Bound<'py, PyAny>,
+    theta_ref: &Bound<'py, PyAny>,
+    current_noise: &Bound<'py, PyAny>,
+    velocity_noise: &Bound<'py, PyAny>,
+    out: &Bound<'py, PyDict>,
+    at: Option<usize>,
+    settling_band: f64,
+    threads: usize,
+    precision: &str,
+) -> PyResult<Bound<'py, PyDict>> {
+    let parsed = parse(config)?;
+    let inputs = [
+        Input::read("tau_ext", tau_ext, steps)?,
+        Input::read("omega_ref", omega_ref, steps)?,
+        Input::read("theta_ref", theta_ref, steps)?,
+        Input::read("current_noise", current_noise, steps)?,
+        Input::read("velocity_noise", velocity_noise, steps)?,
+    ];
+    let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &inputs;
+    let signals = Inputs {
+        tau_ext: tau_ext.signal(),
+        omega_ref: omega_ref.signal(),
+        theta_ref: theta_ref.signal(),
+        current_noise: current_noise.signal(),
+        velocity_noise: velocity_noise.signal(),
+    };
+    if !(settling_band.is_finite() && settling_band > 0.0) {
+        return Err(PyValueError::new_err(format!(
+            "settling_band = {settling_band} is out of range: must be finite and > 0"
+        )));
+    }
+    if let Some(k) = at.filter(|k| *k >= steps) {
+        return Err(PyValueError::new_err(format!(
+            "at = {k} is out of range: must be a sample index in [0, {steps})"
+        )));
+    }
+
+    let arrays = params
+        .iter()
+        .map(|(name, values)| {
+            let name: String = name.extract()?;
+            let values: PyReadonlyArray1<'py, f64> = values.extract()?;
+            Ok((name, values))
+        })
+        .collect::<PyResult<Vec<_>>>()?;
+    let mut overrides = Overrides::new();
+    for (name, values) in &arrays {
+        let slice = values
+            .as_slice()
+            .map_err(|_| PyValueError::new_err(format!("params[{name:?}] must be C-contiguous")))?;
+        overrides
+            .push(name, slice, motors)
+            .map_err(|e| PyValueError::new_err(e.to_string()))?;
+    }
+
+    let mut fields = Vec::new();
+    let mut guards = Vec::new();
+    for (name, array) in out.iter() {
+        let name: String = name.extract()?;
+        let field = Field::parse(&name).ok_or_else(|| {
+            let allowed: Vec<&str> = FIELDS.iter().map(|(n, _)| *n).collect();
+            PyValueError::new_err(format!(
+                "signal {name:?} is not known: must be one of {}",
+                allowed.join(", ")
+            ))
+        })?;
+        let array = array.cast_into::<PyArray2<f64>>()?;
+        if array.shape() != [motors, steps] {
+            return Err(PyValueError::new_err(format!(
+                "out[{name:?}] has shape {:?}: must be ({motors}, {steps})",
+                array.shape()
+            )));
+        }
+        fields.push(field);
+        guards.push(
+            array
+                .try_readwrite()
+                .map_err(|e| PyValueError::new_err(e.to_string()))?,
+        );
+    }
+    let rows = guards
+        .iter_mut()
+        .map(|g| g.as_slice_mut())
+        .collect::<Result<Vec<_>, _>>()?;
+    let recording = (!fields.is_empty()).then_some(Recording { fields, rows });
+
+    let job = Job {
+        motors,
+        steps,
+        inputs: signals,
+        metrics: MetricOptions {
+            ts: parsed.ts,
+            at,
+            settling_band,
+        },
+        threads,
+    };
+    let (outcome, seconds) = match precision {
+        "f64" => run::<f64>(py, &parsed, &overrides, &job, recording)?,
+        "f32" => run::<f32>(py, &parsed, &overrides, &job, recording)?,
+        "q" => run::<Q24>(py, &parsed, &overrides, &job, recording)?,
+        other => return Err(crate::unknown_precision(other)),
+    };
+    drop(guards);
+    let result = PyDict::new(py);
+    for (j, name) in METRIC_NAMES.iter().enumerate() {
+        let column: Vec<f64> = outcome
+            .metrics
+            .iter()
+            .map(|m| m.values().get(j).copied().unwrap_or(f64::NAN))
+            .collect();
+        result.set_item(*name, column.into_pyarray(py))?;
+    }
+    result.set_item("loop_seconds", seconds)?;
+    result.set_item("threads", outcome.threads)?;
+    Ok(result)
+}
