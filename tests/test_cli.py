@@ -13,7 +13,7 @@ from stribeck import analysis, cli, identify, io, paper_table1, scenarios, simul
 
 DATA = Path(__file__).resolve().parents[2] / "shared" / "data"
 FIGURES = ("fig02_friction.png", "fig09_root_locus.png", "fig10_11_pulse.png", "fig12_13_two_way.png",
-           "compensation_modes.png", "observers.png")
+           "compensation_modes.png", "observers.png", "fig14_hardware.png")
 
 
 @pytest.fixture(scope="module")
@@ -37,6 +37,10 @@ def test_paper_command_writes_traces_and_a_report(paper_run, tmp_path):
     none = report["pulse_none"]
     assert none["stop_time_after_pulse_s"] <= none["closed_form_stop_time_s"]
     assert none["revolutions"] < 1.0
+    hw = report["hardware_realistic"]
+    assert hw["q_speed_after_pulse_rad_s"] == pytest.approx(hw["impulse_over_inertia_rad_s"], rel=0.08)
+    assert hw["q_two_way_largest_speed_from_0.5_s_after_second_pulse_rad_s"] < 0.03 * hw["impulse_over_inertia_rad_s"]
+    assert "fig14_hardware.png" in report["figures"]
     two = report["two_way_pulses"]
     assert two["largest_speed_from_0.5_s_after_second_pulse_rad_s"] < 0.03 * two["peak_speed_rad_s"]
     trace = np.genfromtxt(out / "pulse_dob_rtob.csv", delimiter=",", names=True)
