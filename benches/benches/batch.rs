@@ -10,9 +10,9 @@ use std::hint::black_box;
 use criterion::{criterion_group, criterion_main, BenchmarkId, Criterion, Throughput};
 use stribeck_batch::{simulate, Job, MetricOptions, Overrides};
 use stribeck_core::{
-    ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
-    Electrical, FrictionParams, Inputs, Method, MotorConfig, MotorParams, ObserverParams,
-    PidParams, SensorConfig, SensorParams, Signal,
+    presets, ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig,
+    ControllerParams, Inputs, MotorConfig, MotorParams, PidParams, SensorConfig, SensorParams,
+    Signal,
 };
 
 const TS: f64 = 1e-4;
@@ -20,45 +20,19 @@ const MOTORS: usize = 256;
 const STEPS: usize = 5000;
 
 fn params() -> (MotorParams, ControllerParams) {
-    let friction = FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5);
-    let off = PidParams {
-        kp: 0.0,
-        ki: 0.0,
-        kd: 0.0,
-        derivative_filter: 0.0,
-        integral_limit: f64::INFINITY,
-    };
-    let motor = MotorParams {
-        inertia: 9.1e-5,
-        torque_constant: 0.134,
-        electrical: Electrical::IdealCurrent,
-        friction,
-    };
+    let off = PidParams::off();
     let controller = ControllerParams {
-        mode: ControlMode::None,
-        compensation: Compensation::DobRtob,
         velocity_pid: off,
         position_pid: off,
-        observer: ObserverParams {
-            nominal_inertia: 9.1e-5,
-            nominal_torque_constant: 0.134,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: friction,
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: 2.0,
-        speed_limit: f64::INFINITY,
+        ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
     };
-    (motor, controller)
+    (presets::table1_motor(), controller)
 }
 
 fn batch(c: &mut Criterion) {
     let (motor, controller) = params();
     let inertia: Vec<f64> = (0..MOTORS)
-        .map(|m| 9.1e-5 * (0.8 + 0.4 * m as f64 / MOTORS as f64))
+        .map(|m| presets::INERTIA * (0.8 + 0.4 * m as f64 / MOTORS as f64))
         .collect();
     let mut overrides = Overrides::new();
     for name in ["motor.inertia", "observer.nominal_inertia"] {

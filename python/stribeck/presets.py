@@ -38,6 +38,10 @@ def paper_table1() -> Config:
       observers discretised by ``"zoh"``;
     - controller ``"none"`` (torque mode) and compensation ``"dob_rtob"``:
       the paper's free-inertia experiments (Figs. 10-13).
+
+    The Rust twin is ``stribeck_core::presets`` (``table1_controller`` and
+    friends): the two must agree. Its viscous coefficient is this ``B``
+    rounded to ``2.0054e-5``.
     """
     friction = Friction(coulomb=0.0043119, viscous=2.1e-6 / RPM, zero_speed_band=0.1)
     return Config(

@@ -12,31 +12,19 @@
 // Each target that includes this module uses a different part of it.
 #![allow(dead_code)]
 
+use stribeck_core::presets::{self, INERTIA, TORQUE_CONSTANT};
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, ControllerConfig, ControllerInput,
-    ControllerParams, Electrical, FrictionParams, Method, MotorConfig, MotorParams, ObserverParams,
-    PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams, Q24,
+    ControllerParams, MotorConfig, PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams,
+    Q24,
 };
 
 /// Control period, s.
-pub const TS: f64 = 1e-4;
+pub const TS: f64 = presets::TS;
 /// Plant substeps per control period.
-pub const SUBSTEPS: u32 = 10;
+pub const SUBSTEPS: u32 = presets::SUBSTEPS;
 
-/// Table I: rotor inertia `J`, kg*m^2.
-pub const INERTIA: f64 = 9.1e-5;
-/// Table I: torque constant `Kt`, N*m/A.
-pub const TORQUE_CONSTANT: f64 = 0.134;
-/// Table I: Coulomb friction, N*m.
-pub const COULOMB: f64 = 0.0043119;
-/// Table I: viscous friction, N*m*s/rad.
-pub const VISCOUS: f64 = 2.0054e-5;
-/// DOB and RTOB cutoff, rad/s.
-pub const OBSERVER_CUTOFF: f64 = 200.0;
-/// Width of the controller model's zero-speed ramp, rad/s (Table I preset;
-/// Q7.24 needs at least `MAX_SPEED / 4096`).
-pub const ZERO_SPEED_BAND: f64 = 0.1;
-/// Current limit, A.
+/// Current limit, A (Table I preset: 2 A).
 pub const CURRENT_LIMIT: f64 = 3.0;
 /// Fixed-point speed range, rad/s (3000 rpm, `stribeck.Ranges` default).
 pub const MAX_SPEED: f64 = 3000.0 * core::f64::consts::TAU / 60.0;
@@ -83,50 +71,14 @@ impl Precision for Q24 {
     }
 }
 
-/// Table I friction: Coulomb + viscous, both directions alike.
-pub fn table_i_friction() -> FrictionParams {
-    FrictionParams::coulomb_viscous(COULOMB, VISCOUS)
-}
-
-/// Table I motor driven by an ideal current source.
-pub fn table_i_motor() -> MotorParams {
-    MotorParams {
-        inertia: INERTIA,
-        torque_constant: TORQUE_CONSTANT,
-        electrical: Electrical::IdealCurrent,
-        friction: table_i_friction(),
-    }
-}
-
-/// Nominal plant = Table I, DOB cutoff 200 rad/s, zero-order hold.
-pub fn table_i_observer() -> ObserverParams {
-    ObserverParams {
-        nominal_inertia: INERTIA,
-        nominal_torque_constant: TORQUE_CONSTANT,
-        cutoff: OBSERVER_CUTOFF,
-        method: Method::Zoh,
-    }
-}
-
-/// A PID that is switched off.
-fn no_pid() -> PidParams {
-    PidParams {
-        kp: 0.0,
-        ki: 0.0,
-        kd: 0.0,
-        derivative_filter: 0.0,
-        integral_limit: f64::INFINITY,
-    }
-}
-
 /// Controller on the Table I motor with DOB and RTOB at 200 rad/s and the
-/// Table I friction as its model. The velocity PID puts the nominal velocity
-/// loop at 100 rad/s (`Kp = Jn*100/Ktn`, integral corner at 20 rad/s).
+/// Table I friction as its model (zero-speed band 0.1 rad/s; Q7.24 needs at
+/// least `MAX_SPEED / 4096`). The velocity PID puts the nominal velocity
+/// loop at 100 rad/s (`Kp = Jn*100/Ktn`, integral corner at 20 rad/s); the
+/// position PID is off and the current limit is [`CURRENT_LIMIT`].
 pub fn controller_params(mode: ControlMode, compensation: Compensation) -> ControllerParams {
     let kp = INERTIA * 100.0 / TORQUE_CONSTANT;
     ControllerParams {
-        mode,
-        compensation,
         velocity_pid: PidParams {
             kp,
             ki: kp * 20.0,
@@ -134,14 +86,9 @@ pub fn controller_params(mode: ControlMode, compensation: Compensation) -> Contr
             derivative_filter: 0.0,
             integral_limit: 1.0,
         },
-        position_pid: no_pid(),
-        observer: table_i_observer(),
-        reaction_cutoff: OBSERVER_CUTOFF,
-        friction_model: table_i_friction(),
-        zero_speed_band: ZERO_SPEED_BAND,
-        friction_from_reference: false,
+        position_pid: PidParams::off(),
         current_limit: CURRENT_LIMIT,
-        speed_limit: f64::INFINITY,
+        ..presets::table1_controller(mode, compensation)
     }
 }
 
@@ -174,7 +121,7 @@ pub fn velocity_inputs<T: Scalar>(config: &ControllerConfig<T>) -> Vec<Controlle
 pub fn free_inertia<T: Precision>() -> ClosedLoopConfig<T> {
     let params = controller_params(ControlMode::None, Compensation::DobRtob);
     ClosedLoopConfig {
-        motor: MotorConfig::new(table_i_motor(), TS, SUBSTEPS)
+        motor: MotorConfig::new(presets::table1_motor(), TS, SUBSTEPS)
             .unwrap_or_else(|e| panic!("free-inertia motor: {e}")),
         sensor: SensorConfig::new(&SensorParams::default(), TS)
             .unwrap_or_else(|e| panic!("free-inertia sensor: {e}")),

@@ -23,40 +23,15 @@ fn main() -> ExitCode {
     let motors = args.first().copied().unwrap_or(1000);
     let steps = args.get(1).copied().unwrap_or(10_000);
     let threads = args.get(2).copied().unwrap_or(1);
-    let friction = FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5);
-    let pid = PidParams {
-        kp: 0.0,
-        ki: 0.0,
-        kd: 0.0,
-        derivative_filter: 0.0,
-        integral_limit: f64::INFINITY,
-    };
-    let motor = MotorParams {
-        inertia: 9.1e-5,
-        torque_constant: 0.134,
-        electrical: Electrical::IdealCurrent,
-        friction,
-    };
+    let off = PidParams::off();
+    let motor = presets::table1_motor();
     let controller = ControllerParams {
-        mode: ControlMode::None,
-        compensation: Compensation::DobRtob,
-        velocity_pid: pid,
-        position_pid: pid,
-        observer: ObserverParams {
-            nominal_inertia: 9.1e-5,
-            nominal_torque_constant: 0.134,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: friction,
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: 2.0,
-        speed_limit: f64::INFINITY,
+        velocity_pid: off,
+        position_pid: off,
+        ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
     };
     let inertia: Vec<f64> = (0..motors)
-        .map(|m| 9.1e-5 * (0.8 + 0.4 * m as f64 / motors.max(1) as f64))
+        .map(|m| presets::INERTIA * (0.8 + 0.4 * m as f64 / motors.max(1) as f64))
         .collect();
     let mut overrides = Overrides::new();
     if let Err(e) = overrides.push("motor.inertia", &inertia, motors) {

@@ -10,7 +10,6 @@ use stribeck_core::*;
 const TS: f64 = 1e-4;
 
 fn params() -> (MotorParams, ControllerParams) {
-    let friction = FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5);
     let pid = PidParams {
         kp: 0.05,
         ki: 0.5,
@@ -18,31 +17,12 @@ fn params() -> (MotorParams, ControllerParams) {
         derivative_filter: 0.0,
         integral_limit: f64::INFINITY,
     };
-    let motor = MotorParams {
-        inertia: 9.1e-5,
-        torque_constant: 0.134,
-        electrical: Electrical::IdealCurrent,
-        friction,
-    };
     let controller = ControllerParams {
-        mode: ControlMode::None,
-        compensation: Compensation::DobRtob,
         velocity_pid: pid,
         position_pid: pid,
-        observer: ObserverParams {
-            nominal_inertia: 9.1e-5,
-            nominal_torque_constant: 0.134,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: friction,
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: 2.0,
-        speed_limit: f64::INFINITY,
+        ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
     };
-    (motor, controller)
+    (presets::table1_motor(), controller)
 }
 
 fn build(m: &MotorParams, c: &ControllerParams) -> Result<ClosedLoopConfig<f64>, ConfigError> {

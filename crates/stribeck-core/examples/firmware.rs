@@ -24,7 +24,8 @@
 //! in output units, the observers their filter outputs).
 //!
 //! The simulated hardware ([`Bench`]) is the core's plant: the Table I motor
-//! (`J = 9.1e-5 kg*m^2`, `Kt = Ke = 0.134`, `R = 1.9 ohm`, `L = 0.6 mH`)
+//! (`J = 9.1e-5 kg*m^2`, `Kt = Ke = 0.134`, `R = 1.9 ohm`, `L = 0.6 mH`,
+//! [`presets::hardware_realistic_motor`])
 //! under a PI current loop of 1 kHz bandwidth saturating at a 24 V supply,
 //! Table I friction, a 2^17 counts/rev encoder, seeded current noise (5 mA rms,
 //! uniform) and a preloaded setpoint register, so a command written during
@@ -38,10 +39,10 @@
 use core::cell::RefCell;
 use core::f64::consts::TAU;
 
+use stribeck_core::presets::{self, INERTIA, TORQUE_CONSTANT};
 use stribeck_core::{
     Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput, ControllerParams,
-    ControllerState, Electrical, FrictionParams, Method, MotorConfig, MotorParams, MotorState,
-    ObserverParams, PidParams, Scalar, Scaling, Q24,
+    ControllerState, MotorConfig, MotorState, PidParams, Scalar, Scaling, Q24,
 };
 
 // ---------------------------------------------------------------------------
@@ -276,20 +277,8 @@ impl Bench {
         amps_per_unit: f64,
         tau_ext: fn(u32) -> f64,
     ) -> Result<Self, ConfigError> {
-        let motor = MotorParams {
-            inertia: 9.1e-5,
-            torque_constant: 0.134,
-            electrical: Electrical::Voltage {
-                resistance: 1.9,
-                inductance: 0.6e-3,
-                back_emf_constant: 0.134,
-                current_loop_bandwidth: TAU * 1000.0,
-                supply_voltage: 24.0,
-            },
-            friction: table_i_friction(),
-        };
         Ok(Self {
-            motor: MotorConfig::new(motor, ts, 10)?,
+            motor: MotorConfig::new(presets::hardware_realistic_motor(), ts, 10)?,
             state: MotorState::default(),
             counts_per_radian: counts_per_revolution as f64 / TAU,
             amps_per_unit,
@@ -361,33 +350,14 @@ pub const TS: f64 = 1e-4;
 pub const COUNTS: u32 = 1 << 17;
 /// The paper's pulse: torque, N*m, and duration, periods.
 pub const PULSE: (f64, u32) = (0.01, 1000);
-/// Table I inertia, kg*m^2.
-pub const INERTIA: f64 = 9.1e-5;
-
-fn table_i_friction() -> FrictionParams {
-    FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5)
-}
-
-/// Table I controller with DOB + RTOB at 200 rad/s and a 2 A limit.
+/// Table I controller with DOB + RTOB at 200 rad/s and a 2 A limit
+/// ([`presets::table1_controller`]), `velocity_pid` in both loops.
 pub fn drive_params(mode: ControlMode, velocity_pid: PidParams) -> DriveParams {
     DriveParams {
         controller: ControllerParams {
-            mode,
-            compensation: Compensation::DobRtob,
             velocity_pid,
             position_pid: velocity_pid,
-            observer: ObserverParams {
-                nominal_inertia: INERTIA,
-                nominal_torque_constant: 0.134,
-                cutoff: 200.0,
-                method: Method::Zoh,
-            },
-            reaction_cutoff: 200.0,
-            friction_model: table_i_friction(),
-            zero_speed_band: 0.1,
-            friction_from_reference: false,
-            current_limit: 2.0,
-            speed_limit: f64::INFINITY,
+            ..presets::table1_controller(mode, Compensation::DobRtob)
         },
         ts: TS,
         counts_per_revolution: COUNTS,
@@ -398,7 +368,7 @@ pub fn drive_params(mode: ControlMode, velocity_pid: PidParams) -> DriveParams {
 
 /// A velocity PID with its loop at `bandwidth` rad/s on Table I.
 pub fn velocity_pid(bandwidth: f64, integral_corner: f64) -> PidParams {
-    let kp = INERTIA * bandwidth / 0.134;
+    let kp = INERTIA * bandwidth / TORQUE_CONSTANT;
     PidParams {
         kp,
         ki: kp * integral_corner,

@@ -11,6 +11,7 @@ pub mod friction;
 pub mod lowpass;
 pub mod motor;
 pub mod pid;
+pub mod presets;
 pub mod rtob;
 pub mod scalar;
 pub mod scaling;

@@ -34,6 +34,20 @@ pub struct PidParams {
     pub integral_limit: f64,
 }
 
+impl PidParams {
+    /// A loop that is switched off: every gain and the derivative filter 0,
+    /// no integral limit (the Python `Pid()` default).
+    pub const fn off() -> Self {
+        Self {
+            kp: 0.0,
+            ki: 0.0,
+            kd: 0.0,
+            derivative_filter: 0.0,
+            integral_limit: f64::INFINITY,
+        }
+    }
+}
+
 /// Names of the parameters of one loop, for error messages.
 #[derive(Clone, Copy, Debug)]
 pub struct PidNames {

@@ -3,46 +3,15 @@
 
 use stribeck_core::*;
 
-const J: f64 = 9.1e-5;
-const KT: f64 = 0.134;
-const TC: f64 = 0.0043119;
+const J: f64 = presets::INERTIA;
+const KT: f64 = presets::TORQUE_CONSTANT;
+const TC: f64 = presets::COULOMB;
 const TS: f64 = 1e-4;
 
 fn table1<T: Scalar>(compensation: Compensation, scaling: Scaling) -> ClosedLoopConfig<T> {
-    let friction = FrictionParams::coulomb_viscous(TC, 2.0054e-5);
-    let pid = PidParams {
-        kp: 0.001,
-        ki: 0.0001,
-        kd: 0.00001,
-        derivative_filter: 1e-3,
-        integral_limit: f64::INFINITY,
-    };
-    let controller = ControllerParams {
-        mode: ControlMode::None,
-        compensation,
-        velocity_pid: pid,
-        position_pid: pid,
-        observer: ObserverParams {
-            nominal_inertia: J,
-            nominal_torque_constant: KT,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: friction,
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: 2.0,
-        speed_limit: f64::INFINITY,
-    };
-    let motor = MotorParams {
-        inertia: J,
-        torque_constant: KT,
-        electrical: Electrical::IdealCurrent,
-        friction,
-    };
+    let controller = presets::table1_controller(ControlMode::None, compensation);
     ClosedLoopConfig {
-        motor: MotorConfig::new(motor, TS, 10).unwrap(),
+        motor: MotorConfig::new(presets::table1_motor(), TS, 10).unwrap(),
         sensor: SensorConfig::new(&SensorParams::default(), TS).unwrap(),
         controller: ControllerConfig::new_scaled(&controller, TS, scaling).unwrap(),
     }

@@ -80,14 +80,13 @@ fn allocations_in(f: impl FnOnce()) -> u64 {
 }
 
 const TS: f64 = 1e-4;
-const KT: f64 = 0.134;
-const CURRENT_LIMIT: f64 = 2.0;
+const KT: f64 = presets::TORQUE_CONSTANT;
+const CURRENT_LIMIT: f64 = presets::CURRENT_LIMIT;
 
-/// Table I with a velocity PID whose integrator clamps at 0.3 A.
+/// Table I with a velocity PID whose integrator clamps at 0.3 A and a
+/// position loop whose speed command is limited to 100 rad/s.
 fn params(mode: ControlMode) -> ControllerParams {
     ControllerParams {
-        mode,
-        compensation: Compensation::DobRtob,
         velocity_pid: PidParams {
             kp: 0.01,
             ki: 1.0,
@@ -95,25 +94,8 @@ fn params(mode: ControlMode) -> ControllerParams {
             derivative_filter: 1e-3,
             integral_limit: 0.3,
         },
-        position_pid: PidParams {
-            kp: 10.0,
-            ki: 0.0,
-            kd: 0.0,
-            derivative_filter: 0.0,
-            integral_limit: f64::INFINITY,
-        },
-        observer: ObserverParams {
-            nominal_inertia: 9.1e-5,
-            nominal_torque_constant: KT,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5),
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: CURRENT_LIMIT,
         speed_limit: 100.0,
+        ..presets::table1_controller(mode, Compensation::DobRtob)
     }
 }
 
@@ -173,18 +155,7 @@ fn controller_steps_do_not_allocate() {
 }
 
 fn closed_loop_steps<T: Scalar>(scaling: Scaling) -> u64 {
-    let motor = MotorParams {
-        inertia: 9.1e-5,
-        torque_constant: KT,
-        electrical: Electrical::Voltage {
-            resistance: 1.9,
-            inductance: 0.6e-3,
-            back_emf_constant: KT,
-            current_loop_bandwidth: core::f64::consts::TAU * 1000.0,
-            supply_voltage: 24.0,
-        },
-        friction: FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5),
-    };
+    let motor = presets::hardware_realistic_motor();
     let sensor = SensorParams {
         counts_per_revolution: 1 << 17,
         velocity: VelocitySource::Difference,

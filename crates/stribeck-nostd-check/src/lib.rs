@@ -8,8 +8,7 @@
 #![deny(unsafe_code)]
 
 use stribeck_core::{
-    Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerParams,
-    ControllerState, FrictionParams, Method, ObserverParams, PidParams,
+    presets, Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerState,
 };
 
 #[cfg(not(test))]
@@ -24,31 +23,7 @@ fn panic(_: &core::panic::PanicInfo<'_>) -> ! {
 #[allow(unsafe_code)]
 #[unsafe(no_mangle)]
 pub extern "C" fn stribeck_nostd_run(omega: f32, steps: u32) -> f32 {
-    let pid = PidParams {
-        kp: 0.001,
-        ki: 0.0001,
-        kd: 0.00001,
-        derivative_filter: 1e-3,
-        integral_limit: f64::INFINITY,
-    };
-    let params = ControllerParams {
-        mode: ControlMode::Velocity,
-        compensation: Compensation::DobRtob,
-        velocity_pid: pid,
-        position_pid: pid,
-        observer: ObserverParams {
-            nominal_inertia: 9.1e-5,
-            nominal_torque_constant: 0.134,
-            cutoff: 200.0,
-            method: Method::Zoh,
-        },
-        reaction_cutoff: 200.0,
-        friction_model: FrictionParams::coulomb_viscous(0.0043119, 2.0054e-5),
-        zero_speed_band: 0.1,
-        friction_from_reference: false,
-        current_limit: 2.0,
-        speed_limit: f64::INFINITY,
-    };
+    let params = presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob);
     let Ok(config) = ControllerConfig::<f32>::new(&params, 1e-4) else {
         return f32::NAN;
     };

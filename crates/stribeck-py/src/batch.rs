@@ -11,10 +11,10 @@ use pyo3::types::PyDict;
 use stribeck_batch::{
     BatchError, Field, Job, Lane, MetricOptions, Overrides, Recording, FIELDS, METRIC_NAMES,
 };
-use stribeck_core::{ClosedLoopConfig, Inputs, MotorConfig, Q24};
+use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
 
 use crate::config::{parse, value_error, Parsed, Precision};
-use crate::Input;
+use crate::RunInputs;
 
 /// Runs the batch in number type `T` with the GIL released.
 fn run<T: Precision + Lane>(
@@ -93,21 +93,11 @@ pub fn simulate_batch<'py>(
     precision: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parsed = parse(config)?;
-    let inputs = [
-        Input::read("tau_ext", tau_ext, steps)?,
-        Input::read("omega_ref", omega_ref, steps)?,
-        Input::read("theta_ref", theta_ref, steps)?,
-        Input::read("current_noise", current_noise, steps)?,
-        Input::read("velocity_noise", velocity_noise, steps)?,
-    ];
-    let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &inputs;
-    let signals = Inputs {
-        tau_ext: tau_ext.signal(),
-        omega_ref: omega_ref.signal(),
-        theta_ref: theta_ref.signal(),
-        current_noise: current_noise.signal(),
-        velocity_noise: velocity_noise.signal(),
-    };
+    let inputs = RunInputs::read(
+        [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise],
+        steps,
+    )?;
+    let signals = inputs.signals();
     if !(settling_band.is_finite() && settling_band > 0.0) {
         return Err(PyValueError::new_err(format!(
             "settling_band = {settling_band} is out of range: must be finite and > 0"

@@ -58,6 +58,37 @@ impl<'py> Input<'py> {
     }
 }
 
+/// The five input signals of a run, each read and checked by [`Input::read`]
+/// (`simulate` and `simulate_batch` take the same ones).
+struct RunInputs<'py>([Input<'py>; 5]);
+
+impl<'py> RunInputs<'py> {
+    /// `tau_ext`, `omega_ref`, `theta_ref`, `current_noise`, `velocity_noise`,
+    /// in that order, each a float or one value per step of `steps`.
+    fn read(values: [&Bound<'py, PyAny>; 5], steps: usize) -> PyResult<Self> {
+        let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = values;
+        Ok(Self([
+            Input::read("tau_ext", tau_ext, steps)?,
+            Input::read("omega_ref", omega_ref, steps)?,
+            Input::read("theta_ref", theta_ref, steps)?,
+            Input::read("current_noise", current_noise, steps)?,
+            Input::read("velocity_noise", velocity_noise, steps)?,
+        ]))
+    }
+
+    /// The signals, borrowing the arrays.
+    fn signals(&self) -> Inputs<'_> {
+        let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &self.0;
+        Inputs {
+            tau_ext: tau_ext.signal(),
+            omega_ref: omega_ref.signal(),
+            theta_ref: theta_ref.signal(),
+            current_noise: current_noise.signal(),
+            velocity_noise: velocity_noise.signal(),
+        }
+    }
+}
+
 /// Names and order of the recorded signals.
 const SIGNALS: [&str; 15] = [
     "theta",
@@ -139,21 +170,11 @@ fn simulate<'py>(
     precision: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parsed = parse(config)?;
-    let inputs = [
-        Input::read("tau_ext", tau_ext, steps)?,
-        Input::read("omega_ref", omega_ref, steps)?,
-        Input::read("theta_ref", theta_ref, steps)?,
-        Input::read("current_noise", current_noise, steps)?,
-        Input::read("velocity_noise", velocity_noise, steps)?,
-    ];
-    let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &inputs;
-    let signals = Inputs {
-        tau_ext: tau_ext.signal(),
-        omega_ref: omega_ref.signal(),
-        theta_ref: theta_ref.signal(),
-        current_noise: current_noise.signal(),
-        velocity_noise: velocity_noise.signal(),
-    };
+    let inputs = RunInputs::read(
+        [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise],
+        steps,
+    )?;
+    let signals = inputs.signals();
     // numpy.empty: no zero-fill (every sample is written), and numpy asks for
     // transparent huge pages on large arrays.
     let empty = py.import("numpy")?.getattr("empty")?;
