@@ -35,6 +35,17 @@ fn pulse_run<T: Scalar>(compensation: Compensation, steps: usize, scaling: Scali
     omega
 }
 
+/// The largest gap between two speed traces, and the first trace's peak.
+fn gap(a: &[f64], b: &[f64]) -> (f64, f64) {
+    let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
+    let worst = a
+        .iter()
+        .zip(b)
+        .map(|(x, y)| (x - y).abs())
+        .fold(0.0, f64::max);
+    (worst, peak)
+}
+
 #[test]
 fn dob_rtob_leaves_the_rotor_at_impulse_over_inertia() {
     let omega = pulse_run::<f64>(Compensation::DobRtob, 30_000, Scaling::SI);
@@ -60,12 +71,7 @@ fn without_compensation_the_rotor_stops() {
 fn f32_controller_stays_within_its_bound_of_f64() {
     let a = pulse_run::<f64>(Compensation::DobRtob, 20_000, Scaling::SI);
     let b = pulse_run::<f32>(Compensation::DobRtob, 20_000, Scaling::SI);
-    let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
-    let worst = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let (worst, peak) = gap(&a, &b);
     assert!(worst < 1e-4 * peak, "{worst}");
 }
 
@@ -87,12 +93,7 @@ fn q24_controller_stays_within_half_a_percent_of_f64() {
     let scaling = Scaling::from_ranges(300.0, 1000.0, 2.0, KT).unwrap();
     let a = pulse_run::<f64>(Compensation::DobRtob, 50_000, Scaling::SI);
     let b = pulse_run::<Q24>(Compensation::DobRtob, 50_000, scaling);
-    let peak = a.iter().fold(0.0_f64, |m, w| m.max(w.abs()));
-    let worst = a
-        .iter()
-        .zip(&b)
-        .map(|(x, y)| (x - y).abs())
-        .fold(0.0, f64::max);
+    let (worst, peak) = gap(&a, &b);
     assert!(worst < 5e-3 * peak, "{worst} of {peak}");
 }
 
