@@ -17,6 +17,13 @@ import numpy as np
 __all__ = ["Motor", "Friction", "Observer", "Pid", "Sensor", "Ranges", "Config"]
 
 
+def real_number(name: str, value: object) -> float:
+    """``value`` as a float if it is a real number (bool excluded), else a TypeError naming ``name``."""
+    if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
+        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    return float(value)
+
+
 def _check_types(obj: object, group: str) -> None:
     """Coerce ints to floats and refuse anything that is not the declared kind."""
     for f in fields(obj):  # type: ignore[arg-type]
@@ -26,9 +33,7 @@ def _check_types(obj: object, group: str) -> None:
         if value is None and f.metadata.get("optional"):
             continue
         if kind == "float":
-            if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-                raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-            object.__setattr__(obj, f.name, float(value))
+            object.__setattr__(obj, f.name, real_number(name, value))
         elif kind == "int":
             if isinstance(value, bool) or not isinstance(value, (int, np.integer)):
                 raise TypeError(f"{name} must be an integer, got {type(value).__name__}")
@@ -349,8 +354,7 @@ class Config:
 
     def steps(self, duration: float) -> int:
         """Number of control periods in ``duration`` seconds (rounded to nearest)."""
-        if isinstance(duration, bool) or not isinstance(duration, (int, float, np.integer, np.floating)):
-            raise TypeError(f"duration must be a real number, got {type(duration).__name__}")
+        real_number("duration", duration)
         if not (math.isfinite(duration) and duration > 0):
             raise ValueError(f"duration = {duration} is out of range: must be finite and > 0 s")
         if not (math.isfinite(self.ts) and self.ts > 0):

@@ -14,7 +14,7 @@ from typing import Any, Dict, Mapping, Optional, Tuple
 import numpy as np
 
 from . import scenarios
-from ._config import Config
+from ._config import Config, real_number
 from ._simulate import _check_config
 from .batch import PARAMETERS, _resolved, simulate_batch
 
@@ -117,8 +117,7 @@ def _spec(name: str, spec: Any, distribution: str) -> Tuple[str, str, float, flo
     """(kind, distribution, a, b): kind "relative"/"absolute" with spread a, or "bounds" [a, b]."""
 
     def real(value: Any, what: str) -> float:
-        if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-            raise TypeError(f"uncertainty[{name!r}] {what} must be a real number, got {type(value).__name__}")
+        real_number(f"uncertainty[{name!r}] {what}", value)
         if not (math.isfinite(value) and value >= 0):
             raise ValueError(f"uncertainty[{name!r}] {what} = {value} is out of range: must be finite and >= 0")
         return float(value)

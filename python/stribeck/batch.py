@@ -19,7 +19,7 @@ from typing import Any, Dict, Mapping, Optional, Sequence
 import numpy as np
 
 from . import _native
-from ._config import Config
+from ._config import Config, real_number
 from ._simulate import ArrayLike, SimulationResult, _check_config, _check_precision, _noise, _signal
 
 __all__ = ["BatchResult", "simulate_batch", "PARAMETERS", "SIGNALS", "METRICS"]
@@ -392,8 +392,7 @@ def simulate_batch(
         raise ValueError(f"threads = {threads!r} is out of range: must be an integer >= 1 (or None)")
     at_index = None
     if at is not None:
-        if isinstance(at, bool) or not isinstance(at, (int, float, np.integer, np.floating)):
-            raise TypeError(f"at must be a real number (s), got {type(at).__name__}")
+        real_number("at (s)", at)
         at_index = int(round(at / config.ts)) if math.isfinite(at) else -1
         if not 0 <= at_index < steps:
             raise ValueError(f"at = {at} is out of range: must be in [0, {(steps - 1) * config.ts}] s")

@@ -25,6 +25,8 @@ from typing import Dict, List, Mapping, Optional, Tuple, Union
 
 import numpy as np
 
+from ._config import real_number
+
 __all__ = ["Log", "load_log", "check_time", "check_signal"]
 
 Source = Union[str, int, Tuple[str, int]]
@@ -122,8 +124,7 @@ def check_signal(name: str, value: "np.ArrayLike") -> np.ndarray:
 
 def _positive(name: str, value: object, *, upper: float = math.inf, text: str = "") -> float:
     """A finite real number in (0, upper), or an error naming ``name`` and the range."""
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    real_number(name, value)
     if not (math.isfinite(value) and 0 < value < upper):
         raise ValueError(f"{name} = {value} is out of range: must be finite and > 0{text}")
     return float(value)

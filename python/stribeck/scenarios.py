@@ -12,7 +12,7 @@ import math
 
 import numpy as np
 
-from ._config import Config
+from ._config import Config, real_number
 
 __all__ = ["pulse", "pulse_train", "step", "ramp", "sine"]
 
@@ -24,8 +24,7 @@ def _grid(config: Config, duration: float) -> np.ndarray:
 
 
 def _time(name: str, value: float, *, positive: bool = False) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    real_number(name, value)
     ok = math.isfinite(value) and (value > 0 if positive else value >= 0)
     if not ok:
         raise ValueError(f"{name} = {value} is out of range: must be finite and {'> 0' if positive else '>= 0'}")
@@ -33,8 +32,7 @@ def _time(name: str, value: float, *, positive: bool = False) -> float:
 
 
 def _finite(name: str, value: float) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.integer, np.floating)):
-        raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
+    real_number(name, value)
     if not math.isfinite(value):
         raise ValueError(f"{name} = {value} is out of range: must be finite")
     return float(value)

@@ -220,6 +220,7 @@ fn replay<T: Precision>(
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let controller = parsed.controller::<T>()?;
     let units = *controller.scaling();
+    let (per_amp, per_rad_s) = (1.0 / units.current, 1.0 / units.omega);
     let mut state = ControllerState::<T>::default();
     let previous = std::iter::once(0.0).chain(current.iter().copied());
     let (mut dis, mut ext) = (
@@ -227,8 +228,8 @@ fn replay<T: Precision>(
         Vec::with_capacity(omega.len()),
     );
     for (&w, i) in omega.iter().zip(previous) {
-        state.current = T::from_f64(i / units.current);
-        let e = controller.observe(&mut state, T::from_f64(w / units.omega));
+        state.current = T::from_f64(i * per_amp);
+        let e = controller.observe(&mut state, T::from_f64(w * per_rad_s));
         dis.push(e.tau_dis_hat.to_f64() * units.torque);
         ext.push(e.tau_ext_hat.to_f64() * units.torque);
     }
