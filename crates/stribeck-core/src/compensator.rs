@@ -389,7 +389,7 @@ impl<T: Scalar> ControllerConfig<T> {
             Compensation::Dob => tau_dis_hat,
             Compensation::DobRtob => tau_dis_hat + tau_ext_hat,
         };
-        let compensation = torque * self.inv_torque_constant;
+        let compensation = T::settle(torque.mul_acc(self.inv_torque_constant));
         let limit = self.current_limit;
         let mut out = ControllerOutput {
             compensation,
@@ -399,7 +399,7 @@ impl<T: Scalar> ControllerConfig<T> {
             ..ControllerOutput::default()
         };
         out.current = match self.mode {
-            ControlMode::None => compensation.clamp_to(-limit, limit),
+            ControlMode::None => compensation.clamp_symmetric(limit),
             ControlMode::Velocity | ControlMode::Position => {
                 let pid = self.velocity_pid.step(
                     &mut state.velocity_pid,

@@ -142,12 +142,13 @@ impl<T: Scalar> DobConfig<T> {
 
     /// The observer's low-pass alone, `a*y[k-1] + b_now*x[k] + b_prev*x[k-1]`
     /// (the last term only for `"bilinear"`, the one method with `b_prev != 0`).
-    #[inline]
+    #[inline(always)]
     pub fn smooth(&self, state: &mut DobState<T>, x: T) -> T {
-        let mut y = self.a * state.y + self.b_now * x;
+        let mut sum = self.a.mul_acc(state.y) + self.b_now.mul_acc(x);
         if self.uses_previous_input {
-            y = y + self.b_prev * state.u;
+            sum = sum + self.b_prev.mul_acc(state.u);
         }
+        let y = T::settle(sum);
         state.y = y;
         state.u = x;
         y
@@ -155,16 +156,17 @@ impl<T: Scalar> DobConfig<T> {
 
     /// One step of the filter with `friction` (N*m) removed from its input;
     /// returns `y[k] - c*omega[k]`.
-    #[inline]
+    #[inline(always)]
     pub(crate) fn filter(&self, state: &mut DobState<T>, current: T, omega: T, friction: T) -> T {
         let velocity_term = self.pseudo_gain * omega;
-        let u = self.torque_constant * current + velocity_term - friction;
+        let u =
+            T::settle(self.torque_constant.mul_acc(current) + velocity_term.acc() - friction.acc());
         self.smooth(state, u) - velocity_term
     }
 
     /// `tau_dis_hat[k]` (N*m) from the current `i[k-1]` (A) commanded over the
     /// last period and the speed `omega[k]` (rad/s) at its end.
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, state: &mut DobState<T>, current: T, omega: T) -> T {
         self.filter(state, current, omega, T::ZERO)
     }

@@ -9,6 +9,14 @@
 //! Every result saturates at the `i32` limits instead of wrapping, so a step
 //! can neither overflow nor panic. Conversions from `f64` (config time only)
 //! round to nearest with ties away from zero and saturate; `NaN` converts to 0.
+//!
+//! Sums of products ([`Scalar::Acc`] = [`FixedAcc`]) are formed in `i64` with
+//! the format's `F` fraction bits: each product is rounded by the rule above
+//! but not saturated, additions are exact, and the sum saturates once when it
+//! is settled back into `i32`. So `settle(a.mul_acc(x) + b.mul_acc(y))` is
+//! `sat(round(a*x) + round(b*y))`, where `a*x + b*y` with `*`, `+` would be
+//! `sat(sat(round(a*x)) + sat(round(b*y)))`: the same bits unless a partial
+//! result leaves the range, and closer to the exact sum when one does.
 
 use core::fmt;
 use core::ops::{Add, Mul, Neg, Sub};
@@ -50,16 +58,82 @@ impl<const F: u32> Fixed<F> {
     }
 }
 
+// Saturation is a branch to a cold path rather than a pair of selects: the
+// common, in-range case then costs a compare (x86-64: 2-3 instructions per
+// sum instead of 5-6; Cortex-M4: `cmp hi, lo, asr #31` and a predicted branch,
+// where a 32-bit add would use QADD anyway). A step that saturates takes a few
+// cycles more, which bounds its worst case, not its result.
+
+/// `wide` limited to the `i32` range.
 #[inline(always)]
 fn saturate(wide: i64) -> i32 {
-    wide.clamp(i32::MIN as i64, i32::MAX as i64) as i32
+    let narrow = wide as i32;
+    if narrow as i64 == wide {
+        narrow
+    } else {
+        limit_towards(wide >= 0)
+    }
+}
+
+/// The `i32` limit on the side of `positive`: the result of an operation
+/// that left the range.
+#[inline(always)]
+fn limit_towards(positive: bool) -> i32 {
+    unlikely();
+    if positive {
+        i32::MAX
+    } else {
+        i32::MIN
+    }
+}
+
+/// Marks the path that calls it as rarely taken (the stable form of
+/// `core::hint::cold_path`, which needs Rust 1.95).
+#[cold]
+fn unlikely() {}
+
+/// `round(a * b * 2^-F)` by the module's rule, not saturated: at most `2^(62-F)` in magnitude.
+#[inline(always)]
+fn rounded_product<const F: u32>(a: i32, b: i32) -> i64 {
+    let () = Fixed::<F>::VALID;
+    (a as i64 * b as i64 + (1i64 << (F - 1))) >> F
+}
+
+/// An exact sum of [`Fixed<F>`] values and rounded products, in `i64` with
+/// `F` fraction bits.
+///
+/// A term is at most `2^31` (a value) or `2^(62-F)` (a product) in
+/// magnitude, so a sum is exact up to 3 terms for any `F` and up to `2^24`
+/// terms for `F = 24` (the controller's longest has 4); the additions wrap
+/// rather than check only so that no panic path exists beyond that.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord)]
+pub struct FixedAcc<const F: u32>(pub i64);
+
+impl<const F: u32> Add for FixedAcc<F> {
+    type Output = Self;
+    #[inline(always)]
+    fn add(self, rhs: Self) -> Self {
+        Self(self.0.wrapping_add(rhs.0))
+    }
+}
+
+impl<const F: u32> Sub for FixedAcc<F> {
+    type Output = Self;
+    #[inline(always)]
+    fn sub(self, rhs: Self) -> Self {
+        Self(self.0.wrapping_sub(rhs.0))
+    }
 }
 
 impl<const F: u32> Add for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn add(self, rhs: Self) -> Self {
-        Self(self.0.saturating_add(rhs.0))
+        // An i32 sum can only leave the range on the side of `rhs`'s sign.
+        match self.0.checked_add(rhs.0) {
+            Some(sum) => Self(sum),
+            None => Self(limit_towards(rhs.0 > 0)),
+        }
     }
 }
 
@@ -67,7 +141,10 @@ impl<const F: u32> Sub for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, rhs: Self) -> Self {
-        Self(self.0.saturating_sub(rhs.0))
+        match self.0.checked_sub(rhs.0) {
+            Some(difference) => Self(difference),
+            None => Self(limit_towards(rhs.0 < 0)),
+        }
     }
 }
 
@@ -75,9 +152,7 @@ impl<const F: u32> Mul for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn mul(self, rhs: Self) -> Self {
-        let () = Self::VALID;
-        let product = self.0 as i64 * rhs.0 as i64;
-        Self(saturate((product + (1i64 << (F - 1))) >> F))
+        Self(saturate(rounded_product::<F>(self.0, rhs.0)))
     }
 }
 
@@ -85,7 +160,10 @@ impl<const F: u32> Neg for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        Self(self.0.saturating_neg())
+        match self.0.checked_neg() {
+            Some(negated) => Self(negated),
+            None => Self(limit_towards(true)),
+        }
     }
 }
 
@@ -117,6 +195,37 @@ impl<const F: u32> Scalar for Fixed<F> {
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
         Self(self.0.max(lo.0).min(hi.0))
+    }
+
+    type Acc = FixedAcc<F>;
+
+    #[inline(always)]
+    fn acc(self) -> FixedAcc<F> {
+        FixedAcc(self.0 as i64)
+    }
+
+    #[inline(always)]
+    fn mul_acc(self, rhs: Self) -> FixedAcc<F> {
+        FixedAcc(rounded_product::<F>(self.0, rhs.0))
+    }
+
+    #[inline(always)]
+    fn settle(sum: FixedAcc<F>) -> Self {
+        Self(saturate(sum.0))
+    }
+
+    #[inline(always)]
+    fn clamp_acc(sum: FixedAcc<F>, limit: Self) -> Self {
+        // |limit| fits in i32, so the clamped sum does: no saturation step.
+        let limit = limit.0 as i64;
+        Self(sum.0.max(-limit).min(limit) as i32)
+    }
+
+    #[inline(always)]
+    fn clamp_symmetric(self, limit: Self) -> Self {
+        // Negating a limit >= 0 cannot overflow; a negative limit (outside
+        // the contract) wraps at worst, it never panics.
+        Self(self.0.max(limit.0.wrapping_neg()).min(limit.0))
     }
 }
 
@@ -157,5 +266,84 @@ mod tests {
             let exact = Q24::from_f64(x).to_f64() * Q24::from_f64(y).to_f64();
             assert!((p - exact).abs() <= 0.5 * Q24::resolution(), "{x}*{y}");
         }
+    }
+
+    /// The module's rule computed in i128: round half up, then saturate.
+    fn exact_rounded(a: i32, b: i32) -> i128 {
+        (a as i128 * b as i128 + (1 << 23)).div_euclid(1 << 24)
+    }
+
+    fn saturated(x: i128) -> i32 {
+        x.clamp(i32::MIN as i128, i32::MAX as i128) as i32
+    }
+
+    /// Deterministic values that favour the edges of the range.
+    fn samples() -> impl Iterator<Item = i32> {
+        let mut state = 0x9E37_79B9_7F4A_7C15_u64;
+        let edges = [
+            0,
+            1,
+            -1,
+            i32::MAX,
+            i32::MIN,
+            i32::MAX - 1,
+            i32::MIN + 1,
+            1 << 24,
+        ];
+        edges.into_iter().chain((0..400).map(move |_| {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            // a random magnitude class, so small and huge values both occur
+            let shift = (state >> 59) as u32;
+            ((state as i64) >> (32 + shift.min(31))) as i32
+        }))
+    }
+
+    #[test]
+    fn accumulated_sums_saturate_once_against_an_exact_oracle() {
+        let mut window = [0i32; 5];
+        for (n, next) in samples().enumerate() {
+            window.rotate_left(1);
+            window[4] = next;
+            if n < 4 {
+                continue;
+            }
+            let [a, x, b, y, v] = window;
+            let (qa, qx, qb, qy, qv) = (
+                Q24::from_bits(a),
+                Q24::from_bits(x),
+                Q24::from_bits(b),
+                Q24::from_bits(y),
+                Q24::from_bits(v),
+            );
+            let exact = exact_rounded(a, x) + exact_rounded(b, y) - v as i128;
+            let sum = qa.mul_acc(qx) + qb.mul_acc(qy) - qv.acc();
+            assert_eq!(sum.0 as i128, exact, "{a}*{x} + {b}*{y} - {v}");
+            assert_eq!(Q24::settle(sum).0, saturated(exact));
+            let limit = Q24::from_bits(v.unsigned_abs().min(i32::MAX as u32) as i32);
+            assert_eq!(
+                Q24::clamp_acc(sum, limit).0 as i128,
+                exact.clamp(-(limit.0 as i128), limit.0 as i128)
+            );
+            // the operators agree with the oracle too
+            assert_eq!((qa * qx).0, saturated(exact_rounded(a, x)));
+            assert_eq!((qa + qx).0, saturated(a as i128 + x as i128));
+            assert_eq!((qa - qx).0, saturated(a as i128 - x as i128));
+            assert_eq!((-qa).0, saturated(-(a as i128)));
+            assert_eq!(qa.clamp_symmetric(limit).0, a.clamp(-limit.0, limit.0));
+        }
+    }
+
+    #[test]
+    fn a_sum_is_exact_where_stepwise_saturation_would_not_be() {
+        let big = Q24::from_f64(100.0);
+        let one = Q24::ONE;
+        // 100*100 + (-100)*100 + 1: each product alone is out of range, and
+        // the two limits are not symmetric (2^31 - 1 against -2^31)
+        let sum = big.mul_acc(big) + (-big).mul_acc(big) + one.acc();
+        assert_eq!(Q24::settle(sum), one);
+        let stepwise = big * big + (-big) * big + one;
+        assert_eq!(stepwise.0, one.0 - 1);
     }
 }

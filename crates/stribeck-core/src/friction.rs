@@ -377,28 +377,28 @@ impl<T: Scalar> FrictionModel<T> {
     pub fn shape(&self, x: T) -> T {
         let mut phi = T::ONE;
         for (&knot, &change) in self.knots.iter().zip(&self.slope_changes) {
-            phi = phi + change * (x - knot).max_of(T::ZERO);
+            phi = T::settle(phi.acc() + change.mul_acc((x - knot).max_of(T::ZERO)));
         }
         phi
     }
 
     /// `F_hat(omega)`, N*m, with the same sign as `omega`.
-    #[inline]
+    #[inline(always)]
     pub fn torque(&self, omega: T) -> T {
-        let (d, speed) = if omega >= T::ZERO {
-            (&self.positive, omega)
+        let d = if omega >= T::ZERO {
+            &self.positive
         } else {
-            (&self.negative, -omega)
+            &self.negative
         };
         let [g0, g1] = self.ramp_gain;
         // Saturating fixed point keeps the sign when omega*g0*g1 overflows.
-        let ramp = ((omega * g0) * g1).clamp_to(-T::ONE, T::ONE);
+        let ramp = T::clamp_acc((omega * g0).mul_acc(g1), T::ONE);
         let magnitude = if self.has_stribeck {
-            d.coulomb + d.stribeck_excess * self.shape(speed)
+            T::settle(d.coulomb.acc() + d.stribeck_excess.mul_acc(self.shape(omega.abs_val())))
         } else {
             d.coulomb
         };
-        ramp * magnitude + d.viscous * omega
+        T::settle(ramp.mul_acc(magnitude) + d.viscous.mul_acc(omega))
     }
 
     /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.

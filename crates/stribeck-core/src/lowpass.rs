@@ -146,7 +146,7 @@ impl<T: Scalar> LowpassConfig<T> {
     /// One sample: `y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]`.
     #[inline]
     pub fn step(&self, state: &mut LowpassState<T>, u: T) -> T {
-        let y = self.a * state.y + self.b0 * u + self.b1 * state.u;
+        let y = T::settle(self.a.mul_acc(state.y) + self.b0.mul_acc(u) + self.b1.mul_acc(state.u));
         state.y = y;
         state.u = u;
         y

@@ -151,7 +151,7 @@ impl<T: Scalar> PidConfig<T> {
     }
 
     /// One step; `offset` is added before the symmetric output limit `limit` (> 0).
-    #[inline]
+    #[inline(always)]
     pub fn step(
         &self,
         state: &mut PidState<T>,
@@ -167,16 +167,23 @@ impl<T: Scalar> PidConfig<T> {
             measurement
         };
         let p = self.kp * error;
-        let d = self.alpha * state.derivative - self.beta * (measurement - previous);
-        let candidate = (state.integral + self.ki_ts * error)
-            .clamp_to(-self.integral_limit, self.integral_limit);
-        let unsaturated = p + candidate + d + offset;
-        let total = unsaturated.clamp_to(-limit, limit);
-        let winding_up =
-            (unsaturated > total && error > T::ZERO) || (unsaturated < total && error < T::ZERO);
+        let d = T::settle(
+            self.alpha.mul_acc(state.derivative) - self.beta.mul_acc(measurement - previous),
+        );
+        let candidate = T::clamp_acc(
+            state.integral.acc() + self.ki_ts.mul_acc(error),
+            self.integral_limit,
+        );
+        // The output before its limit is kept exact (not saturated), so the
+        // anti-windup test sees the true excess.
+        let sum = |i: T| p.acc() + i.acc() + d.acc() + offset.acc();
+        let unsaturated = sum(candidate);
+        let total = T::clamp_acc(unsaturated, limit);
+        let winding_up = (unsaturated > total.acc() && error > T::ZERO)
+            || (unsaturated < total.acc() && error < T::ZERO);
         let (i, total) = if winding_up {
             let i = state.integral;
-            (i, (p + i + d + offset).clamp_to(-limit, limit))
+            (i, T::clamp_acc(sum(i), limit))
         } else {
             (candidate, total)
         };

@@ -48,7 +48,7 @@ impl<T: Scalar> RtobConfig<T> {
     }
 
     /// `tau_ext_hat[k]` (N*m) given `F_hat(omega[k])` already evaluated.
-    #[inline]
+    #[inline(always)]
     pub fn step_with_friction(
         &self,
         state: &mut DobState<T>,
@@ -60,7 +60,7 @@ impl<T: Scalar> RtobConfig<T> {
     }
 
     /// `tau_ext_hat[k]` (N*m) from `i[k-1]` (A) and `omega[k]` (rad/s).
-    #[inline]
+    #[inline(always)]
     pub fn step(&self, state: &mut DobState<T>, current: T, omega: T) -> T {
         self.step_with_friction(state, current, omega, self.friction.torque(omega))
     }

@@ -5,6 +5,20 @@
 //! and clamp, plus conversion of constants from `f64` (done when a config is
 //! built, never in a step). There is deliberately no division, `exp`, `sqrt` or
 //! `tanh`: a step that compiles against this trait is fixed-point friendly.
+//!
+//! Sums of products go through an accumulator, [`Scalar::Acc`]: each product
+//! is formed with [`Scalar::mul_acc`], terms are added in the accumulator, and
+//! the sum is saturated once with [`Scalar::settle`] (or clamped into a range
+//! with [`Scalar::clamp_acc`]). For floats the accumulator is the float itself
+//! and these are the plain operations in the same order, so a float step is
+//! unchanged by them. For fixed point the accumulator is an `i64`: products
+//! are rounded to the format but not saturated, and a sum saturates once
+//! instead of at every addition, as firmware written by hand would do (see
+//! [`crate::fixed`]).
+//!
+//! ```text
+//! y = settle(a.mul_acc(y) + b.mul_acc(u))        y = a*y + b*u, saturated once
+//! ```
 
 use core::fmt::Debug;
 use core::ops::{Add, Mul, Neg, Sub};
@@ -35,6 +49,32 @@ pub trait Scalar:
 
     /// Converts back to `f64` for recording and analysis.
     fn to_f64(self) -> f64;
+
+    /// A sum of values and products before it is rounded and saturated back
+    /// into `Self` (floats: `Self`; fixed point: a wider integer).
+    type Acc: Copy + Debug + PartialOrd + Add<Output = Self::Acc> + Sub<Output = Self::Acc>;
+
+    /// `self` as an accumulator term (exact).
+    fn acc(self) -> Self::Acc;
+
+    /// `self * rhs` as an accumulator term (fixed point: rounded to the
+    /// format like `*`, but not saturated).
+    fn mul_acc(self, rhs: Self) -> Self::Acc;
+
+    /// The accumulated sum as a `Self`, saturated at the type's limits.
+    fn settle(sum: Self::Acc) -> Self;
+
+    /// The accumulated sum limited to `[-limit, limit]` (requires `limit >= 0`).
+    #[inline(always)]
+    fn clamp_acc(sum: Self::Acc, limit: Self) -> Self {
+        Self::settle(sum).clamp_symmetric(limit)
+    }
+
+    /// `self` limited to `[-limit, limit]` (requires `limit >= 0`).
+    #[inline(always)]
+    fn clamp_symmetric(self, limit: Self) -> Self {
+        self.clamp_to(-limit, limit)
+    }
 
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
     #[inline(always)]
@@ -69,6 +109,26 @@ pub trait Scalar:
     }
 }
 
+/// The accumulator of a float type: the float itself, each operation exactly
+/// the plain one.
+macro_rules! float_accumulator {
+    () => {
+        type Acc = Self;
+        #[inline(always)]
+        fn acc(self) -> Self {
+            self
+        }
+        #[inline(always)]
+        fn mul_acc(self, rhs: Self) -> Self {
+            self * rhs
+        }
+        #[inline(always)]
+        fn settle(sum: Self) -> Self {
+            sum
+        }
+    };
+}
+
 impl Scalar for f64 {
     const ZERO: Self = 0.0;
     const ONE: Self = 1.0;
@@ -81,6 +141,7 @@ impl Scalar for f64 {
     fn to_f64(self) -> f64 {
         self
     }
+    float_accumulator!();
 }
 
 impl Scalar for f32 {
@@ -95,6 +156,7 @@ impl Scalar for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
+    float_accumulator!();
 }
 
 #[cfg(test)]
