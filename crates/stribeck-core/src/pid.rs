@@ -76,6 +76,9 @@ pub struct PidConfig<T> {
     pub beta: T,
     /// `I_max`.
     pub integral_limit: T,
+    /// Whether `alpha` or `beta` is non-zero; when neither is, `d[k]` is 0
+    /// whatever the state, and the step skips it.
+    pub has_derivative: bool,
 }
 
 /// A PID's memory.
@@ -147,6 +150,7 @@ impl<T: Scalar> PidConfig<T> {
             alpha: T::from_f64(tau / (tau + ts)),
             beta: coefficient(names.kd, kd / (tau + ts) * gain, fits)?,
             integral_limit: T::from_f64(limit / output_unit),
+            has_derivative: tau != 0.0 || kd != 0.0,
         })
     }
 
@@ -161,15 +165,21 @@ impl<T: Scalar> PidConfig<T> {
         limit: T,
     ) -> PidOutput<T> {
         let error = setpoint - measurement;
-        let previous = if state.primed {
-            state.measurement
-        } else {
-            measurement
-        };
         let p = self.kp * error;
-        let d = T::settle(
-            self.alpha.mul_acc(state.derivative) - self.beta.mul_acc(measurement - previous),
-        );
+        // Without a derivative, alpha = beta = 0 and the formula gives 0 (in
+        // floats +0 from a reset state), so skipping it changes no result.
+        let d = if self.has_derivative {
+            let previous = if state.primed {
+                state.measurement
+            } else {
+                measurement
+            };
+            T::settle(
+                self.alpha.mul_acc(state.derivative) - self.beta.mul_acc(measurement - previous),
+            )
+        } else {
+            T::ZERO
+        };
         let candidate = T::clamp_acc(
             state.integral.acc() + self.ki_ts.mul_acc(error),
             self.integral_limit,
