@@ -26,6 +26,8 @@
 
 #![forbid(unsafe_code)]
 
+pub mod kernel;
+mod lanes;
 pub mod metrics;
 pub mod params;
 
@@ -35,8 +37,8 @@ use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q
 pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
 
-/// Motors stepped in lock-step by one worker.
-pub const LANES: usize = 4;
+/// Motors stepped in lock-step by one worker (the lanes of [`kernel`]).
+pub const LANES: usize = kernel::WIDTH;
 
 /// A recorded signal of [`Sample`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -290,7 +292,20 @@ macro_rules! lane {
     };
 }
 
-lane!(f64);
+impl Lane for f64 {
+    #[inline(never)]
+    fn run_group(
+        job: &Job<'_>,
+        reference: Reference,
+        configs: &[ClosedLoopConfig<Self>],
+        fields: &[Field],
+        rows: &mut [&mut [f64]],
+    ) -> [Metrics; LANES] {
+        kernel::run_group(job, reference, configs, fields, rows)
+            .unwrap_or_else(|| run_group(job, reference, configs, fields, rows))
+    }
+}
+
 lane!(f32);
 lane!(Q24);
 

@@ -202,6 +202,68 @@ impl Accumulator {
     }
 }
 
+/// The running state of [`Accumulator`] for `N` motors at once, one array
+/// per field (structure of arrays), so that the lane-parallel kernel
+/// (`crate::kernel`) updates it with packed instructions. It takes the same
+/// values in the same order as [`Accumulator::record`], and
+/// [`LaneAccumulator::finish`] hands each lane to [`Accumulator::finish`].
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct LaneAccumulator<const N: usize> {
+    pub(crate) final_omega: [f64; N],
+    pub(crate) final_theta: [f64; N],
+    pub(crate) omega_at: [f64; N],
+    pub(crate) peak_omega: [f64; N],
+    pub(crate) error_squares: [f64; N],
+    pub(crate) rtob_peak: [f64; N],
+    pub(crate) peak_current: [f64; N],
+    pub(crate) excess: [f64; N],
+    /// Last sample outside the band, -1 for none.
+    pub(crate) last_outside: [i64; N],
+}
+
+impl<const N: usize> LaneAccumulator<N> {
+    /// Nothing recorded yet (the values of [`Accumulator::new`]).
+    pub(crate) fn new() -> Self {
+        Self {
+            final_omega: [0.0; N],
+            final_theta: [0.0; N],
+            omega_at: [f64::NAN; N],
+            peak_omega: [0.0; N],
+            error_squares: [0.0; N],
+            rtob_peak: [0.0; N],
+            peak_current: [0.0; N],
+            excess: [f64::NEG_INFINITY; N],
+            last_outside: [-1; N],
+        }
+    }
+
+    /// The metrics of lane `l` after `samples` samples.
+    pub(crate) fn finish(
+        &self,
+        l: usize,
+        samples: usize,
+        options: MetricOptions,
+        reference: Reference,
+    ) -> Metrics {
+        let at = |v: &[f64; N]| v.get(l).copied().unwrap_or(f64::NAN);
+        let mut a = Accumulator::new(options, reference);
+        a.metrics.final_omega = at(&self.final_omega);
+        a.metrics.final_theta = at(&self.final_theta);
+        a.metrics.omega_at = at(&self.omega_at);
+        a.metrics.peak_omega = at(&self.peak_omega);
+        a.metrics.rtob_peak = at(&self.rtob_peak);
+        a.metrics.peak_current = at(&self.peak_current);
+        a.error_squares = at(&self.error_squares);
+        a.excess = at(&self.excess);
+        a.last_outside = self
+            .last_outside
+            .get(l)
+            .and_then(|&k| usize::try_from(k).ok());
+        a.samples = samples;
+        a.finish()
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -429,4 +429,39 @@ impl<T: Scalar> ControllerConfig<T> {
             *o = self.step(state, i);
         }
     }
+
+    /// Loop closed (read-only, for kernels that mirror [`Self::step`]).
+    pub fn mode(&self) -> ControlMode {
+        self.mode
+    }
+
+    /// Friction compensation.
+    pub fn compensation(&self) -> Compensation {
+        self.compensation
+    }
+
+    /// Whether the RTOB is evaluated through the DOB's filter (equal cutoffs).
+    pub fn rtob_shares_dob_filter(&self) -> bool {
+        self.rtob_shares_dob_filter
+    }
+
+    /// The factor from compensation torque to current, `1/Ktn` in the controller's units.
+    pub fn inv_torque_constant(&self) -> T {
+        self.inv_torque_constant
+    }
+
+    /// Whether the `model` feedforward is evaluated at the reference speed.
+    pub fn friction_from_reference(&self) -> bool {
+        self.friction_from_reference
+    }
+
+    /// The current limit in the controller's units.
+    pub fn current_limit(&self) -> T {
+        self.current_limit
+    }
+
+    /// The velocity PID.
+    pub fn velocity_pid(&self) -> &PidConfig<T> {
+        &self.velocity_pid
+    }
 }

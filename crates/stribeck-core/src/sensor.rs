@@ -98,6 +98,16 @@ impl SensorConfig {
         self.computation_delay
     }
 
+    /// Whether [`SensorConfig::measure`] passes the plant through: exact
+    /// angle (no encoder), true speed, no low-pass, and no computation delay,
+    /// so a reading is `(theta, omega + velocity_noise)`.
+    pub fn is_exact(&self) -> bool {
+        self.radians_per_count == 0.0
+            && self.velocity == VelocitySource::Ideal
+            && self.filter.is_none()
+            && !self.computation_delay
+    }
+
     /// Reads the plant's `theta` (rad) and `omega` (rad/s), adding `velocity_noise` (rad/s).
     pub fn measure(
         &self,

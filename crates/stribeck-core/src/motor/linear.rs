@@ -64,6 +64,11 @@ impl<const D: usize> Discrete<D> {
     pub(super) fn apply(&self, x: &[f64; D], u: [f64; 2]) -> [f64; D] {
         self.apply_with(x, &self.input(u))
     }
+
+    /// `(phi, gamma)`, read-only (for [`super::MotorConfig::ideal_period`]).
+    pub(super) fn parts(&self) -> ([[f64; D]; D], [[f64; 2]; D]) {
+        (self.phi, self.gamma)
+    }
 }
 
 /// One discretisation for `omega >= 0` and one for `omega < 0`: the viscous

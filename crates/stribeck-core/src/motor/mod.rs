@@ -134,6 +134,20 @@ pub struct MotorStep {
     pub current: f64,
 }
 
+/// One exact step of the ideal-current plant over a whole control period,
+/// `[theta, omega] <- phi*[theta, omega] + gamma*[i_ref, tau]`, evaluated by
+/// [`MotorConfig::step`] as `next[r] = (gamma[r][0]*i_ref + gamma[r][1]*tau)
+/// + phi[r][0]*theta + phi[r][1]*omega`, left to right. Read-only, for
+/// lane-parallel kernels that mirror the whole-period slide (see
+/// [`MotorConfig::ideal_period`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct PeriodStep {
+    /// State transition.
+    pub phi: [[f64; 2]; 2],
+    /// Input matrix, columns `[i_ref, tau]`.
+    pub gamma: [[f64; 2]; 2],
+}
+
 /// Largest number of substeps per control period.
 pub const MAX_SUBSTEPS: u32 = 10_000;
 
@@ -264,6 +278,24 @@ impl MotorConfig {
     /// Substeps per control period.
     pub fn substeps(&self) -> u32 {
         self.substeps
+    }
+
+    /// `Some([forward, backward])` when [`MotorConfig::step`] slides a whole
+    /// control period in one exact step whenever the speed keeps its sign
+    /// (ideal current source, Coulomb + viscous friction, no Stribeck bump):
+    /// the period discretisations for `omega > 0` and `omega < 0`. `None`
+    /// for every other plant. Read-only; the step itself is unchanged.
+    pub fn ideal_period(&self) -> Option<[PeriodStep; 2]> {
+        match &self.plant {
+            Plant::Ideal(l) if !self.params.friction.has_stribeck() => {
+                let step = |d: &linear::Discrete<2>| {
+                    let (phi, gamma) = d.parts();
+                    PeriodStep { phi, gamma }
+                };
+                Some([step(&l.forward_period), step(&l.backward_period)])
+            }
+            _ => None,
+        }
     }
 
     /// Advances the plant by one control period with the current reference
