@@ -1,7 +1,9 @@
 //! The lane-parallel `f64` kernel: [`WIDTH`] motors per group, one array per
-//! signal (structure of arrays), every step a sequence of short loops over
-//! the lanes that compile to packed instructions (`vmulpd`, `vaddpd`,
-//! `vblendvpd`, `vmaxpd`, ... with AVX2, chosen at run time; SSE2 otherwise).
+//! signal (structure of arrays), every step one branch-free block of packed
+//! AVX2 instructions over the motors (`vmulpd`, `vaddpd`, `vcmppd`,
+//! `vblendvpd` on two `ymm` registers per signal, see `crate::lanes`). AVX2
+//! is detected at run time; without it (or off x86-64) every group runs the
+//! scalar group loop, so the build stays portable.
 //!
 //! # What it mirrors
 //!
@@ -41,21 +43,28 @@
 //! group loop of [`crate::run_group`] instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
 
-use multiversion::multiversion;
 use stribeck_core::motor::PeriodStep;
-use stribeck_core::{
-    ClosedLoopConfig, Compensation, ControlMode, MotorState, Sample, Scaling, StepInput,
-};
+use stribeck_core::{ClosedLoopConfig, Compensation, ControlMode, Scaling};
 
 #[cfg(doc)]
 use stribeck_core::{MotorConfig, SensorConfig};
 
-use crate::lanes::{F, M};
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
 use crate::{Field, Job};
 
-/// Motors of one group (two `ymm` registers per signal with AVX2).
-pub const WIDTH: usize = 8;
+/// Motors of a quad: one `ymm` register per signal.
+pub const QUAD: usize = 4;
+
+/// Quads of a group, stepped one after the other in each control period (so
+/// that their independent dependency chains overlap in the CPU, each within
+/// the 16 `ymm` registers).
+const QUADS: usize = 2;
+
+/// Motors of one group.
+pub const WIDTH: usize = QUAD * QUADS;
+
+/// One value per lane of a quad, in memory.
+type Lanes = [f64; QUAD];
 
 /// What every motor of a group shares: the structure of the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -64,8 +73,7 @@ struct Shape {
     compensation: Compensation,
     friction_from_reference: bool,
     rtob_shares_dob_filter: bool,
-    dob_previous_input: bool,
-    rtob_previous_input: bool,
+    previous_input: bool,
     /// Every lane's plant has the same discretisation both ways (no selects).
     symmetric: bool,
 }
@@ -73,55 +81,48 @@ struct Shape {
 /// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
 #[derive(Clone, Copy, Debug, Default)]
 struct Dir {
-    pos: F,
-    neg: F,
-}
-
-impl Dir {
-    #[inline(always)]
-    fn pick(&self, positive: M) -> F {
-        F::select(positive, self.pos, self.neg)
-    }
+    pos: Lanes,
+    neg: Lanes,
 }
 
 /// The whole-period plant step of each lane, one direction.
 #[derive(Clone, Copy, Debug, Default)]
 struct Period {
-    phi: [[F; 2]; 2],
-    gamma: [[F; 2]; 2],
+    phi: [[Lanes; 2]; 2],
+    gamma: [[Lanes; 2]; 2],
 }
 
 /// Per-lane coefficients, read off each lane's config.
 #[derive(Clone, Copy, Debug, Default)]
 struct Coefficients {
     // DOB
-    a: F,
-    b_now: F,
-    b_prev: F,
-    ktn: F,
-    pseudo: F,
+    a: Lanes,
+    b_now: Lanes,
+    b_prev: Lanes,
+    ktn: Lanes,
+    pseudo: Lanes,
     // RTOB with its own filter
-    ra: F,
-    rb_now: F,
-    rb_prev: F,
-    rktn: F,
-    rpseudo: F,
+    ra: Lanes,
+    rb_now: Lanes,
+    rb_prev: Lanes,
+    rktn: Lanes,
+    rpseudo: Lanes,
     // friction model F_hat
     model_coulomb: Dir,
     model_viscous: Dir,
-    ramp0: F,
-    ramp1: F,
+    ramp0: Lanes,
+    ramp1: Lanes,
     // command
-    inv_kt: F,
-    limit: F,
+    inv_kt: Lanes,
+    limit: Lanes,
     // velocity PID
-    kp: F,
-    ki_ts: F,
-    alpha: F,
-    beta: F,
-    integral_limit: F,
+    kp: Lanes,
+    ki_ts: Lanes,
+    alpha: Lanes,
+    beta: Lanes,
+    integral_limit: Lanes,
     // plant
-    kt: F,
+    kt: Lanes,
     breakaway: Dir,
     coulomb: Dir,
     viscous: Dir,
@@ -132,7 +133,7 @@ struct Coefficients {
 /// The shape and coefficients of a group, or `None` if a config is outside
 /// the fast case (see the module docs). Lanes beyond `configs.len()` repeat
 /// the last config.
-fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
+fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUADS])> {
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
@@ -142,16 +143,18 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
             ControlMode::Position => return None,
         };
         let [forward, backward] = c.motor.ideal_period()?;
-        let fast =
-            c.sensor.is_exact() && *k.scaling() == Scaling::SI && !k.rtob().friction.has_stribeck;
+        let previous_input = k.dob().uses_previous_input;
+        let fast = c.sensor.is_exact()
+            && *k.scaling() == Scaling::SI
+            && !k.rtob().friction.has_stribeck
+            && k.rtob().observer.uses_previous_input == previous_input;
         let f = c.motor.params().friction;
         fast.then_some(Shape {
             velocity_loop,
             compensation: k.compensation(),
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
-            dob_previous_input: k.dob().uses_previous_input,
-            rtob_previous_input: k.rtob().observer.uses_previous_input,
+            previous_input,
             symmetric: forward == backward && f.positive == f.negative,
         })
     };
@@ -170,7 +173,6 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
     }
     let shape = Shape { symmetric, ..shape };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
-    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| F::from_fn(|l| f(lane(l)));
     let mut periods = [[PeriodStep {
         phi: [[0.0; 2]; 2],
         gamma: [[0.0; 2]; 2],
@@ -178,11 +180,26 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
     for (l, p) in periods.iter_mut().enumerate() {
         *p = lane(l).motor.ideal_period()?;
     }
+    Some((
+        shape,
+        core::array::from_fn(|q| coefficients(q, &lane, &periods)),
+    ))
+}
+
+/// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of the group.
+fn coefficients<'c>(
+    q: usize,
+    lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
+    periods: &[[PeriodStep; 2]; WIDTH],
+) -> Coefficients {
+    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> Lanes {
+        core::array::from_fn(|j| f(lane(q * QUAD + j)))
+    };
     let period = |d: usize| {
-        let at = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| {
-            F::from_fn(|l| {
+        let at = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| -> Lanes {
+            core::array::from_fn(|j| {
                 periods
-                    .get(l)
+                    .get(q * QUAD + j)
                     .and_then(|p| p.get(d))
                     .and_then(|s| m(s).get(r).and_then(|row| row.get(col)).copied())
                     .unwrap_or(f64::NAN)
@@ -198,7 +215,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
     };
     let model = |c: &ClosedLoopConfig<f64>| c.controller.rtob().friction;
     let plant = |c: &ClosedLoopConfig<f64>| c.motor.params().friction;
-    let coefficients = Coefficients {
+    Coefficients {
         a: v(&|c| c.controller.dob().a),
         b_now: v(&|c| c.controller.dob().b_now),
         b_prev: v(&|c| c.controller.dob().b_prev),
@@ -241,55 +258,44 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, Coefficients)> {
         },
         forward: period(0),
         backward: period(1),
-    };
-    Some((shape, coefficients))
+    }
 }
 
 /// The loop's memory for the lanes.
 #[derive(Clone, Copy, Debug, Default)]
 struct State {
-    theta: F,
-    omega: F,
+    theta: Lanes,
+    omega: Lanes,
     /// `i[k-1]`, the last command after saturation.
-    current: F,
-    dob_y: F,
-    dob_u: F,
-    rtob_y: F,
-    rtob_u: F,
-    integral: F,
-    derivative: F,
-    measurement: F,
+    current: Lanes,
+    dob_y: Lanes,
+    dob_u: Lanes,
+    rtob_y: Lanes,
+    rtob_u: Lanes,
+    integral: Lanes,
+    derivative: Lanes,
+    measurement: Lanes,
 }
 
 /// A step's signals, for the recording.
 #[derive(Clone, Copy, Debug, Default)]
 struct Signals {
-    theta: F,
-    omega: F,
-    omega_meas: F,
-    i_ref: F,
-    current: F,
-    tau_dis_hat: F,
-    tau_ext_hat: F,
-    tau_fric: F,
-    p: F,
-    i: F,
-    d: F,
-    compensation: F,
+    theta: Lanes,
+    omega: Lanes,
+    omega_meas: Lanes,
+    i_ref: Lanes,
+    current: Lanes,
+    tau_dis_hat: Lanes,
+    tau_ext_hat: Lanes,
+    tau_fric: Lanes,
+    p: Lanes,
+    i: Lanes,
+    d: Lanes,
+    compensation: Lanes,
 }
 
-/// `FrictionModel::torque` without a Stribeck bump.
-#[inline(always)]
-fn model_torque(c: &Coefficients, omega: F) -> F {
-    let positive = omega.ge(F::splat(0.0));
-    let coulomb = c.model_coulomb.pick(positive);
-    let viscous = c.model_viscous.pick(positive);
-    let ramp = ((omega * c.ramp0) * c.ramp1).clamp_to(F::splat(-1.0), F::splat(1.0));
-    ramp * coulomb + viscous * omega
-}
-
-/// Runs the fast kernel on a group if its configs allow it (else `None`,
-/// nothing done). `rows[j]` is the group's part of field `j`.
+/// Runs the fast kernel on a group if the CPU and the group's configs allow
+/// it (else `None`, nothing done). `rows[j]` is the group's part of field `j`.
 pub(crate) fn run_group(
     job: &Job<'_>,
     reference: Reference,
@@ -297,279 +303,403 @@ pub(crate) fn run_group(
     fields: &[Field],
     rows: &mut [&mut [f64]],
 ) -> Option<[Metrics; WIDTH]> {
-    let (shape, coefficients) = plan(configs)?;
-    let acc = run(job, reference, &shape, &coefficients, configs, fields, rows);
-    Some(core::array::from_fn(|l| {
-        acc.finish(l, job.steps, job.metrics, reference)
-    }))
+    #[cfg(target_arch = "x86_64")]
+    {
+        let simd = pulp::x86::V3::try_new()?;
+        let (shape, coefficients) = plan(configs)?;
+        let kernel = avx2::Kernel {
+            simd,
+            job,
+            reference,
+            shape: &shape,
+            c: &coefficients,
+            configs,
+            fields,
+            rows,
+        };
+        let acc = pulp::Simd::vectorize(simd, kernel);
+        Some(core::array::from_fn(|l| {
+            let (q, j) = (l / QUAD, l % QUAD);
+            let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
+            a.finish(j, job.steps, job.metrics, reference)
+        }))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (job, reference, configs, fields, rows, plan);
+        None
+    }
 }
 
-#[multiversion(targets("x86_64+avx2+avx"))]
-fn run(
-    job: &Job<'_>,
-    reference: Reference,
-    shape: &Shape,
-    c: &Coefficients,
-    configs: &[ClosedLoopConfig<f64>],
-    fields: &[Field],
-    rows: &mut [&mut [f64]],
-) -> LaneAccumulator<WIDTH> {
-    let steps = job.steps;
-    let mut state = State::default();
-    let mut acc = LaneAccumulator::<WIDTH>::new();
-    let recording = !fields.is_empty();
-    let mut signals = Signals::default();
-    let r = reference.value;
-    let band = job.metrics.settling_band * r.abs();
-    for k in 0..steps {
-        let input = job.inputs.at(k);
-        if k + 1 == steps {
-            acc.final_omega = state.omega.0;
-            acc.final_theta = state.theta.0;
-        }
-        if job.metrics.at == Some(k) {
-            acc.omega_at = state.omega.0;
-        }
-        let track = (k >= reference.from && r != 0.0).then_some((r, band, k as i64));
-        let need = step(
-            shape,
-            c,
-            &mut state,
-            &mut acc,
-            &mut signals,
-            &input,
-            k == 0,
-            track,
-        );
-        if need.any() {
-            fall_back(configs, &mut state, &mut signals, &input, need);
-        }
-        if recording {
-            record(&signals, &input, fields, rows, steps, k, configs.len());
-        }
-    }
-    acc
-}
+#[cfg(target_arch = "x86_64")]
+mod avx2 {
+    use pulp::x86::V3;
+    use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInput};
 
-/// One control period of every lane; returns the lanes whose plant step must
-/// be taken by the core, their theta and omega left as they were.
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn step(
-    shape: &Shape,
-    c: &Coefficients,
-    s: &mut State,
-    acc: &mut LaneAccumulator<WIDTH>,
-    out: &mut Signals,
-    input: &StepInput,
-    first: bool,
-    track: Option<(f64, f64, i64)>,
-) -> M {
-    let zero = F::splat(0.0);
-    let (theta, omega) = (s.theta, s.omega);
-    // sensor: exact angle, true speed plus its noise
-    let w = omega + F::splat(input.velocity_noise);
-    // DOB: u = Ktn*i[k-1] + c*omega (- 0), y = a*y + b_now*u (+ b_prev*u[k-1])
-    let vt = c.pseudo * w;
-    let u = c.ktn * s.current + vt;
-    let mut y = c.a * s.dob_y + c.b_now * u;
-    if shape.dob_previous_input {
-        y = y + c.b_prev * s.dob_u;
+    use super::{Coefficients, Dir, Lanes, Shape, Signals, State, QUAD, QUADS, WIDTH};
+    use crate::lanes::{Load, X, XM};
+    use crate::metrics::{LaneAccumulator, Reference};
+    use crate::{Field, Job};
+
+    #[inline(always)]
+    fn load2(k: V3, m: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+        [
+            [k.load(&m[0][0]), k.load(&m[0][1])],
+            [k.load(&m[1][0]), k.load(&m[1][1])],
+        ]
     }
-    s.dob_y = y;
-    s.dob_u = u;
-    let dis = y - vt;
-    // F_hat at the measured speed, and the RTOB
-    let fhat = model_torque(c, w);
-    let ext = if shape.rtob_shares_dob_filter {
-        let mut y = c.a * s.rtob_y + c.b_now * fhat;
-        if shape.dob_previous_input {
-            y = y + c.b_prev * s.rtob_u;
+
+    #[inline(always)]
+    fn select2(k: V3, first: XM, a: &[[Lanes; 2]; 2], b: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+        let [a, b] = [load2(k, a), load2(k, b)];
+        [
+            [
+                X::select(first, a[0][0], b[0][0]),
+                X::select(first, a[0][1], b[0][1]),
+            ],
+            [
+                X::select(first, a[1][0], b[1][0]),
+                X::select(first, a[1][1], b[1][1]),
+            ],
+        ]
+    }
+
+    #[inline(always)]
+    fn pick(k: V3, d: &Dir, positive: XM) -> X {
+        X::select(positive, k.load(&d.pos), k.load(&d.neg))
+    }
+
+    /// `FrictionModel::torque` without a Stribeck bump.
+    #[inline(always)]
+    fn model_torque(k: V3, c: &Coefficients, omega: X) -> X {
+        let positive = omega.ge(k.splat(0.0));
+        let coulomb = pick(k, &c.model_coulomb, positive);
+        let viscous = pick(k, &c.model_viscous, positive);
+        let ramp =
+            ((omega * k.load(&c.ramp0)) * k.load(&c.ramp1)).clamp_to(k.splat(-1.0), k.splat(1.0));
+        ramp * coulomb + viscous * omega
+    }
+
+    /// A group's whole run, handed to `pulp` so that it is compiled with the
+    /// AVX2 features enabled (every call below it is inlined).
+    pub(super) struct Kernel<'a, 'j, 'r> {
+        pub(super) simd: V3,
+        pub(super) job: &'a Job<'j>,
+        pub(super) reference: Reference,
+        pub(super) shape: &'a Shape,
+        pub(super) c: &'a [Coefficients; QUADS],
+        pub(super) configs: &'a [ClosedLoopConfig<f64>],
+        pub(super) fields: &'a [Field],
+        pub(super) rows: &'a mut [&'r mut [f64]],
+    }
+
+    impl pulp::WithSimd for Kernel<'_, '_, '_> {
+        type Output = [LaneAccumulator<QUAD>; QUADS];
+
+        #[inline(always)]
+        fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+            let Kernel {
+                simd,
+                job,
+                reference,
+                shape,
+                c,
+                configs,
+                fields,
+                rows,
+            } = self;
+            run(simd, job, reference, shape, c, configs, fields, rows)
         }
-        s.rtob_y = y;
-        s.rtob_u = fhat;
-        y - dis
-    } else {
-        let vr = c.rpseudo * w;
-        let u = c.rktn * s.current + vr - fhat;
-        let mut y = c.ra * s.rtob_y + c.rb_now * u;
-        if shape.rtob_previous_input {
-            y = y + c.rb_prev * s.rtob_u;
-        }
-        s.rtob_y = y;
-        s.rtob_u = u;
-        -(y - vr)
-    };
-    // compensation current
-    let torque = match shape.compensation {
-        Compensation::None => zero,
-        Compensation::Model if shape.friction_from_reference => {
-            model_torque(c, F::splat(input.omega_ref))
-        }
-        Compensation::Model => fhat,
-        Compensation::Dob => dis,
-        Compensation::DobRtob => dis + ext,
-    };
-    let comp = torque * c.inv_kt;
-    // the command
-    let limit = c.limit;
-    let cmd = if shape.velocity_loop {
-        let error = F::splat(input.omega_ref) - w;
-        let previous = if first { w } else { s.measurement };
-        let p = c.kp * error;
-        let d = c.alpha * s.derivative - c.beta * (w - previous);
-        let il = c.integral_limit;
-        let candidate = (s.integral + c.ki_ts * error).clamp_to(-il, il);
-        let unsaturated = p + candidate + d + comp;
-        let total = unsaturated.clamp_to(-limit, limit);
-        let winding_up =
-            (unsaturated.gt(total) & error.gt(zero)) | (unsaturated.lt(total) & error.lt(zero));
-        let held = s.integral;
-        let held_total = (p + held + d + comp).clamp_to(-limit, limit);
-        let i = F::select(winding_up, held, candidate);
-        s.integral = i;
-        s.derivative = d;
-        s.measurement = w;
-        out.p = p;
-        out.i = i;
-        out.d = d;
-        F::select(winding_up, held_total, total)
-    } else {
-        comp.clamp_to(-limit, limit)
-    };
-    // metrics of sample k (the state at t, what is applied over the period)
-    let e = ext - F::splat(input.tau_ext);
-    acc.peak_omega = F(acc.peak_omega).max(omega.abs()).0;
-    acc.error_squares = (F(acc.error_squares) + e * e).0;
-    acc.rtob_peak = F(acc.rtob_peak).max(e.abs()).0;
-    acc.peak_current = F(acc.peak_current).max(cmd.abs()).0;
-    if let Some((r, band, k)) = track {
-        let off = omega - F::splat(r);
-        let signed = if r > 0.0 { off } else { -off };
-        acc.excess = F(acc.excess).max(signed).0;
-        let outside = off.abs().gt(F::splat(band));
-        for (last, o) in acc.last_outside.iter_mut().zip(outside.0) {
-            if o != 0 {
-                *last = k;
+    }
+
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn run(
+        k: V3,
+        job: &Job<'_>,
+        reference: Reference,
+        shape: &Shape,
+        c: &[Coefficients; QUADS],
+        configs: &[ClosedLoopConfig<f64>],
+        fields: &[Field],
+        rows: &mut [&mut [f64]],
+    ) -> [LaneAccumulator<QUAD>; QUADS] {
+        let steps = job.steps;
+        let mut state = [State::default(); QUADS];
+        let mut acc = [LaneAccumulator::<QUAD>::new(); QUADS];
+        let recording = !fields.is_empty();
+        let mut signals = [Signals::default(); QUADS];
+        let r = reference.value;
+        let band = job.metrics.settling_band * r.abs();
+        for n in 0..steps {
+            let input = job.inputs.at(n);
+            for (a, s) in acc.iter_mut().zip(&state) {
+                if n + 1 == steps {
+                    a.final_omega = s.omega;
+                    a.final_theta = s.theta;
+                }
+                if job.metrics.at == Some(n) {
+                    a.omega_at = s.omega;
+                }
+            }
+            let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
+            let first = n == 0;
+            let m = shape;
+            let mut need = 0;
+            for (q, (((c, st), ac), sg)) in c
+                .iter()
+                .zip(&mut state)
+                .zip(&mut acc)
+                .zip(&mut signals)
+                .enumerate()
+            {
+                let i = &input;
+                need |= match (shape.velocity_loop, recording) {
+                    (false, false) => step::<false, false>(k, m, c, st, ac, sg, i, first, track),
+                    (false, true) => step::<false, true>(k, m, c, st, ac, sg, i, first, track),
+                    (true, false) => step::<true, false>(k, m, c, st, ac, sg, i, first, track),
+                    (true, true) => step::<true, true>(k, m, c, st, ac, sg, i, first, track),
+                } << (q * QUAD);
+            }
+            if need != 0 {
+                fall_back(configs, &mut state, &mut signals, &input, need);
+            }
+            if recording {
+                record(&signals, &input, fields, rows, steps, n, configs.len());
             }
         }
+        acc
     }
-    // plant: stuck at zero, or a whole period sliding one way
-    let tau = F::splat(input.tau_ext);
-    let i = cmd + F::splat(input.current_noise);
-    let drive = c.kt * i + tau;
-    // direction(drive): `drive >= 0` is the positive direction
-    let breakaway = c.breakaway.pick(drive.ge(zero));
-    let stuck = omega.eq(zero) & breakaway.gt(zero) & drive.abs().le(breakaway);
-    // kinetic(omega): `omega >= 0` positive; slide_whole_period: `omega > 0`
-    // forward (the same for the omega != 0 that can slide)
-    let positive = omega.ge(zero);
-    let coulomb = c.coulomb.pick(positive);
-    let kinetic = F::select(positive, coulomb, -coulomb);
-    let u = tau - kinetic;
-    let (phi, gamma, viscous) = if shape.symmetric {
-        (c.forward.phi, c.forward.gamma, c.viscous.pos)
-    } else {
-        let forward = omega.gt(zero);
-        let m = |f: [[F; 2]; 2], b: [[F; 2]; 2]| {
-            [
-                [
-                    F::select(forward, f[0][0], b[0][0]),
-                    F::select(forward, f[0][1], b[0][1]),
-                ],
-                [
-                    F::select(forward, f[1][0], b[1][0]),
-                    F::select(forward, f[1][1], b[1][1]),
-                ],
-            ]
-        };
-        (
-            m(c.forward.phi, c.backward.phi),
-            m(c.forward.gamma, c.backward.gamma),
-            c.viscous.pick(forward),
-        )
-    };
-    let gu0 = gamma[0][0] * i + gamma[0][1] * u;
-    let gu1 = gamma[1][0] * i + gamma[1][1] * u;
-    let theta_next = (gu0 + phi[0][0] * theta) + phi[0][1] * omega;
-    let omega_next = (gu1 + phi[1][0] * theta) + phi[1][1] * omega;
-    let slides = (omega_next * omega).gt(zero);
-    s.theta = F::select(slides, theta_next, theta);
-    s.omega = F::select(slides, omega_next, F::select(stuck, zero, omega));
-    s.current = cmd;
-    out.tau_fric = F::select(slides, kinetic + viscous * omega, drive);
-    out.theta = theta;
-    out.omega = omega;
-    out.omega_meas = w;
-    out.i_ref = cmd;
-    out.current = i;
-    out.tau_dis_hat = dis;
-    out.tau_ext_hat = ext;
-    out.compensation = comp;
-    !(slides | stuck)
-}
 
-/// The plant step of the lanes in `need`, by the core's own code.
-#[inline(never)]
-#[cold]
-fn fall_back(
-    configs: &[ClosedLoopConfig<f64>],
-    s: &mut State,
-    out: &mut Signals,
-    input: &StepInput,
-    need: M,
-) {
-    for l in 0..WIDTH {
-        if !need.get(l) {
-            continue;
+    /// One control period of every lane; returns the lanes (as bits) whose
+    /// plant step must be taken by the core, their theta and omega left as
+    /// they were.
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn step<const VELOCITY: bool, const RECORD: bool>(
+        k: V3,
+        shape: &Shape,
+        c: &Coefficients,
+        s: &mut State,
+        acc: &mut LaneAccumulator<QUAD>,
+        out: &mut Signals,
+        input: &StepInput,
+        first: bool,
+        track: Option<(f64, f64, i64)>,
+    ) -> u32 {
+        let zero = k.splat(0.0);
+        let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
+        let current = k.load(&s.current);
+        // sensor: exact angle, true speed plus its noise
+        let w = omega + k.splat(input.velocity_noise);
+        // DOB: u = Ktn*i[k-1] + c*omega (- 0), y = a*y + b_now*u (+ b_prev*u[k-1])
+        let vt = k.load(&c.pseudo) * w;
+        let u = k.load(&c.ktn) * current + vt;
+        let mut y = k.load(&c.a) * k.load(&s.dob_y) + k.load(&c.b_now) * u;
+        if shape.previous_input {
+            y = y + k.load(&c.b_prev) * k.load(&s.dob_u);
+            s.dob_u = u.get();
         }
-        let Some(config) = configs.get(l).or(configs.last()) else {
-            continue;
+        s.dob_y = y.get();
+        let dis = y - vt;
+        // F_hat at the measured speed, and the RTOB
+        let fhat = model_torque(k, c, w);
+        let ext = if shape.rtob_shares_dob_filter {
+            // through the DOB's filter: g/(s+g) F_hat - tau_dis_hat
+            let mut y = k.load(&c.a) * k.load(&s.rtob_y) + k.load(&c.b_now) * fhat;
+            if shape.previous_input {
+                y = y + k.load(&c.b_prev) * k.load(&s.rtob_u);
+                s.rtob_u = fhat.get();
+            }
+            s.rtob_y = y.get();
+            y - dis
+        } else {
+            // its own filter, F_hat removed from its input
+            let vr = k.load(&c.rpseudo) * w;
+            let u = k.load(&c.rktn) * current + vr - fhat;
+            let mut y = k.load(&c.ra) * k.load(&s.rtob_y) + k.load(&c.rb_now) * u;
+            if shape.previous_input {
+                y = y + k.load(&c.rb_prev) * k.load(&s.rtob_u);
+                s.rtob_u = u.get();
+            }
+            s.rtob_y = y.get();
+            -(y - vr)
         };
-        let mut motor = MotorState {
-            theta: s.theta.0[l],
-            omega: s.omega.0[l],
-            ..MotorState::default()
+        // compensation current
+        let torque = match shape.compensation {
+            Compensation::None => zero,
+            Compensation::Model if shape.friction_from_reference => {
+                model_torque(k, c, k.splat(input.omega_ref))
+            }
+            Compensation::Model => fhat,
+            Compensation::Dob => dis,
+            Compensation::DobRtob => dis + ext,
         };
-        let applied = s.current.0[l] + input.current_noise;
-        let plant = config.motor.step(&mut motor, applied, input.tau_ext);
-        s.theta.0[l] = motor.theta;
-        s.omega.0[l] = motor.omega;
-        out.tau_fric.0[l] = plant.friction;
+        let comp = torque * k.load(&c.inv_kt);
+        // the command
+        let limit = k.load(&c.limit);
+        let cmd = if VELOCITY {
+            let error = k.splat(input.omega_ref) - w;
+            let previous = if first { w } else { k.load(&s.measurement) };
+            let p = k.load(&c.kp) * error;
+            let d = k.load(&c.alpha) * k.load(&s.derivative) - k.load(&c.beta) * (w - previous);
+            let il = k.load(&c.integral_limit);
+            let held = k.load(&s.integral);
+            let candidate = (held + k.load(&c.ki_ts) * error).clamp_to(-il, il);
+            let unsaturated = p + candidate + d + comp;
+            let total = unsaturated.clamp_to(-limit, limit);
+            let winding_up =
+                (unsaturated.gt(total) & error.gt(zero)) | (unsaturated.lt(total) & error.lt(zero));
+            let held_total = (p + held + d + comp).clamp_to(-limit, limit);
+            let i = X::select(winding_up, held, candidate);
+            s.integral = i.get();
+            s.derivative = d.get();
+            s.measurement = w.get();
+            if RECORD {
+                out.p = p.get();
+                out.i = i.get();
+                out.d = d.get();
+            }
+            X::select(winding_up, held_total, total)
+        } else {
+            comp.clamp_to(-limit, limit)
+        };
+        // metrics of sample k (the state at t, what is applied over the period)
+        let e = ext - k.splat(input.tau_ext);
+        acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
+        acc.error_squares = (k.load(&acc.error_squares) + e * e).get();
+        acc.rtob_peak = k.load(&acc.rtob_peak).peak(e.abs()).get();
+        acc.peak_current = k.load(&acc.peak_current).peak(cmd.abs()).get();
+        if let Some((r, band, n)) = track {
+            let off = omega - k.splat(r);
+            let signed = if r > 0.0 { off } else { -off };
+            acc.excess = k.load(&acc.excess).peak(signed).get();
+            let outside = off.abs().gt(k.splat(band)).bits();
+            for (l, last) in acc.last_outside.iter_mut().enumerate() {
+                if outside & (1 << l) != 0 {
+                    *last = n;
+                }
+            }
+        }
+        // plant: stuck at zero, or a whole period sliding one way
+        let tau = k.splat(input.tau_ext);
+        let i = cmd + k.splat(input.current_noise);
+        let drive = k.load(&c.kt) * i + tau;
+        // direction(drive): `drive >= 0` is the positive direction
+        let breakaway = pick(k, &c.breakaway, drive.ge(zero));
+        let stuck = omega.eq(zero) & breakaway.gt(zero) & drive.abs().le(breakaway);
+        // kinetic(omega): `omega >= 0` positive; slide_whole_period: `omega > 0`
+        // forward (the same for the omega != 0 that can slide)
+        let positive = omega.ge(zero);
+        let coulomb = pick(k, &c.coulomb, positive);
+        let kinetic = X::select(positive, coulomb, -coulomb);
+        let u = tau - kinetic;
+        let (p, q) = (&c.forward, &c.backward);
+        let (phi, gamma, viscous) = if shape.symmetric {
+            (load2(k, &p.phi), load2(k, &p.gamma), k.load(&c.viscous.pos))
+        } else {
+            let forward = omega.gt(zero);
+            (
+                select2(k, forward, &p.phi, &q.phi),
+                select2(k, forward, &p.gamma, &q.gamma),
+                pick(k, &c.viscous, forward),
+            )
+        };
+        let gu0 = gamma[0][0] * i + gamma[0][1] * u;
+        let gu1 = gamma[1][0] * i + gamma[1][1] * u;
+        let theta_next = (gu0 + phi[0][0] * theta) + phi[0][1] * omega;
+        let omega_next = (gu1 + phi[1][0] * theta) + phi[1][1] * omega;
+        let slides = (omega_next * omega).gt(zero);
+        s.theta = X::select(slides, theta_next, theta).get();
+        s.omega = X::select(slides, omega_next, X::select(stuck, zero, omega)).get();
+        s.current = cmd.get();
+        if RECORD {
+            out.tau_fric = X::select(slides, kinetic + viscous * omega, drive).get();
+            out.theta = theta.get();
+            out.omega = omega.get();
+            out.omega_meas = w.get();
+            out.i_ref = cmd.get();
+            out.current = i.get();
+            out.tau_dis_hat = dis.get();
+            out.tau_ext_hat = ext.get();
+            out.compensation = comp.get();
+        }
+        (!(slides | stuck)).bits()
     }
-}
 
-/// Writes sample `k` of the group's real lanes into the recording.
-fn record(
-    sig: &Signals,
-    input: &StepInput,
-    fields: &[Field],
-    rows: &mut [&mut [f64]],
-    steps: usize,
-    k: usize,
-    lanes: usize,
-) {
-    for l in 0..lanes.min(WIDTH) {
-        let sample = Sample {
-            theta: sig.theta.0[l],
-            omega: sig.omega.0[l],
-            theta_meas: sig.theta.0[l],
-            omega_meas: sig.omega_meas.0[l],
-            i_ref: sig.i_ref.0[l],
-            current: sig.current.0[l],
-            tau_dis_hat: sig.tau_dis_hat.0[l],
-            tau_ext_hat: sig.tau_ext_hat.0[l],
-            tau_fric: sig.tau_fric.0[l],
-            tau_ext: input.tau_ext,
-            p: sig.p.0[l],
-            i: sig.i.0[l],
-            d: sig.d.0[l],
-            compensation: sig.compensation.0[l],
-            omega_ref: input.omega_ref,
-        };
-        for (row, field) in rows.iter_mut().zip(fields) {
-            if let Some(slot) = row.get_mut(l * steps + k) {
-                *slot = field.of(&sample);
+    /// The plant step of the lanes in `need`, by the core's own code.
+    #[inline(never)]
+    #[cold]
+    fn fall_back(
+        configs: &[ClosedLoopConfig<f64>],
+        states: &mut [State; QUADS],
+        signals: &mut [Signals; QUADS],
+        input: &StepInput,
+        need: u32,
+    ) {
+        for l in 0..WIDTH {
+            if need & (1 << l) == 0 {
+                continue;
+            }
+            let (q, j) = (l / QUAD, l % QUAD);
+            let (Some(config), Some(s), Some(out)) = (
+                configs.get(l).or(configs.last()),
+                states.get_mut(q),
+                signals.get_mut(q),
+            ) else {
+                continue;
+            };
+            let mut motor = MotorState {
+                theta: s.theta[j],
+                omega: s.omega[j],
+                ..MotorState::default()
+            };
+            let applied = s.current[j] + input.current_noise;
+            let plant = config.motor.step(&mut motor, applied, input.tau_ext);
+            s.theta[j] = motor.theta;
+            s.omega[j] = motor.omega;
+            out.tau_fric[j] = plant.friction;
+        }
+    }
+
+    /// Writes sample `n` of the group's real lanes into the recording.
+    fn record(
+        signals: &[Signals; QUADS],
+        input: &StepInput,
+        fields: &[Field],
+        rows: &mut [&mut [f64]],
+        steps: usize,
+        n: usize,
+        lanes: usize,
+    ) {
+        for l in 0..lanes.min(WIDTH) {
+            let (q, j) = (l / QUAD, l % QUAD);
+            let Some(sig) = signals.get(q) else {
+                continue;
+            };
+            let lane = l;
+            let l = j;
+            let sample = Sample {
+                theta: sig.theta[l],
+                omega: sig.omega[l],
+                theta_meas: sig.theta[l],
+                omega_meas: sig.omega_meas[l],
+                i_ref: sig.i_ref[l],
+                current: sig.current[l],
+                tau_dis_hat: sig.tau_dis_hat[l],
+                tau_ext_hat: sig.tau_ext_hat[l],
+                tau_fric: sig.tau_fric[l],
+                tau_ext: input.tau_ext,
+                p: sig.p[l],
+                i: sig.i[l],
+                d: sig.d[l],
+                compensation: sig.compensation[l],
+                omega_ref: input.omega_ref,
+            };
+            for (row, field) in rows.iter_mut().zip(fields) {
+                if let Some(slot) = row.get_mut(lane * steps + n) {
+                    *slot = field.of(&sample);
+                }
             }
         }
     }

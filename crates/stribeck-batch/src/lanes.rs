@@ -1,141 +1,209 @@
-//! `f64` lanes for the kernel: [`F`] holds one value per motor of a group,
-//! [`M`] one flag per motor. Every operation is one scalar operation per lane
-//! in a fixed-length loop, which LLVM unrolls and packs (SLP vectoriser) into
-//! `vaddpd`, `vmulpd`, `vcmppd`, `vblendvpd`, ... (or their SSE2 forms):
-//! the lanes are independent, so nothing is reordered within a lane.
+//! Packed `f64` lanes for the kernel, through `pulp`'s AVX2 token (safe
+//! wrappers of `core::arch`; the token exists only once the CPU is known to
+//! have AVX2, checked at run time).
+//!
+//! [`X`] holds one value per motor of a quad of a group (one `__m256d`),
+//! [`XM`] one flag per motor (all bits set or clear, as a packed compare
+//! leaves it). Each operation is the IEEE operation of the scalar code, lane
+//! by lane: `vaddpd`/`vsubpd`/`vmulpd` (never an FMA), compares with the
+//! ordered, quiet predicates of Rust's `<`, `<=`, `>`, `>=`, `==` (false on
+//! NaN), `vblendvpd` for `if m { a } else { b }`, sign-bit masks for `abs` and
+//! unary minus. Nothing is reordered within a lane.
 
+use core::arch::x86_64::{__m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ};
 use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 
-use crate::kernel::WIDTH;
+use pulp::bytemuck;
+use pulp::x86::V3;
 
-/// One `f64` per lane.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub(crate) struct F(pub(crate) [f64; WIDTH]);
+use crate::kernel::QUAD;
 
-/// One flag per lane: all bits set (-1) or none (0), the layout of a packed
-/// compare's result, so that selects are blends on the sign bit.
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub(crate) struct M(pub(crate) [i64; WIDTH]);
+/// The lanes in memory: one `f64` per motor of a group.
+pub(crate) type Lanes = [f64; QUAD];
+
+type Raw = __m256d;
+
+/// One `f64` per lane, in registers.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct X {
+    k: V3,
+    v: Raw,
+}
+
+/// One flag per lane.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct XM {
+    k: V3,
+    v: Raw,
+}
+
+/// Loads and constants (the token makes them).
+pub(crate) trait Load {
+    /// The lanes of `a`.
+    fn load(self, a: &Lanes) -> X;
+    /// `v` in every lane.
+    fn splat(self, v: f64) -> X;
+    /// `b` in every lane.
+    fn flag(self, b: bool) -> XM;
+}
+
+impl Load for V3 {
+    #[inline(always)]
+    fn load(self, a: &Lanes) -> X {
+        X {
+            k: self,
+            v: bytemuck::cast(*a),
+        }
+    }
+
+    #[inline(always)]
+    fn splat(self, v: f64) -> X {
+        X {
+            k: self,
+            v: self.avx._mm256_set1_pd(v),
+        }
+    }
+
+    #[inline(always)]
+    fn flag(self, b: bool) -> XM {
+        let bits: [i64; QUAD] = [-i64::from(b); QUAD];
+        XM {
+            k: self,
+            v: bytemuck::cast(bits),
+        }
+    }
+}
 
 macro_rules! binary {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl $trait for F {
-            type Output = F;
+    ($trait:ident, $method:ident, $intrinsic:ident) => {
+        impl $trait for X {
+            type Output = X;
             #[inline(always)]
-            fn $method(self, rhs: F) -> F {
-                let (a, b) = (self.0, rhs.0);
-                F(core::array::from_fn(|l| a[l] $op b[l]))
+            fn $method(self, rhs: X) -> X {
+                let avx = self.k.avx;
+                X {
+                    k: self.k,
+                    v: avx.$intrinsic(self.v, rhs.v),
+                }
             }
         }
     };
 }
 
-binary!(Add, add, +);
-binary!(Sub, sub, -);
-binary!(Mul, mul, *);
+binary!(Add, add, _mm256_add_pd);
+binary!(Sub, sub, _mm256_sub_pd);
+binary!(Mul, mul, _mm256_mul_pd);
 
-impl Neg for F {
-    type Output = F;
+impl Neg for X {
+    type Output = X;
+    /// Flips the sign bit, as Rust's unary minus does.
     #[inline(always)]
-    fn neg(self) -> F {
-        let a = self.0;
-        F(core::array::from_fn(|l| -a[l]))
+    fn neg(self) -> X {
+        let sign = self.k.splat(-0.0);
+        let avx = self.k.avx;
+        X {
+            k: self.k,
+            v: avx._mm256_xor_pd(self.v, sign.v),
+        }
     }
 }
 
 macro_rules! compare {
-    ($($method:ident $op:tt),*) => {
+    ($($method:ident $predicate:ident),*) => {
         $(
             #[inline(always)]
-            pub(crate) fn $method(self, rhs: F) -> M {
-                let (a, b) = (self.0, rhs.0);
-                M(core::array::from_fn(|l| -i64::from(a[l] $op b[l])))
+            pub(crate) fn $method(self, rhs: X) -> XM {
+                let avx = self.k.avx;
+                XM {
+                    k: self.k,
+                    v: avx._mm256_cmp_pd::<$predicate>(self.v, rhs.v),
+                }
             }
         )*
     };
 }
 
-impl F {
-    /// The same value in every lane.
+impl X {
+    /// The lanes back in memory.
     #[inline(always)]
-    pub(crate) fn splat(v: f64) -> F {
-        F([v; WIDTH])
+    pub(crate) fn get(self) -> Lanes {
+        bytemuck::cast(self.v)
     }
 
-    /// `f(l)` in lane `l`.
+    /// `|x|`: clears the sign bit, as `f64::abs` does.
     #[inline(always)]
-    pub(crate) fn from_fn(f: impl FnMut(usize) -> f64) -> F {
-        F(core::array::from_fn(f))
-    }
-
-    /// `|x|`.
-    #[inline(always)]
-    pub(crate) fn abs(self) -> F {
-        let a = self.0;
-        F(core::array::from_fn(|l| a[l].abs()))
-    }
-
-    /// `f64::max` per lane.
-    #[inline(always)]
-    pub(crate) fn max(self, rhs: F) -> F {
-        let (a, b) = (self.0, rhs.0);
-        F(core::array::from_fn(|l| a[l].max(b[l])))
+    pub(crate) fn abs(self) -> X {
+        let magnitude = self.k.load(&[f64::from_bits(!(1u64 << 63)); QUAD]);
+        let avx = self.k.avx;
+        X {
+            k: self.k,
+            v: avx._mm256_and_pd(self.v, magnitude.v),
+        }
     }
 
     /// `if m { a } else { b }` per lane.
     #[inline(always)]
-    pub(crate) fn select(m: M, a: F, b: F) -> F {
-        let (m, a, b) = (m.0, a.0, b.0);
-        F(core::array::from_fn(|l| if m[l] < 0 { a[l] } else { b[l] }))
+    pub(crate) fn select(m: XM, a: X, b: X) -> X {
+        let avx = m.k.avx;
+        X {
+            k: m.k,
+            v: avx._mm256_blendv_pd(b.v, a.v, m.v),
+        }
     }
 
-    /// `Scalar::clamp_to` for `f64`: two independent selects.
+    /// `Scalar::clamp_to` for `f64`: two selects.
     #[inline(always)]
-    pub(crate) fn clamp_to(self, lo: F, hi: F) -> F {
-        let above = F::select(self.lt(lo), lo, self);
-        F::select(above.gt(hi), hi, above)
+    pub(crate) fn clamp_to(self, lo: X, hi: X) -> X {
+        let above = X::select(self.lt(lo), lo, self);
+        X::select(above.gt(hi), hi, above)
     }
 
-    compare!(lt <, le <=, gt >, ge >=, eq ==);
+    /// [`crate::metrics::peak`] per lane: `if x > self { x } else { self }`.
+    #[inline(always)]
+    pub(crate) fn peak(self, x: X) -> X {
+        X::select(x.gt(self), x, self)
+    }
+
+    compare!(lt _CMP_LT_OQ, le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
 }
 
-impl BitAnd for M {
-    type Output = M;
+macro_rules! logic {
+    ($trait:ident, $method:ident, $intrinsic:ident) => {
+        impl $trait for XM {
+            type Output = XM;
+            #[inline(always)]
+            fn $method(self, rhs: XM) -> XM {
+                let avx = self.k.avx;
+                XM {
+                    k: self.k,
+                    v: avx.$intrinsic(self.v, rhs.v),
+                }
+            }
+        }
+    };
+}
+
+logic!(BitAnd, bitand, _mm256_and_pd);
+logic!(BitOr, bitor, _mm256_or_pd);
+
+impl Not for XM {
+    type Output = XM;
     #[inline(always)]
-    fn bitand(self, rhs: M) -> M {
-        let (a, b) = (self.0, rhs.0);
-        M(core::array::from_fn(|l| a[l] & b[l]))
+    fn not(self) -> XM {
+        let all = self.k.flag(true);
+        let avx = self.k.avx;
+        XM {
+            k: self.k,
+            v: avx._mm256_xor_pd(self.v, all.v),
+        }
     }
 }
 
-impl BitOr for M {
-    type Output = M;
+impl XM {
+    /// The lanes set, as bits (lane `l` is bit `l`).
     #[inline(always)]
-    fn bitor(self, rhs: M) -> M {
-        let (a, b) = (self.0, rhs.0);
-        M(core::array::from_fn(|l| a[l] | b[l]))
-    }
-}
-
-impl Not for M {
-    type Output = M;
-    #[inline(always)]
-    fn not(self) -> M {
-        let a = self.0;
-        M(core::array::from_fn(|l| !a[l]))
-    }
-}
-
-impl M {
-    /// Whether any lane is set.
-    #[inline(always)]
-    pub(crate) fn any(self) -> bool {
-        self.0.iter().fold(0, |acc, &b| acc | b) != 0
-    }
-
-    /// Lane `l` set.
-    #[inline(always)]
-    pub(crate) fn get(self, l: usize) -> bool {
-        self.0.get(l).is_some_and(|&m| m != 0)
+    pub(crate) fn bits(self) -> u32 {
+        let avx = self.k.avx;
+        avx._mm256_movemask_pd(self.v) as u32
     }
 }

@@ -27,6 +27,7 @@
 #![forbid(unsafe_code)]
 
 pub mod kernel;
+#[cfg(target_arch = "x86_64")]
 mod lanes;
 pub mod metrics;
 pub mod params;

@@ -122,6 +122,20 @@ impl Reference {
     }
 }
 
+/// The running maximum `if x > peak { x } else { peak }`: `f64::max` for
+/// every value a metric meets (a peak that starts at 0 or -inf never becomes
+/// NaN, and a NaN sample leaves it as it is), spelt as one compare and one
+/// select so that the scalar [`Accumulator`] and the lanes of the kernel
+/// agree to the bit, on the sign of a zero too.
+#[inline(always)]
+pub(crate) fn peak(peak: f64, x: f64) -> f64 {
+    if x > peak {
+        x
+    } else {
+        peak
+    }
+}
+
 /// Running state of the metrics of one motor.
 #[derive(Clone, Copy, Debug)]
 pub struct Accumulator {
@@ -159,18 +173,18 @@ impl Accumulator {
         let m = &mut self.metrics;
         m.final_omega = s.omega;
         m.final_theta = s.theta;
-        m.peak_omega = m.peak_omega.max(s.omega.abs());
+        m.peak_omega = peak(m.peak_omega, s.omega.abs());
         if self.options.at == Some(k) {
             m.omega_at = s.omega;
         }
         let e = s.tau_ext_hat - s.tau_ext;
         self.error_squares += e * e;
-        m.rtob_peak = m.rtob_peak.max(e.abs());
-        m.peak_current = m.peak_current.max(s.i_ref.abs());
+        m.rtob_peak = peak(m.rtob_peak, e.abs());
+        m.peak_current = peak(m.peak_current, s.i_ref.abs());
         let r = self.reference.value;
         if k >= self.reference.from && r != 0.0 {
             let off = s.omega - r;
-            self.excess = self.excess.max(if r > 0.0 { off } else { -off });
+            self.excess = peak(self.excess, if r > 0.0 { off } else { -off });
             if off.abs() > self.band {
                 self.last_outside = Some(k);
             }
