@@ -58,7 +58,7 @@ pub const QUAD: usize = 4;
 /// Quads of a group, stepped one after the other in each control period (so
 /// that their independent dependency chains overlap in the CPU, each within
 /// the 16 `ymm` registers).
-const QUADS: usize = 2;
+const QUADS: usize = 4;
 
 /// Motors of one group.
 pub const WIDTH: usize = QUAD * QUADS;
@@ -76,6 +76,8 @@ struct Shape {
     previous_input: bool,
     /// Every lane's plant has the same discretisation both ways (no selects).
     symmetric: bool,
+    /// Every lane's friction model is the same both ways.
+    model_symmetric: bool,
 }
 
 /// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
@@ -156,22 +158,29 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUAD
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             symmetric: forward == backward && f.positive == f.negative,
+            model_symmetric: k.rtob().friction.positive == k.rtob().friction.negative,
         })
     };
     let shape = shape_of(first)?;
-    let mut symmetric = true;
+    let (mut symmetric, mut model_symmetric) = (true, true);
     for c in configs {
         let other = shape_of(c)?;
         if (Shape {
             symmetric: shape.symmetric,
+            model_symmetric: shape.model_symmetric,
             ..other
         }) != shape
         {
             return None;
         }
         symmetric &= other.symmetric;
+        model_symmetric &= other.model_symmetric;
     }
-    let shape = Shape { symmetric, ..shape };
+    let shape = Shape {
+        symmetric,
+        model_symmetric,
+        ..shape
+    };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let mut periods = [[PeriodStep {
         phi: [[0.0; 2]; 2],
@@ -371,10 +380,16 @@ mod avx2 {
 
     /// `FrictionModel::torque` without a Stribeck bump.
     #[inline(always)]
-    fn model_torque(k: V3, c: &Coefficients, omega: X) -> X {
-        let positive = omega.ge(k.splat(0.0));
-        let coulomb = pick(k, &c.model_coulomb, positive);
-        let viscous = pick(k, &c.model_viscous, positive);
+    fn model_torque(k: V3, shape: &Shape, c: &Coefficients, omega: X) -> X {
+        let (coulomb, viscous) = if shape.model_symmetric {
+            (k.load(&c.model_coulomb.pos), k.load(&c.model_viscous.pos))
+        } else {
+            let positive = omega.ge(k.splat(0.0));
+            (
+                pick(k, &c.model_coulomb, positive),
+                pick(k, &c.model_viscous, positive),
+            )
+        };
         let ramp =
             ((omega * k.load(&c.ramp0)) * k.load(&c.ramp1)).clamp_to(k.splat(-1.0), k.splat(1.0));
         ramp * coulomb + viscous * omega
@@ -424,47 +439,69 @@ mod avx2 {
         fields: &[Field],
         rows: &mut [&mut [f64]],
     ) -> [LaneAccumulator<QUAD>; QUADS] {
+        let a = (k, job, reference, shape, c, configs, fields);
+        match (shape.velocity_loop, !fields.is_empty()) {
+            (false, false) => steps::<false, false>(a, rows),
+            (false, true) => steps::<false, true>(a, rows),
+            (true, false) => steps::<true, false>(a, rows),
+            (true, true) => steps::<true, true>(a, rows),
+        }
+    }
+
+    type Args<'a, 'j> = (
+        V3,
+        &'a Job<'j>,
+        Reference,
+        &'a Shape,
+        &'a [Coefficients; QUADS],
+        &'a [ClosedLoopConfig<f64>],
+        &'a [Field],
+    );
+
+    /// Every control period of the group, the quads one after the other in each.
+    #[inline(always)]
+    fn steps<const VELOCITY: bool, const RECORD: bool>(
+        (k, job, reference, shape, c, configs, fields): Args<'_, '_>,
+        rows: &mut [&mut [f64]],
+    ) -> [LaneAccumulator<QUAD>; QUADS] {
         let steps = job.steps;
         let mut state = [State::default(); QUADS];
         let mut acc = [LaneAccumulator::<QUAD>::new(); QUADS];
-        let recording = !fields.is_empty();
         let mut signals = [Signals::default(); QUADS];
         let r = reference.value;
         let band = job.metrics.settling_band * r.abs();
         for n in 0..steps {
             let input = job.inputs.at(n);
-            for (a, s) in acc.iter_mut().zip(&state) {
-                if n + 1 == steps {
-                    a.final_omega = s.omega;
-                    a.final_theta = s.theta;
-                }
-                if job.metrics.at == Some(n) {
-                    a.omega_at = s.omega;
+            if n + 1 == steps || job.metrics.at == Some(n) {
+                for (a, s) in acc.iter_mut().zip(&state) {
+                    if n + 1 == steps {
+                        a.final_omega = s.omega;
+                        a.final_theta = s.theta;
+                    }
+                    if job.metrics.at == Some(n) {
+                        a.omega_at = s.omega;
+                    }
                 }
             }
             let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
             let first = n == 0;
-            let m = shape;
             let mut need = 0;
-            for (q, (((c, st), ac), sg)) in c
-                .iter()
-                .zip(&mut state)
-                .zip(&mut acc)
-                .zip(&mut signals)
-                .enumerate()
-            {
-                let i = &input;
-                need |= match (shape.velocity_loop, recording) {
-                    (false, false) => step::<false, false>(k, m, c, st, ac, sg, i, first, track),
-                    (false, true) => step::<false, true>(k, m, c, st, ac, sg, i, first, track),
-                    (true, false) => step::<true, false>(k, m, c, st, ac, sg, i, first, track),
-                    (true, true) => step::<true, true>(k, m, c, st, ac, sg, i, first, track),
-                } << (q * QUAD);
+            for q in 0..QUADS {
+                let (Some(c), Some(st), Some(ac), Some(sg)) = (
+                    c.get(q),
+                    state.get_mut(q),
+                    acc.get_mut(q),
+                    signals.get_mut(q),
+                ) else {
+                    continue;
+                };
+                let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
+                need |= bits << (q * QUAD);
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &input, need);
             }
-            if recording {
+            if RECORD {
                 record(&signals, &input, fields, rows, steps, n, configs.len());
             }
         }
@@ -503,7 +540,7 @@ mod avx2 {
         s.dob_y = y.get();
         let dis = y - vt;
         // F_hat at the measured speed, and the RTOB
-        let fhat = model_torque(k, c, w);
+        let fhat = model_torque(k, shape, c, w);
         let ext = if shape.rtob_shares_dob_filter {
             // through the DOB's filter: g/(s+g) F_hat - tau_dis_hat
             let mut y = k.load(&c.a) * k.load(&s.rtob_y) + k.load(&c.b_now) * fhat;
@@ -529,7 +566,7 @@ mod avx2 {
         let torque = match shape.compensation {
             Compensation::None => zero,
             Compensation::Model if shape.friction_from_reference => {
-                model_torque(k, c, k.splat(input.omega_ref))
+                model_torque(k, shape, c, k.splat(input.omega_ref))
             }
             Compensation::Model => fhat,
             Compensation::Dob => dis,

@@ -151,17 +151,29 @@ impl X {
         }
     }
 
-    /// `Scalar::clamp_to` for `f64`: two selects.
+    /// `Scalar::clamp_to` for `f64`: `above = if x < lo { lo } else { x }`,
+    /// then `if above > hi { hi } else { above }`. `vmaxpd(lo, x)` is exactly
+    /// the first select (it returns its second operand unless the first is
+    /// greater: on equality, a signed zero or a NaN too) and `vminpd(hi, above)`
+    /// exactly the second.
     #[inline(always)]
     pub(crate) fn clamp_to(self, lo: X, hi: X) -> X {
-        let above = X::select(self.lt(lo), lo, self);
-        X::select(above.gt(hi), hi, above)
+        let avx = self.k.avx;
+        let above = avx._mm256_max_pd(lo.v, self.v);
+        X {
+            k: self.k,
+            v: avx._mm256_min_pd(hi.v, above),
+        }
     }
 
-    /// [`crate::metrics::peak`] per lane: `if x > self { x } else { self }`.
+    /// [`crate::metrics::peak`] per lane, `if x > self { x } else { self }`:
+    /// exactly `vmaxpd(x, self)` (see [`X::clamp_to`]).
     #[inline(always)]
     pub(crate) fn peak(self, x: X) -> X {
-        X::select(x.gt(self), x, self)
+        X {
+            k: self.k,
+            v: self.k.avx._mm256_max_pd(x.v, self.v),
+        }
     }
 
     compare!(lt _CMP_LT_OQ, le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
