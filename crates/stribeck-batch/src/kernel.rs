@@ -303,6 +303,25 @@ struct Signals {
     compensation: Lanes,
 }
 
+/// Whether [`run_group`] takes a group of these configs (at most [`WIDTH`])
+/// through the lane-parallel kernel on this CPU, rather than through the
+/// scalar group loop (for tests and diagnostics; the results are the same).
+pub fn takes(configs: &[ClosedLoopConfig<f64>]) -> bool {
+    configs.len() <= WIDTH && available() && plan(configs).is_some()
+}
+
+/// Whether this CPU runs the kernel (x86-64 with AVX2).
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        pulp::x86::V3::is_available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
 /// Runs the fast kernel on a group if the CPU and the group's configs allow
 /// it (else `None`, nothing done). `rows[j]` is the group's part of field `j`.
 pub(crate) fn run_group(

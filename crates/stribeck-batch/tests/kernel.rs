@@ -1,0 +1,386 @@
+//! The lane-parallel kernel against the core, bit for bit, on randomised
+//! parameters: every motor of a batch must produce exactly the samples (all
+//! 15 fields) and the metrics of a single `ClosedLoopConfig::run` of its own
+//! config, on 1 and 2 threads.
+//!
+//! Each seed draws a population of motors that visits every case of the
+//! plant the kernel mirrors or hands to the core: rest and stiction (drives
+//! below the breakaway torque), breakaway, sliding both ways, reversals
+//! (zero crossings, sticking or not), current saturation (limits below the
+//! commanded current), plus seeded current and speed noise. Controllers:
+//! torque mode and the velocity loop, with every compensation, the RTOB on
+//! the DOB's filter or its own, zoh, bilinear and backward-difference
+//! observers, asymmetric friction laws and models. Some seeds add motors the
+//! kernel does not take (Stribeck friction, an encoder, position mode) to
+//! check that mixed batches stay exact.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
+
+use stribeck_batch::{
+    kernel, simulate, Accumulator, Field, Job, MetricOptions, Recording, Reference, FIELDS,
+};
+use stribeck_core::*;
+
+/// splitmix64: a small deterministic generator for the draws.
+struct Rng(u64);
+
+impl Rng {
+    fn next(&mut self) -> u64 {
+        self.0 = self.0.wrapping_add(0x9e37_79b9_7f4a_7c15);
+        let mut z = self.0;
+        z = (z ^ (z >> 30)).wrapping_mul(0xbf58_476d_1ce4_e5b9);
+        z = (z ^ (z >> 27)).wrapping_mul(0x94d0_49bb_1331_11eb);
+        z ^ (z >> 31)
+    }
+    /// Uniform in [lo, hi).
+    fn uniform(&mut self, lo: f64, hi: f64) -> f64 {
+        lo + (hi - lo) * ((self.next() >> 11) as f64 / (1u64 << 53) as f64)
+    }
+    fn chance(&mut self, p: f64) -> bool {
+        self.uniform(0.0, 1.0) < p
+    }
+    fn pick<T: Copy>(&mut self, items: &[T]) -> T {
+        items[(self.next() % items.len() as u64) as usize]
+    }
+}
+
+const TS: f64 = 1e-4;
+
+/// The structure shared by a batch (as `simulate_batch` shares it: one config,
+/// per-motor values).
+#[derive(Clone, Copy, Debug)]
+struct Structure {
+    mode: ControlMode,
+    compensation: Compensation,
+    friction_from_reference: bool,
+    method: Method,
+    shared_filter: bool,
+}
+
+fn structure(rng: &mut Rng) -> Structure {
+    Structure {
+        mode: rng.pick(&[ControlMode::None, ControlMode::None, ControlMode::Velocity]),
+        compensation: rng.pick(&[
+            Compensation::None,
+            Compensation::Model,
+            Compensation::Dob,
+            Compensation::DobRtob,
+            Compensation::DobRtob,
+        ]),
+        friction_from_reference: rng.chance(0.3),
+        method: rng.pick(&[
+            Method::Zoh,
+            Method::Zoh,
+            Method::Bilinear,
+            Method::BackwardDiff,
+        ]),
+        shared_filter: rng.chance(0.7),
+    }
+}
+
+fn direction(rng: &mut Rng, coulomb: f64) -> DirectionFriction {
+    DirectionFriction {
+        coulomb,
+        breakaway: coulomb,
+        viscous: if rng.chance(0.2) {
+            0.0
+        } else {
+            rng.uniform(0.0, 5e-5)
+        },
+    }
+}
+
+/// One motor's parameters; `odd` asks for something the kernel does not take.
+fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerParams, SensorParams) {
+    let tc = if rng.chance(0.1) {
+        0.0
+    } else {
+        rng.uniform(0.5e-3, 8e-3)
+    };
+    let asymmetric = rng.chance(0.4);
+    let positive = direction(rng, tc);
+    let negative = if asymmetric {
+        let scale = rng.uniform(0.5, 1.5);
+        direction(rng, tc * scale)
+    } else {
+        positive
+    };
+    let mut friction = FrictionParams {
+        positive,
+        negative,
+        stribeck_velocity: 1.0,
+        stribeck_exponent: 2.0,
+    };
+    let mut sensor = SensorParams::default();
+    let mut mode = s.mode;
+    if odd {
+        match rng.next() % 3 {
+            0 => friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4,
+            1 => sensor.counts_per_revolution = 4096,
+            _ => mode = ControlMode::Position,
+        }
+    }
+    let inertia = presets::INERTIA * rng.uniform(0.5, 2.0);
+    let kt = presets::TORQUE_CONSTANT * rng.uniform(0.8, 1.2);
+    let m = MotorParams {
+        inertia,
+        torque_constant: kt,
+        electrical: Electrical::IdealCurrent,
+        friction,
+    };
+    let model = if rng.chance(0.5) {
+        friction
+    } else {
+        let (p, n) = (rng.uniform(0.7, 1.3), rng.uniform(0.7, 1.3));
+        FrictionParams {
+            positive: direction(rng, tc * p),
+            negative: direction(rng, tc * n),
+            ..friction
+        }
+    };
+    let model = FrictionParams {
+        positive: DirectionFriction {
+            breakaway: model.positive.coulomb,
+            ..model.positive
+        },
+        negative: DirectionFriction {
+            breakaway: model.negative.coulomb,
+            ..model.negative
+        },
+        ..model
+    };
+    let cutoff = rng.uniform(50.0, 1500.0);
+    let c = ControllerParams {
+        mode,
+        compensation: s.compensation,
+        velocity_pid: PidParams {
+            kp: rng.uniform(0.0, 0.05),
+            ki: rng.uniform(0.0, 2.0),
+            kd: rng.uniform(0.0, 1e-4),
+            derivative_filter: rng.uniform(0.0, 2e-3),
+            integral_limit: if rng.chance(0.5) {
+                f64::INFINITY
+            } else {
+                rng.uniform(0.01, 0.5)
+            },
+        },
+        position_pid: PidParams {
+            kp: 10.0,
+            ..PidParams::off()
+        },
+        observer: ObserverParams {
+            nominal_inertia: inertia * rng.uniform(0.8, 1.2),
+            nominal_torque_constant: kt * rng.uniform(0.9, 1.1),
+            cutoff,
+            method: s.method,
+        },
+        reaction_cutoff: if s.shared_filter {
+            cutoff
+        } else {
+            rng.uniform(50.0, 1500.0)
+        },
+        friction_model: model,
+        zero_speed_band: rng.uniform(0.01, 0.5),
+        friction_from_reference: s.friction_from_reference,
+        current_limit: if rng.chance(0.3) {
+            f64::INFINITY
+        } else {
+            // low limits saturate the compensation and the PID
+            rng.uniform(0.005, 0.5)
+        },
+        speed_limit: f64::INFINITY,
+    };
+    (m, c, sensor)
+}
+
+fn build(
+    (m, c, s): &(MotorParams, ControllerParams, SensorParams),
+) -> Result<ClosedLoopConfig<f64>, ConfigError> {
+    Ok(ClosedLoopConfig {
+        motor: MotorConfig::new(*m, TS, 10)?,
+        sensor: SensorConfig::new(s, TS)?,
+        controller: ControllerConfig::new(c, TS)?,
+    })
+}
+
+/// Pulses of external torque both ways, around the breakaway torques:
+/// rest, stiction, breakaway, sliding, reversals with and without sticking.
+fn torque(rng: &mut Rng, steps: usize) -> Vec<f64> {
+    let mut tau = vec![0.0; steps];
+    let mut k = rng.next() as usize % 200;
+    while k < steps {
+        let width = 50 + rng.next() as usize % 600;
+        let level = rng.uniform(-0.02, 0.02);
+        for t in tau.iter_mut().skip(k).take(width) {
+            *t = level;
+        }
+        k += width + rng.next() as usize % 800;
+    }
+    tau
+}
+
+fn bits(m: &stribeck_batch::Metrics) -> Vec<u64> {
+    m.values().iter().map(|v| v.to_bits()).collect()
+}
+
+fn check(seed: u64) -> (usize, usize) {
+    let mut rng = Rng(seed);
+    let s = structure(&mut rng);
+    let motors = 1 + rng.next() as usize % 20;
+    let steps = 500 + rng.next() as usize % 2500;
+    let with_odd = rng.chance(0.25);
+    let params: Vec<_> = (0..motors)
+        .map(|_| {
+            let odd = with_odd && rng.chance(0.2);
+            motor(&mut rng, &s, odd)
+        })
+        .collect();
+    let tau = torque(&mut rng, steps);
+    let noise = rng.chance(0.3);
+    let current_noise: Vec<f64> = (0..steps)
+        .map(|_| if noise { rng.uniform(-0.01, 0.01) } else { 0.0 })
+        .collect();
+    let velocity_noise: Vec<f64> = (0..steps)
+        .map(|_| if noise { rng.uniform(-0.05, 0.05) } else { 0.0 })
+        .collect();
+    let amplitude = rng.uniform(-30.0, 30.0);
+    let start = rng.next() as usize % steps;
+    let omega_ref: Vec<f64> = (0..steps)
+        .map(|k| if k >= start { amplitude } else { 0.0 })
+        .collect();
+    let inputs = Inputs {
+        tau_ext: Signal::Series(&tau),
+        omega_ref: if s.mode == ControlMode::Velocity || rng.chance(0.3) {
+            Signal::Series(&omega_ref)
+        } else {
+            Signal::Constant(0.0)
+        },
+        theta_ref: Signal::Constant(0.0),
+        current_noise: if noise {
+            Signal::Series(&current_noise)
+        } else {
+            Signal::Constant(0.0)
+        },
+        velocity_noise: if noise {
+            Signal::Series(&velocity_noise)
+        } else {
+            Signal::Constant(0.0)
+        },
+    };
+    let configure = |m: usize| build(&params[m]);
+    let options = MetricOptions {
+        ts: TS,
+        at: Some(rng.next() as usize % steps),
+        settling_band: 0.02,
+    };
+    let fields: Vec<Field> = FIELDS.iter().map(|(_, f)| *f).collect();
+    // the singles, and how many groups the kernel takes
+    let mut singles = Vec::new();
+    for m in 0..motors {
+        let config = configure(m).unwrap();
+        let mut state = ClosedLoopState::default();
+        let mut samples = Vec::new();
+        let mut acc = Accumulator::new(options, Reference::of(&inputs, steps));
+        config
+            .run(&mut state, steps, &inputs, |k, x| {
+                acc.record(k, x);
+                samples.push(*x);
+            })
+            .unwrap();
+        singles.push((samples, acc.finish()));
+    }
+    let configs: Vec<_> = (0..motors).map(|m| configure(m).unwrap()).collect();
+    let groups: Vec<_> = configs.chunks(kernel::WIDTH).collect();
+    let fast = groups.iter().filter(|g| kernel::takes(g)).count();
+    for threads in [1, 2] {
+        let job = Job {
+            motors,
+            steps,
+            inputs,
+            metrics: options,
+            threads,
+        };
+        // metrics alone (the record-free kernel) and with every field recorded
+        let alone = simulate(&job, configure, None).unwrap();
+        let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
+        let recording = Recording {
+            fields: fields.clone(),
+            rows: out.iter_mut().map(|v| v.as_mut_slice()).collect(),
+        };
+        let recorded = simulate(&job, configure, Some(recording)).unwrap();
+        for (m, (samples, metrics)) in singles.iter().enumerate() {
+            for (j, field) in fields.iter().enumerate() {
+                let row = &out[j][m * steps..(m + 1) * steps];
+                for (k, (got, x)) in row.iter().zip(samples).enumerate() {
+                    let want = field.of(x);
+                    assert!(
+                        got.to_bits() == want.to_bits(),
+                        "seed {seed} motor {m} {field:?} step {k}: {got:e} != {want:e} ({s:?}, {:?})",
+                        params[m]
+                    );
+                }
+            }
+            assert_eq!(
+                bits(&alone.metrics[m]),
+                bits(metrics),
+                "seed {seed} motor {m}"
+            );
+            assert_eq!(
+                bits(&recorded.metrics[m]),
+                bits(metrics),
+                "seed {seed} motor {m}"
+            );
+        }
+    }
+    (fast, groups.len())
+}
+
+#[test]
+fn kernel_is_bit_identical_to_the_core_on_random_motors() {
+    let (mut fast, mut all) = (0, 0);
+    for seed in 0..160 {
+        let (f, g) = check(seed);
+        fast += f;
+        all += g;
+    }
+    eprintln!("{fast} of {all} groups took the kernel");
+    // most groups must have gone through the kernel, or this tests nothing
+    if kernel::available() {
+        assert!(
+            fast * 10 >= all * 7,
+            "{fast} of {all} groups took the kernel"
+        );
+    }
+}
+
+#[test]
+fn the_benchmark_scenario_takes_the_kernel() {
+    let motor = presets::table1_motor();
+    let controller = ControllerParams {
+        velocity_pid: PidParams::off(),
+        position_pid: PidParams::off(),
+        ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
+    };
+    let configs: Vec<_> = (0..kernel::WIDTH)
+        .map(|m| {
+            let j = presets::INERTIA * (0.8 + 0.05 * m as f64);
+            let m = MotorParams {
+                inertia: j,
+                ..motor
+            };
+            let mut c = controller;
+            c.observer.nominal_inertia = j;
+            build(&(m, c, SensorParams::default())).unwrap()
+        })
+        .collect();
+    assert_eq!(kernel::takes(&configs), kernel::available());
+    let mut encoder = configs.clone();
+    encoder[3].sensor = SensorConfig::new(
+        &SensorParams {
+            counts_per_revolution: 1000,
+            ..SensorParams::default()
+        },
+        TS,
+    )
+    .unwrap();
+    assert!(!kernel::takes(&encoder));
+}
