@@ -5,6 +5,8 @@ from dataclasses import replace
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 import stribeck
 from stribeck import batch, scenarios
@@ -194,3 +196,45 @@ def test_bad_input_is_named(table1, monkeypatch):
     with pytest.raises(MemoryError, match=r"needs 2\.3 MiB \(20 motors x 1000 steps x 15 signals x 8 bytes\).*9.8 KiB"):
         stribeck.simulate_batch(table1, 0.1, motors=20)
     stribeck.simulate_batch(table1, 0.1, motors=20, record="metrics")  # fits: a few bytes per motor
+
+
+@settings(max_examples=25, deadline=None)
+@given(
+    controller=st.sampled_from(["none", "velocity"]),
+    compensation=st.sampled_from(["none", "model", "dob", "dob_rtob"]),
+    method=st.sampled_from(["zoh", "bilinear", "backward_diff"]),
+    own_rtob=st.booleans(),
+    asymmetric=st.booleans(),
+    noise=st.booleans(),
+    limit=st.sampled_from([None, 0.02, 0.3]),
+    seed=st.integers(0, 2**32 - 1),
+)
+def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, method, own_rtob,
+                                                       asymmetric, noise, limit, seed):
+    """The lane-parallel kernel (ideal current source, Coulomb + viscous, exact sensor) against
+    stribeck.simulate, every trace bit for bit: stick, breakaway, reversals, saturation, noise."""
+    table1 = stribeck.paper_table1()
+    rng = np.random.default_rng(seed)
+    friction = replace(table1.friction, coulomb_negative=table1.friction.coulomb * 1.3,
+                       viscous_negative=3e-5) if asymmetric else table1.friction
+    cfg = replace(
+        table1, controller=controller, compensation=compensation, current_limit=limit, friction=friction,
+        velocity_pid=stribeck.Pid(kp=0.03, ki=0.8), observer=replace(table1.observer, method=method,
+                                                                     reaction_cutoff=350.0 if own_rtob else None),
+        sensor=replace(table1.sensor, current_noise=0.004 if noise else 0.0, velocity_noise=0.02 if noise else 0.0,
+                       seed=int(seed % 1000)),
+    )
+    duration, motors = 0.25, 11
+    steps = int(round(duration / cfg.ts))
+    tau = np.zeros(steps)
+    for start in rng.integers(0, steps - 100, 4):  # pulses both ways, around the breakaway torque
+        tau[start:start + int(rng.integers(50, 400))] = rng.uniform(-0.015, 0.015)
+    ref = scenarios.step(cfg, duration, amplitude=float(rng.uniform(-20, 20)), start=0.05)
+    params = {
+        "motor.inertia": table1.motor.inertia * rng.uniform(0.6, 1.5, motors),
+        "friction.coulomb": table1.friction.coulomb * rng.uniform(0.3, 1.5, motors),
+        "friction.viscous": rng.uniform(0.0, 4e-5, motors),
+        "observer.cutoff": rng.uniform(80.0, 900.0, motors),
+    }
+    result = stribeck.simulate_batch(cfg, duration, params=params, tau_ext=tau, omega_ref=ref, threads=2)
+    _assert_identical(cfg, duration, params, result, range(motors), tau_ext=tau, omega_ref=ref)

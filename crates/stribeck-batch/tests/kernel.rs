@@ -337,7 +337,9 @@ fn check(seed: u64) -> (usize, usize) {
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
     let (mut fast, mut all) = (0, 0);
-    for seed in 0..160 {
+    // fewer in a debug build (CI's `cargo test`), more with --release
+    let seeds = if cfg!(debug_assertions) { 48 } else { 240 };
+    for seed in 0..seeds {
         let (f, g) = check(seed);
         fast += f;
         all += g;
