@@ -78,6 +78,8 @@ struct Shape {
     symmetric: bool,
     /// Every lane's friction model is the same both ways.
     model_symmetric: bool,
+    /// Every lane's second ramp factor is 1 (`x*1 == x`: skipped).
+    unit_ramp: bool,
 }
 
 /// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
@@ -159,15 +161,17 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUAD
             previous_input,
             symmetric: forward == backward && f.positive == f.negative,
             model_symmetric: k.rtob().friction.positive == k.rtob().friction.negative,
+            unit_ramp: k.rtob().friction.ramp_gain[1] == 1.0,
         })
     };
     let shape = shape_of(first)?;
-    let (mut symmetric, mut model_symmetric) = (true, true);
+    let (mut symmetric, mut model_symmetric, mut unit_ramp) = (true, true, true);
     for c in configs {
         let other = shape_of(c)?;
         if (Shape {
             symmetric: shape.symmetric,
             model_symmetric: shape.model_symmetric,
+            unit_ramp: shape.unit_ramp,
             ..other
         }) != shape
         {
@@ -175,10 +179,12 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUAD
         }
         symmetric &= other.symmetric;
         model_symmetric &= other.model_symmetric;
+        unit_ramp &= other.unit_ramp;
     }
     let shape = Shape {
         symmetric,
         model_symmetric,
+        unit_ramp,
         ..shape
     };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
@@ -409,8 +415,14 @@ mod avx2 {
                 pick(k, &c.model_viscous, positive),
             )
         };
-        let ramp =
-            ((omega * k.load(&c.ramp0)) * k.load(&c.ramp1)).clamp_to(k.splat(-1.0), k.splat(1.0));
+        // `(omega*g0)*g1`; `x*1.0` is `x` to the bit, so a unit `g1` is skipped
+        let scaled = omega * k.load(&c.ramp0);
+        let scaled = if shape.unit_ramp {
+            scaled
+        } else {
+            scaled * k.load(&c.ramp1)
+        };
+        let ramp = scaled.clamp_to(k.splat(-1.0), k.splat(1.0));
         ramp * coulomb + viscous * omega
     }
 
@@ -642,12 +654,20 @@ mod avx2 {
         let i = cmd + k.splat(input.current_noise);
         let drive = k.load(&c.kt) * i + tau;
         // direction(drive): `drive >= 0` is the positive direction
-        let breakaway = pick(k, &c.breakaway, drive.ge(zero));
+        let breakaway = if shape.symmetric {
+            k.load(&c.breakaway.pos)
+        } else {
+            pick(k, &c.breakaway, drive.ge(zero))
+        };
         let stuck = omega.eq(zero) & breakaway.gt(zero) & drive.abs().le(breakaway);
         // kinetic(omega): `omega >= 0` positive; slide_whole_period: `omega > 0`
         // forward (the same for the omega != 0 that can slide)
         let positive = omega.ge(zero);
-        let coulomb = pick(k, &c.coulomb, positive);
+        let coulomb = if shape.symmetric {
+            k.load(&c.coulomb.pos)
+        } else {
+            pick(k, &c.coulomb, positive)
+        };
         let kinetic = X::select(positive, coulomb, -coulomb);
         let u = tau - kinetic;
         let (p, q) = (&c.forward, &c.backward);
