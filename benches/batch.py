@@ -11,8 +11,10 @@ inertia spread over +-20 % across ``M`` motors (the observers' ``Jn``
 follows each motor's ``J``), a 0.01 N*m pulse over [0.1, 0.2) s, ``N``
 steps, ``record="metrics"``.
 
-1. ``simulate_batch`` on 1 and 2 threads: the real core, wall time of the
-   Rust loop (``result.loop_seconds``, building M configs included).
+1. ``simulate_batch`` on 1 and 2 threads: wall time of the Rust loop
+   (``result.loop_seconds``, building M configs included); this scenario
+   runs in the lane-parallel AVX2 kernel of ``stribeck-batch``, bit-identical
+   to the core.
 2. The same loop in NumPy, vectorised over motors (one array op per term,
    plain float64 arrays), and 3. in Numba (``@njit``, one scalar loop per
    motor; 2 threads through ``prange``), optional: skipped if numba is not

@@ -1,10 +1,14 @@
 """Many motors in one call: :func:`simulate_batch` and :class:`BatchResult`.
 
 The loops run in Rust (crate ``stribeck-batch``) with the GIL released,
-spread over a pool of threads built for the call. Motor ``m`` runs the very
-code of a single :func:`stribeck.simulate`, so its traces are bit-identical to
-``stribeck.simulate`` of its own config, whatever the number of threads or
-chunks.
+spread over a pool of threads built for the call. Motor ``m``'s traces are
+bit-identical to ``stribeck.simulate`` of its own config, whatever the number
+of threads or chunks: in the common case (ideal current source, Coulomb and
+viscous friction, exact sensor, ``controller="none"`` or ``"velocity"``,
+``precision="f64"``) sixteen motors at a time run as lanes of packed AVX2
+arithmetic that performs the core's own floating-point operations in the
+core's order (a motor whose plant step needs the plant's substep logic takes
+that step through the core); every other config runs the core's step itself.
 """
 
 from __future__ import annotations
@@ -58,7 +62,7 @@ PARAMETERS = (
     + ("current_limit", "speed_limit")
 )
 
-_LANES = 4  # motors stepped together by one Rust worker
+_LANES = 16  # motors per group of a Rust worker (stribeck_batch::LANES)
 
 
 def _first(*values: Any) -> Any:

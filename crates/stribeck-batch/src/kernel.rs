@@ -1,9 +1,14 @@
-//! The lane-parallel `f64` kernel: [`WIDTH`] motors per group, one array per
-//! signal (structure of arrays), every step one branch-free block of packed
-//! AVX2 instructions over the motors (`vmulpd`, `vaddpd`, `vcmppd`,
-//! `vblendvpd` on two `ymm` registers per signal, see `crate::lanes`). AVX2
-//! is detected at run time; without it (or off x86-64) every group runs the
-//! scalar group loop, so the build stays portable.
+//! The lane-parallel `f64` kernel: [`WIDTH`] motors per group as four quads
+//! of [`QUAD`] lanes, one array per signal (structure of arrays), each
+//! control period of a quad one block of packed AVX2 instructions over its
+//! four motors (`vmulpd`, `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`,
+//! `vmaxpd`/`vminpd`, one `ymm` register per signal; see `crate::lanes`). The
+//! quads of a group are stepped one after the other within each period, so
+//! their independent dependency chains overlap in the CPU. The only branches
+//! in a period are on the group's structure (uniform across lanes) and the
+//! rare fallback. AVX2 is detected at run time through `pulp`'s safe token;
+//! without it (or off x86-64) every group runs the scalar group loop, so the
+//! build stays portable and no `unsafe` is written here.
 //!
 //! # What it mirrors
 //!
@@ -21,15 +26,23 @@
 //!   RTOB through the DOB's filter (`g/(s+g) F_hat - tau_dis_hat`) or its own
 //!   (`-(y_r - c_r*omega)` with `F_hat` removed from its input),
 //!   `friction::FrictionModel::torque` without a Stribeck bump
-//!   (`sat((omega*g0)*g1)*Tc_d + B_d*omega`), `Scalar::clamp_to` (two
-//!   selects), and `pid::PidConfig::step` (clamping anti-windup);
+//!   (`sat((omega*g0)*g1)*Tc_d + B_d*omega`; `*g1` skipped when `g1 = 1`,
+//!   as `x*1 = x` to the bit), `Scalar::clamp_to` (two selects, which are
+//!   exactly `vmaxpd(lo, x)` then `vminpd(hi, _)`), and `pid::PidConfig::step`
+//!   (clamping anti-windup);
 //! - `motor::MotorConfig::step` for an ideal current source with Coulomb +
 //!   viscous friction ([`MotorConfig::ideal_period`]) in its two cheap cases:
 //!   sliding a whole period in one exact step when the speed keeps its sign
 //!   (`slide_whole_period`: `next[r] = (g[r][0]*i + g[r][1]*(tau - Tc_d)) +
 //!   phi[r][0]*theta + phi[r][1]*omega`), and staying stuck at zero speed
 //!   while `|Kt*i + tau|` does not exceed the breakaway torque (`substep`);
-//! - [`crate::Accumulator::record`] for the metrics.
+//! - [`crate::Accumulator::record`] for the metrics (its running peaks are
+//!   `if x > peak { x } else { peak }`, exactly `vmaxpd(x, peak)`).
+//!
+//! A structural choice uniform across the group is a branch around the
+//! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
+//! every lane's plant and model are the same both ways, which skips the
+//! per-direction selects): the lanes' arithmetic is the same either way.
 //!
 //! # What falls back to the core
 //!
@@ -40,7 +53,7 @@
 //! plant or the model, an encoder, a speed difference or filter, a
 //! computation delay, scaled units, position mode, or configs of one group
 //! that differ in mode, compensation or filter structure) runs the scalar
-//! group loop of [`crate::run_group`] instead. Tests check every motor bit
+//! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
 
 use stribeck_core::motor::PeriodStep;
@@ -309,7 +322,7 @@ struct Signals {
     compensation: Lanes,
 }
 
-/// Whether [`run_group`] takes a group of these configs (at most [`WIDTH`])
+/// Whether a group of these configs (at most [`WIDTH`]) is taken
 /// through the lane-parallel kernel on this CPU, rather than through the
 /// scalar group loop (for tests and diagnostics; the results are the same).
 pub fn takes(configs: &[ClosedLoopConfig<f64>]) -> bool {

@@ -2,23 +2,31 @@
 //!
 //! [`simulate`] runs `motors` closed loops of `stribeck-core` over the same
 //! inputs, each built by the caller's `build(m)` (typically the nominal config
-//! with some parameters replaced, see [`params`]). Motor `m` runs exactly the
-//! code of a single [`ClosedLoopConfig::run`] (the same `step`, on the same
-//! inputs, in the same order), so its trajectory is bit-identical to a single
-//! run of its config, whatever the number of threads or how motors are
-//! grouped.
+//! with some parameters replaced, see [`params`]). Motor `m`'s trajectory is
+//! bit-identical to a single [`ClosedLoopConfig::run`] of its config, whatever
+//! the number of threads or how motors are grouped.
 //!
-//! Scheduling: motors are taken in groups of [`LANES`]; a group steps its
-//! motors in lock-step (step `k` of every motor of the group, then step
-//! `k+1`), so that the independent dependency chains of its motors can
-//! overlap in the CPU (measured: a few per cent over one motor at a time; the
-//! step is bound by its ~360 instructions, not by latency). Groups are spread
-//! over a rayon pool built for the call with the number of threads asked for
-//! (the global pool is not used). Nothing is vectorised across motors: the
-//! step is branchy (stick state, saturation, the plant's zero-crossing rule),
-//! each motor has its own config, and the plant step is an out-of-line call
-//! per motor. (The few packed SSE2 instructions in the compiled loop are
-//! the compiler pairing two independent operations, not lanes of motors.)
+//! Scheduling: motors are taken in groups of [`LANES`] (16) and the groups
+//! are spread over a rayon pool built for the call with the number of threads
+//! asked for (the global pool is not used). A group of `f64` motors runs one
+//! of two ways:
+//!
+//! - through the lane-parallel [`kernel`] when the CPU has AVX2 (detected at
+//!   run time) and every config of the group is in its fast case: ideal
+//!   current source, Coulomb + viscous friction (per direction), exact
+//!   sensor, torque mode or the velocity loop, any compensation, observers
+//!   of any method with or without a shared filter, SI units. The motors of
+//!   the group are lanes of packed `f64` registers (structure of arrays, four
+//!   motors per `ymm` register) and each control period is one branch-free
+//!   block of the core's own floating-point operations, in the core's order;
+//!   a lane whose plant step needs the plant's substep logic (a zero crossing,
+//!   a breakaway, anything but sliding one way or staying stuck) takes that
+//!   step through `MotorConfig::step` itself. Metrics are accumulated in the
+//!   lanes too. Measured on the benchmark scenario (`benches/batch.py`): 7.3 ns
+//!   per motor-step on one core against 42.7 for the scalar loop.
+//! - otherwise (other plants, sensors or modes; `f32` and Q7.24 controllers;
+//!   a CPU without AVX2) through the scalar group loop, which steps the
+//!   motors of the group in lock-step with the core's `step`.
 //!
 //! Each motor gets its [`Metrics`], computed online; with a [`Recording`],
 //! chosen signals are also written to caller-provided `motors x steps` arrays
