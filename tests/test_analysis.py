@@ -8,7 +8,7 @@ import control as ct
 import numpy as np
 import pytest
 import scipy.linalg
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import stribeck
@@ -196,6 +196,7 @@ def test_largest_stable_cutoff_is_a_stability_boundary():
 
 @settings(max_examples=40, deadline=None)
 @given(re=st.lists(st.floats(-10.0, 10.0), min_size=1, max_size=5), im=st.one_of(st.just(0.0), st.floats(0.1, 5.0)))
+@example(re=[0.0, -1.19e-07], im=0.0)  # distinct poles 1e-7 apart, no Jordan block: marginal
 def test_check_stability_classifies_like_the_definition(re, im):
     re = np.array(re)
     # a real pole per entry, plus a complex pair at the first real part

@@ -56,10 +56,16 @@ def _classify(poles: np.ndarray, continuous: bool, tol: float, A: Optional[np.nd
         # a repeated pole on the boundary with too few eigenvectors (a Jordan block) grows like t^k
         if A is not None and A.size:
             for p in poles[np.abs(excess) <= band]:
-                repeated = int(np.sum(np.abs(poles - p) <= max(band, 1e-6 * max(1.0, abs(p)))))
+                radius = max(band, 1e-6 * max(1.0, abs(p)))
+                repeated = int(np.sum(np.abs(poles - p) <= radius))
                 if repeated > 1:
+                    # Poles within `radius` count as one, so singular values
+                    # of A - p*I down to that size count as zero too:
+                    # otherwise two close distinct poles (no Jordan block)
+                    # would read as a missing eigenvector.
                     scale = max(1.0, float(np.abs(A).max()))
-                    free = A.shape[0] - np.linalg.matrix_rank(A - p * np.eye(A.shape[0]), tol=1e-8 * scale)
+                    rank_tol = max(1e-8 * scale, 10.0 * radius)
+                    free = A.shape[0] - np.linalg.matrix_rank(A - p * np.eye(A.shape[0]), tol=rank_tol)
                     if free < repeated:
                         verdict = "unstable"
     else:
