@@ -73,9 +73,10 @@ per_step() {
 }
 
 step_fn='stribeck_core::compensator::ControllerConfig<T>::step'
-declare -A step block loop loop_ctl
+declare -A step pid block loop loop_ctl
 for t in f32 f64 q24; do
     step[$t]="$(per_step step "$t" "$step_fn" "step_cost::step_$t")"
+    pid[$t]="$(per_step pid "$t" "$step_fn" "step_cost::step_$t")"
     block[$t]="$(per_step block "$t" "step_cost::block_$t")"
     loop[$t]="$(per_step loop "$t" "step_cost::loop_step_$t")"
     loop_ctl[$t]="$(per_step loop "$t" "$step_fn" "step_cost::loop_step_$t")"
@@ -85,7 +86,8 @@ echo "Instructions per step on x86-64 (callgrind, inclusive cost of the step; fe
 echo
 echo "| workload | f32 | f64 | Q7.24 |"
 echo "|---|---:|---:|---:|"
-echo "| controller step: DOB + RTOB + PID + compensation (velocity, dob_rtob) | ${step[f32]} | ${step[f64]} | ${step[q24]} |"
+echo "| controller step: DOB + RTOB + PI + compensation (velocity, dob_rtob) | ${step[f32]} | ${step[f64]} | ${step[q24]} |"
+echo "| the same with a filtered derivative (a full PID) | ${pid[f32]} | ${pid[f64]} | ${pid[q24]} |"
 echo "| the same, per step of a block of 1024 (\`ControllerConfig::block\`) | ${block[f32]} | ${block[f64]} | ${block[q24]} |"
 echo "| closed-loop control step: plant (10 substeps), sensor, controller (torque mode, dob_rtob) | ${loop[f32]} | ${loop[f64]} | ${loop[q24]} |"
 echo "| of which \`ControllerConfig::step\` | ${loop_ctl[f32]} | ${loop_ctl[f64]} | ${loop_ctl[q24]} |"

@@ -2,7 +2,8 @@
 //! callgrind (see `callgrind.sh`):
 //!
 //! ```text
-//! step_cost step  f32|f64|q24 N   N calls of ControllerConfig::step (velocity, dob_rtob)
+//! step_cost step  f32|f64|q24 N   N calls of ControllerConfig::step (velocity PI, dob_rtob)
+//! step_cost pid   f32|f64|q24 N   the same with a filtered derivative (a full PID)
 //! step_cost block f32|f64|q24 N   N/1024 calls of ControllerConfig::block over 1024 inputs
 //! step_cost loop  f32|f64|q24 N   N calls of ClosedLoopConfig::step (free inertia, 10 substeps)
 //! ```
@@ -81,8 +82,7 @@ struct Measured<T> {
     loop_step: LoopStepFn<T>,
 }
 
-fn steps<T: Precision>(m: &Measured<T>, n: usize) -> f64 {
-    let config = common::velocity_controller::<T>();
+fn steps<T: Precision>(m: &Measured<T>, n: usize, config: ControllerConfig<T>) -> f64 {
     let inputs = common::velocity_inputs(&config);
     let config = black_box(&config);
     let mut state = ControllerState::<T>::default();
@@ -124,14 +124,15 @@ fn loop_steps<T: Precision>(m: &Measured<T>, n: usize) -> f64 {
 
 fn run<T: Precision>(m: &Measured<T>, workload: &str, n: usize) -> Option<f64> {
     match workload {
-        "step" => Some(steps(m, n)),
+        "step" => Some(steps(m, n, common::velocity_controller())),
+        "pid" => Some(steps(m, n, common::velocity_pid_controller())),
         "block" => Some(blocks(m, n)),
         "loop" => Some(loop_steps(m, n)),
         _ => None,
     }
 }
 
-const USAGE: &str = "usage: step_cost step|block|loop f32|f64|q24 N";
+const USAGE: &str = "usage: step_cost step|pid|block|loop f32|f64|q24 N";
 
 fn main() -> ExitCode {
     let args: Vec<String> = std::env::args().skip(1).collect();

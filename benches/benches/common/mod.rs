@@ -92,11 +92,22 @@ pub fn controller_params(mode: ControlMode, compensation: Compensation) -> Contr
     }
 }
 
-/// The benchmarked controller: mode `velocity`, compensation `dob_rtob`.
+/// The benchmarked controller: mode `velocity`, compensation `dob_rtob`
+/// (the velocity loop a PI, as [`controller_params`] has it).
 pub fn velocity_controller<T: Precision>() -> ControllerConfig<T> {
     let params = controller_params(ControlMode::Velocity, Compensation::DobRtob);
     ControllerConfig::new_scaled(&params, TS, T::scaling())
         .unwrap_or_else(|e| panic!("velocity controller: {e}"))
+}
+
+/// The same with a filtered derivative in the velocity loop
+/// (`Kd = Kp * 1 ms`, `tau_d = 0.5 ms`), for the cost of a full PID.
+pub fn velocity_pid_controller<T: Precision>() -> ControllerConfig<T> {
+    let mut params = controller_params(ControlMode::Velocity, Compensation::DobRtob);
+    params.velocity_pid.kd = params.velocity_pid.kp * 1e-3;
+    params.velocity_pid.derivative_filter = 5e-4;
+    ControllerConfig::new_scaled(&params, TS, T::scaling())
+        .unwrap_or_else(|e| panic!("velocity PID controller: {e}"))
 }
 
 /// One period ([`BLOCK`] samples) of the controller's test signal: a 10 rad/s

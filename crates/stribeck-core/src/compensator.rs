@@ -116,6 +116,9 @@ pub struct ControllerConfig<T> {
     dob: DobConfig<T>,
     rtob: RtobConfig<T>,
     rtob_shares_dob_filter: bool,
+    /// `compensation == DobRtob`, tested on its own before the other
+    /// compensations' jump table (the paper's case, one compare).
+    compensates_all_but_external: bool,
     inv_torque_constant: T,
     friction_from_reference: bool,
     current_limit: T,
@@ -251,6 +254,7 @@ impl<T: Scalar> ControllerConfig<T> {
             dob,
             rtob: RtobConfig::new_scaled(&reaction, model, ts, s)?,
             rtob_shares_dob_filter: params.reaction_cutoff == params.observer.cutoff,
+            compensates_all_but_external: params.compensation == Compensation::DobRtob,
             inv_torque_constant: T::from_f64(s.torque / (ktn * s.current)),
             friction_from_reference: params.friction_from_reference,
             current_limit: T::from_f64(
@@ -380,14 +384,18 @@ impl<T: Scalar> ControllerConfig<T> {
             }
             _ => input.omega_ref,
         };
-        let torque = match self.compensation {
-            Compensation::None => T::ZERO,
-            Compensation::Model if self.friction_from_reference => {
-                self.rtob.friction.torque(omega_ref)
+        let torque = if self.compensates_all_but_external {
+            tau_dis_hat + tau_ext_hat
+        } else {
+            match self.compensation {
+                Compensation::None => T::ZERO,
+                Compensation::Model if self.friction_from_reference => {
+                    self.rtob.friction.torque(omega_ref)
+                }
+                Compensation::Model => friction_measured,
+                Compensation::Dob => tau_dis_hat,
+                Compensation::DobRtob => tau_dis_hat + tau_ext_hat,
             }
-            Compensation::Model => friction_measured,
-            Compensation::Dob => tau_dis_hat,
-            Compensation::DobRtob => tau_dis_hat + tau_ext_hat,
         };
         let compensation = T::settle(torque.mul_acc(self.inv_torque_constant));
         let limit = self.current_limit;

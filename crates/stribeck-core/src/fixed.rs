@@ -222,6 +222,12 @@ impl<const F: u32> Scalar for Fixed<F> {
     }
 
     #[inline(always)]
+    fn clamp_acc_to(sum: FixedAcc<F>, lo: Self, hi: Self) -> Self {
+        // lo and hi fit in i32, so the clamped sum does: no saturation step.
+        Self(sum.0.max(lo.0 as i64).min(hi.0 as i64) as i32)
+    }
+
+    #[inline(always)]
     fn clamp_symmetric(self, limit: Self) -> Self {
         // Negating a limit >= 0 cannot overflow; a negative limit (outside
         // the contract) wraps at worst, it never panics.

@@ -76,9 +76,11 @@ pub struct PidConfig<T> {
     pub beta: T,
     /// `I_max`.
     pub integral_limit: T,
-    /// Whether `alpha` or `beta` is non-zero; when neither is, `d[k]` is 0
-    /// whatever the state, and the step skips it.
-    pub has_derivative: bool,
+    /// `-I_max` (kept so that a step does not negate it).
+    integral_floor: T,
+    /// Whether `tau_d` or `Kd` is non-zero; when neither is, `alpha = beta
+    /// = 0` and `d[k]` is 0 whatever the state, so the step skips it.
+    has_derivative: bool,
 }
 
 /// A PID's memory.
@@ -144,12 +146,14 @@ impl<T: Scalar> PidConfig<T> {
         )?;
         let gain = input_unit / output_unit;
         let fits = "within the number type's range in the controller's units";
+        let integral_limit = T::from_f64(limit / output_unit);
         Ok(Self {
             kp: coefficient(names.kp, kp * gain, fits)?,
             ki_ts: coefficient(names.ki, ki * ts * gain, fits)?,
             alpha: T::from_f64(tau / (tau + ts)),
             beta: coefficient(names.kd, kd / (tau + ts) * gain, fits)?,
-            integral_limit: T::from_f64(limit / output_unit),
+            integral_limit,
+            integral_floor: -integral_limit,
             has_derivative: tau != 0.0 || kd != 0.0,
         })
     }
@@ -180,8 +184,9 @@ impl<T: Scalar> PidConfig<T> {
         } else {
             T::ZERO
         };
-        let candidate = T::clamp_acc(
+        let candidate = T::clamp_acc_to(
             state.integral.acc() + self.ki_ts.mul_acc(error),
+            self.integral_floor,
             self.integral_limit,
         );
         // The output before its limit is kept exact (not saturated), so the
@@ -278,5 +283,37 @@ mod tests {
                 .parameter,
             "kp"
         );
+    }
+
+    #[test]
+    fn skipping_an_absent_derivative_changes_no_result() {
+        // the same PI once with the skip and once through the full formula
+        // (alpha = beta = 0), from a state a derivative config left behind
+        let with_d = pid(0.5, 20.0, 1e-2, 1e-3);
+        let skipping = pid(0.5, 20.0, 0.0, 0.0);
+        assert!(!skipping.has_derivative);
+        let full = PidConfig {
+            has_derivative: true,
+            ..skipping
+        };
+        let mut seed = 0x2545_f491_u32;
+        let mut noise = || {
+            seed = seed.wrapping_mul(1_664_525).wrapping_add(1_013_904_223);
+            seed as f64 / u32::MAX as f64 - 0.5
+        };
+        let mut s = PidState::default();
+        for _ in 0..20 {
+            with_d.step(&mut s, 1.0, noise(), 0.0, 0.8);
+        }
+        assert!(s.derivative != 0.0);
+        let (mut a, mut b) = (s, s);
+        for _ in 0..500 {
+            let (r, y, o) = (noise(), noise(), 0.1 * noise());
+            let x = skipping.step(&mut a, r, y, o, 0.8);
+            let z = full.step(&mut b, r, y, o, 0.8);
+            assert_eq!(x, z);
+            assert_eq!(x.d, 0.0);
+        }
+        assert_eq!(a, b);
     }
 }

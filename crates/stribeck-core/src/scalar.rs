@@ -70,6 +70,12 @@ pub trait Scalar:
         Self::settle(sum).clamp_symmetric(limit)
     }
 
+    /// The accumulated sum limited to `[lo, hi]` (requires `lo <= hi`).
+    #[inline(always)]
+    fn clamp_acc_to(sum: Self::Acc, lo: Self, hi: Self) -> Self {
+        Self::settle(sum).clamp_to(lo, hi)
+    }
+
     /// `self` limited to `[-limit, limit]` (requires `limit >= 0`).
     #[inline(always)]
     fn clamp_symmetric(self, limit: Self) -> Self {
