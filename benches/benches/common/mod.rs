@@ -7,16 +7,18 @@
 //!   Coulomb + viscous friction model) with one period of a test signal;
 //! - the "free inertia" closed loop: ideal current source, controller mode
 //!   `none`, compensation `dob_rtob`, a 0.01 N*m external-torque pulse for the
-//!   first 0.1 s.
+//!   first 0.1 s;
+//! - the batch of free inertias ([`BatchScenario`]).
 
 // Each target that includes this module uses a different part of it.
 #![allow(dead_code)]
 
+use stribeck_batch::{Job, MetricOptions, Overrides};
 use stribeck_core::presets::{self, INERTIA, TORQUE_CONSTANT};
 use stribeck_core::{
-    ClosedLoopConfig, Compensation, ControlMode, ControllerConfig, ControllerInput,
-    ControllerParams, MotorConfig, PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams,
-    Q24,
+    ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput,
+    ControllerParams, Inputs, MotorConfig, MotorParams, PidParams, Sample, Scalar, Scaling,
+    SensorConfig, SensorParams, Signal, Q24,
 };
 
 /// Control period, s.
@@ -185,5 +187,97 @@ impl Recording {
         self.theta[k] = s.theta;
         self.i_ref[k] = s.i_ref;
         self.tau_ext_hat[k] = s.tau_ext_hat;
+    }
+}
+
+/// The batch scenario of `benches/batch.rs` and `examples/batch_throughput.rs`
+/// (and of `benches/batch.py`): the free inertia in `f64` (Table I, ideal
+/// current source, 10 substeps, torque mode with DOB + RTOB), a
+/// [`PULSE_TORQUE`] pulse over [0.1, 0.2) s, the inertia (and the observers'
+/// nominal inertia) spread over +-20 % across the motors, metrics only.
+pub struct BatchScenario {
+    motor: MotorParams,
+    controller: ControllerParams,
+    inertia: Vec<f64>,
+    tau_ext: Vec<f64>,
+    motors: usize,
+    steps: usize,
+}
+
+impl BatchScenario {
+    /// `motors` motors over `steps` control periods.
+    pub fn new(motors: usize, steps: usize) -> Self {
+        let off = PidParams::off();
+        let controller = ControllerParams {
+            velocity_pid: off,
+            position_pid: off,
+            ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
+        };
+        let inertia = (0..motors)
+            .map(|m| INERTIA * (0.8 + 0.4 * m as f64 / motors.max(1) as f64))
+            .collect();
+        let start = (0.1 / TS).round() as usize;
+        let end = (0.2 / TS).round() as usize;
+        let tau_ext = (0..steps)
+            .map(|k| {
+                if (start..end).contains(&k) {
+                    PULSE_TORQUE
+                } else {
+                    0.0
+                }
+            })
+            .collect();
+        Self {
+            motor: presets::table1_motor(),
+            controller,
+            inertia,
+            tau_ext,
+            motors,
+            steps,
+        }
+    }
+
+    /// The job on `threads` threads.
+    pub fn job(&self, threads: usize) -> Job<'_> {
+        Job {
+            motors: self.motors,
+            steps: self.steps,
+            inputs: Inputs {
+                tau_ext: Signal::Series(&self.tau_ext),
+                ..Inputs::default()
+            },
+            metrics: MetricOptions {
+                ts: TS,
+                ..MetricOptions::default()
+            },
+            threads,
+        }
+    }
+
+    /// The per-motor parameters, by name as `simulate_batch(params=...)` takes them.
+    pub fn overrides(&self) -> Overrides<'_> {
+        let mut overrides = Overrides::new();
+        for name in ["motor.inertia", "observer.nominal_inertia"] {
+            overrides
+                .push(name, &self.inertia, self.motors)
+                .unwrap_or_else(|e| panic!("{name}: {e}"));
+        }
+        overrides
+    }
+
+    /// Motor `m`'s config with `overrides` applied (built inside the
+    /// measured call, as `simulate_batch` does).
+    pub fn build(
+        &self,
+        overrides: &Overrides<'_>,
+        m: usize,
+    ) -> Result<ClosedLoopConfig<f64>, ConfigError> {
+        let (mut motor, mut controller) = (self.motor, self.controller);
+        overrides.apply(m, &mut motor, &mut controller);
+        Ok(ClosedLoopConfig {
+            motor: MotorConfig::new(motor, TS, SUBSTEPS)?,
+            sensor: SensorConfig::new(&SensorParams::default(), TS)?,
+            controller: ControllerConfig::new(&controller, TS)?,
+        })
     }
 }

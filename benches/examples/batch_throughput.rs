@@ -1,0 +1,49 @@
+//! ns per motor-step of a metrics-only batch, outside criterion (for
+//! profiling, e.g. under `perf` or callgrind):
+//!
+//! ```text
+//! cargo run --release -p stribeck-benches --example batch_throughput -- [motors] [steps] [threads]
+//! ```
+//!
+//! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps, 1 thread).
+
+#[path = "../benches/common/mod.rs"]
+mod common;
+
+use std::process::ExitCode;
+
+use stribeck_batch::simulate;
+
+fn main() -> ExitCode {
+    let args: Vec<usize> = std::env::args()
+        .skip(1)
+        .filter_map(|a| a.parse().ok())
+        .collect();
+    let motors = args.first().copied().unwrap_or(1000);
+    let steps = args.get(1).copied().unwrap_or(10_000);
+    let threads = args.get(2).copied().unwrap_or(1);
+    let scenario = common::BatchScenario::new(motors, steps);
+    let overrides = scenario.overrides();
+    let start = std::time::Instant::now();
+    match simulate(
+        &scenario.job(threads),
+        |m| scenario.build(&overrides, m),
+        None,
+    ) {
+        Ok(outcome) => {
+            let seconds = start.elapsed().as_secs_f64();
+            let mean = outcome.metrics.iter().map(|m| m.final_omega).sum::<f64>() / motors as f64;
+            println!(
+                "{motors} motors x {steps} steps on {} threads: {seconds:.3} s, {:.2} ns per \
+                 motor-step (mean final speed {mean:.4} rad/s)",
+                outcome.threads,
+                seconds * 1e9 / (motors * steps) as f64
+            );
+            ExitCode::SUCCESS
+        }
+        Err(e) => {
+            eprintln!("{e:?}");
+            ExitCode::FAILURE
+        }
+    }
+}
