@@ -91,11 +91,25 @@ impl<const D: usize> Linear<D> {
         substeps: u32,
     ) -> Self {
         let period = h * substeps as f64;
+        let (forward_step, forward_period) = (
+            Discrete::exact(forward, b, h),
+            Discrete::exact(forward, b, period),
+        );
+        // The same friction both ways (the usual case) needs one pair of
+        // exponentials, not two: config builds dominate short batch runs.
+        let (backward_step, backward_period) = if backward == forward {
+            (forward_step, forward_period)
+        } else {
+            (
+                Discrete::exact(backward, b, h),
+                Discrete::exact(backward, b, period),
+            )
+        };
         Self {
-            forward: Discrete::exact(forward, b, h),
-            backward: Discrete::exact(backward, b, h),
-            forward_period: Discrete::exact(forward, b, period),
-            backward_period: Discrete::exact(backward, b, period),
+            forward: forward_step,
+            backward: backward_step,
+            forward_period,
+            backward_period,
         }
     }
 }
