@@ -1,0 +1,416 @@
+//! The control period of a quad of motors in packed AVX2 (`pulp`'s `V3`
+//! token): the kernel's arithmetic, operation for operation the scalar
+//! core's (see the parent module's docs for what it mirrors).
+
+use pulp::x86::V3;
+use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInput};
+
+use super::{Coefficients, Dir, Lanes, Shape, Signals, State, QUAD, QUADS, WIDTH};
+use crate::lanes::{Load, X, XM};
+use crate::metrics::{LaneAccumulator, Reference};
+use crate::{Field, Job};
+
+#[inline(always)]
+fn load2(k: V3, m: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+    [
+        [k.load(&m[0][0]), k.load(&m[0][1])],
+        [k.load(&m[1][0]), k.load(&m[1][1])],
+    ]
+}
+
+#[inline(always)]
+fn select2(k: V3, first: XM, a: &[[Lanes; 2]; 2], b: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+    let [a, b] = [load2(k, a), load2(k, b)];
+    [
+        [
+            X::select(first, a[0][0], b[0][0]),
+            X::select(first, a[0][1], b[0][1]),
+        ],
+        [
+            X::select(first, a[1][0], b[1][0]),
+            X::select(first, a[1][1], b[1][1]),
+        ],
+    ]
+}
+
+#[inline(always)]
+fn pick(k: V3, d: &Dir, positive: XM) -> X {
+    X::select(positive, k.load(&d.pos), k.load(&d.neg))
+}
+
+/// `FrictionModel::torque` without a Stribeck bump.
+#[inline(always)]
+fn model_torque(k: V3, shape: &Shape, c: &Coefficients, omega: X) -> X {
+    let (coulomb, viscous) = if shape.model_symmetric {
+        (k.load(&c.model_coulomb.pos), k.load(&c.model_viscous.pos))
+    } else {
+        let positive = omega.ge(k.splat(0.0));
+        (
+            pick(k, &c.model_coulomb, positive),
+            pick(k, &c.model_viscous, positive),
+        )
+    };
+    // `(omega*g0)*g1`; `x*1.0` is `x` to the bit, so a unit `g1` is skipped
+    let scaled = omega * k.load(&c.ramp0);
+    let scaled = if shape.unit_ramp {
+        scaled
+    } else {
+        scaled * k.load(&c.ramp1)
+    };
+    let ramp = scaled.clamp_to(k.splat(-1.0), k.splat(1.0));
+    ramp * coulomb + viscous * omega
+}
+
+/// A group's whole run, handed to `pulp` so that it is compiled with the
+/// AVX2 features enabled (every call below it is inlined).
+pub(super) struct Kernel<'a, 'j, 'r> {
+    pub(super) simd: V3,
+    pub(super) job: &'a Job<'j>,
+    pub(super) reference: Reference,
+    pub(super) shape: &'a Shape,
+    pub(super) c: &'a [Coefficients; QUADS],
+    pub(super) configs: &'a [ClosedLoopConfig<f64>],
+    pub(super) fields: &'a [Field],
+    pub(super) rows: &'a mut [&'r mut [f64]],
+}
+
+impl pulp::WithSimd for Kernel<'_, '_, '_> {
+    type Output = [LaneAccumulator<QUAD>; QUADS];
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+        let Kernel {
+            simd,
+            job,
+            reference,
+            shape,
+            c,
+            configs,
+            fields,
+            rows,
+        } = self;
+        run(simd, job, reference, shape, c, configs, fields, rows)
+    }
+}
+
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn run(
+    k: V3,
+    job: &Job<'_>,
+    reference: Reference,
+    shape: &Shape,
+    c: &[Coefficients; QUADS],
+    configs: &[ClosedLoopConfig<f64>],
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+) -> [LaneAccumulator<QUAD>; QUADS] {
+    let a = (k, job, reference, shape, c, configs, fields);
+    match (shape.velocity_loop, !fields.is_empty()) {
+        (false, false) => steps::<false, false>(a, rows),
+        (false, true) => steps::<false, true>(a, rows),
+        (true, false) => steps::<true, false>(a, rows),
+        (true, true) => steps::<true, true>(a, rows),
+    }
+}
+
+type Args<'a, 'j> = (
+    V3,
+    &'a Job<'j>,
+    Reference,
+    &'a Shape,
+    &'a [Coefficients; QUADS],
+    &'a [ClosedLoopConfig<f64>],
+    &'a [Field],
+);
+
+/// Every control period of the group, the quads one after the other in each.
+#[inline(always)]
+fn steps<const VELOCITY: bool, const RECORD: bool>(
+    (k, job, reference, shape, c, configs, fields): Args<'_, '_>,
+    rows: &mut [&mut [f64]],
+) -> [LaneAccumulator<QUAD>; QUADS] {
+    let steps = job.steps;
+    let mut state = [State::default(); QUADS];
+    let mut acc = [LaneAccumulator::<QUAD>::new(); QUADS];
+    let mut signals = [Signals::default(); QUADS];
+    let r = reference.value;
+    let band = job.metrics.settling_band * r.abs();
+    for n in 0..steps {
+        let input = job.inputs.at(n);
+        if n + 1 == steps || job.metrics.at == Some(n) {
+            for (a, s) in acc.iter_mut().zip(&state) {
+                if n + 1 == steps {
+                    a.final_omega = s.omega;
+                    a.final_theta = s.theta;
+                }
+                if job.metrics.at == Some(n) {
+                    a.omega_at = s.omega;
+                }
+            }
+        }
+        let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
+        let first = n == 0;
+        let mut need = 0;
+        for q in 0..QUADS {
+            let (Some(c), Some(st), Some(ac), Some(sg)) = (
+                c.get(q),
+                state.get_mut(q),
+                acc.get_mut(q),
+                signals.get_mut(q),
+            ) else {
+                continue;
+            };
+            let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
+            need |= bits << (q * QUAD);
+        }
+        if need != 0 {
+            fall_back(configs, &mut state, &mut signals, &input, need);
+        }
+        if RECORD {
+            record(&signals, &input, fields, rows, steps, n, configs.len());
+        }
+    }
+    acc
+}
+
+/// One control period of every lane; returns the lanes (as bits) whose
+/// plant step must be taken by the core, their theta and omega left as
+/// they were.
+#[inline(always)]
+#[allow(clippy::too_many_arguments)]
+fn step<const VELOCITY: bool, const RECORD: bool>(
+    k: V3,
+    shape: &Shape,
+    c: &Coefficients,
+    s: &mut State,
+    acc: &mut LaneAccumulator<QUAD>,
+    out: &mut Signals,
+    input: &StepInput,
+    first: bool,
+    track: Option<(f64, f64, i64)>,
+) -> u32 {
+    let zero = k.splat(0.0);
+    let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
+    let current = k.load(&s.current);
+    // sensor: exact angle, true speed plus its noise
+    let w = omega + k.splat(input.velocity_noise);
+    // DOB: u = Ktn*i[k-1] + c*omega (- 0), y = a*y + b_now*u (+ b_prev*u[k-1])
+    let vt = k.load(&c.pseudo) * w;
+    let u = k.load(&c.ktn) * current + vt;
+    let mut y = k.load(&c.a) * k.load(&s.dob_y) + k.load(&c.b_now) * u;
+    if shape.previous_input {
+        y = y + k.load(&c.b_prev) * k.load(&s.dob_u);
+        s.dob_u = u.get();
+    }
+    s.dob_y = y.get();
+    let dis = y - vt;
+    // F_hat at the measured speed, and the RTOB
+    let fhat = model_torque(k, shape, c, w);
+    let ext = if shape.rtob_shares_dob_filter {
+        // through the DOB's filter: g/(s+g) F_hat - tau_dis_hat
+        let mut y = k.load(&c.a) * k.load(&s.rtob_y) + k.load(&c.b_now) * fhat;
+        if shape.previous_input {
+            y = y + k.load(&c.b_prev) * k.load(&s.rtob_u);
+            s.rtob_u = fhat.get();
+        }
+        s.rtob_y = y.get();
+        y - dis
+    } else {
+        // its own filter, F_hat removed from its input
+        let vr = k.load(&c.rpseudo) * w;
+        let u = k.load(&c.rktn) * current + vr - fhat;
+        let mut y = k.load(&c.ra) * k.load(&s.rtob_y) + k.load(&c.rb_now) * u;
+        if shape.previous_input {
+            y = y + k.load(&c.rb_prev) * k.load(&s.rtob_u);
+            s.rtob_u = u.get();
+        }
+        s.rtob_y = y.get();
+        -(y - vr)
+    };
+    // compensation current
+    let torque = match shape.compensation {
+        Compensation::None => zero,
+        Compensation::Model if shape.friction_from_reference => {
+            model_torque(k, shape, c, k.splat(input.omega_ref))
+        }
+        Compensation::Model => fhat,
+        Compensation::Dob => dis,
+        Compensation::DobRtob => dis + ext,
+    };
+    let comp = torque * k.load(&c.inv_kt);
+    // the command
+    let limit = k.load(&c.limit);
+    let cmd = if VELOCITY {
+        let error = k.splat(input.omega_ref) - w;
+        let previous = if first { w } else { k.load(&s.measurement) };
+        let p = k.load(&c.kp) * error;
+        let d = k.load(&c.alpha) * k.load(&s.derivative) - k.load(&c.beta) * (w - previous);
+        let il = k.load(&c.integral_limit);
+        let held = k.load(&s.integral);
+        let candidate = (held + k.load(&c.ki_ts) * error).clamp_to(-il, il);
+        let unsaturated = p + candidate + d + comp;
+        let total = unsaturated.clamp_to(-limit, limit);
+        let winding_up =
+            (unsaturated.gt(total) & error.gt(zero)) | (unsaturated.lt(total) & error.lt(zero));
+        let held_total = (p + held + d + comp).clamp_to(-limit, limit);
+        let i = X::select(winding_up, held, candidate);
+        s.integral = i.get();
+        s.derivative = d.get();
+        s.measurement = w.get();
+        if RECORD {
+            out.p = p.get();
+            out.i = i.get();
+            out.d = d.get();
+        }
+        X::select(winding_up, held_total, total)
+    } else {
+        comp.clamp_to(-limit, limit)
+    };
+    // metrics of sample k (the state at t, what is applied over the period)
+    let e = ext - k.splat(input.tau_ext);
+    acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
+    acc.error_squares = (k.load(&acc.error_squares) + e * e).get();
+    acc.rtob_peak = k.load(&acc.rtob_peak).peak(e.abs()).get();
+    acc.peak_current = k.load(&acc.peak_current).peak(cmd.abs()).get();
+    if let Some((r, band, n)) = track {
+        let off = omega - k.splat(r);
+        let signed = if r > 0.0 { off } else { -off };
+        acc.excess = k.load(&acc.excess).peak(signed).get();
+        let outside = off.abs().gt(k.splat(band)).bits();
+        for (l, last) in acc.last_outside.iter_mut().enumerate() {
+            if outside & (1 << l) != 0 {
+                *last = n;
+            }
+        }
+    }
+    // plant: stuck at zero, or a whole period sliding one way
+    let tau = k.splat(input.tau_ext);
+    let i = cmd + k.splat(input.current_noise);
+    let drive = k.load(&c.kt) * i + tau;
+    // direction(drive): `drive >= 0` is the positive direction
+    let breakaway = if shape.symmetric {
+        k.load(&c.breakaway.pos)
+    } else {
+        pick(k, &c.breakaway, drive.ge(zero))
+    };
+    let stuck = omega.eq(zero) & breakaway.gt(zero) & drive.abs().le(breakaway);
+    // kinetic(omega): `omega >= 0` positive; slide_whole_period: `omega > 0`
+    // forward (the same for the omega != 0 that can slide)
+    let positive = omega.ge(zero);
+    let coulomb = if shape.symmetric {
+        k.load(&c.coulomb.pos)
+    } else {
+        pick(k, &c.coulomb, positive)
+    };
+    let kinetic = X::select(positive, coulomb, -coulomb);
+    let u = tau - kinetic;
+    let (p, q) = (&c.forward, &c.backward);
+    let (phi, gamma, viscous) = if shape.symmetric {
+        (load2(k, &p.phi), load2(k, &p.gamma), k.load(&c.viscous.pos))
+    } else {
+        let forward = omega.gt(zero);
+        (
+            select2(k, forward, &p.phi, &q.phi),
+            select2(k, forward, &p.gamma, &q.gamma),
+            pick(k, &c.viscous, forward),
+        )
+    };
+    let gu0 = gamma[0][0] * i + gamma[0][1] * u;
+    let gu1 = gamma[1][0] * i + gamma[1][1] * u;
+    let theta_next = (gu0 + phi[0][0] * theta) + phi[0][1] * omega;
+    let omega_next = (gu1 + phi[1][0] * theta) + phi[1][1] * omega;
+    let slides = (omega_next * omega).gt(zero);
+    s.theta = X::select(slides, theta_next, theta).get();
+    s.omega = X::select(slides, omega_next, X::select(stuck, zero, omega)).get();
+    s.current = cmd.get();
+    if RECORD {
+        out.tau_fric = X::select(slides, kinetic + viscous * omega, drive).get();
+        out.theta = theta.get();
+        out.omega = omega.get();
+        out.omega_meas = w.get();
+        out.i_ref = cmd.get();
+        out.current = i.get();
+        out.tau_dis_hat = dis.get();
+        out.tau_ext_hat = ext.get();
+        out.compensation = comp.get();
+    }
+    (!(slides | stuck)).bits()
+}
+
+/// The plant step of the lanes in `need`, by the core's own code.
+#[inline(never)]
+#[cold]
+fn fall_back(
+    configs: &[ClosedLoopConfig<f64>],
+    states: &mut [State; QUADS],
+    signals: &mut [Signals; QUADS],
+    input: &StepInput,
+    need: u32,
+) {
+    for l in 0..WIDTH {
+        if need & (1 << l) == 0 {
+            continue;
+        }
+        let (q, j) = (l / QUAD, l % QUAD);
+        let (Some(config), Some(s), Some(out)) = (
+            configs.get(l).or(configs.last()),
+            states.get_mut(q),
+            signals.get_mut(q),
+        ) else {
+            continue;
+        };
+        let mut motor = MotorState {
+            theta: s.theta[j],
+            omega: s.omega[j],
+            ..MotorState::default()
+        };
+        let applied = s.current[j] + input.current_noise;
+        let plant = config.motor.step(&mut motor, applied, input.tau_ext);
+        s.theta[j] = motor.theta;
+        s.omega[j] = motor.omega;
+        out.tau_fric[j] = plant.friction;
+    }
+}
+
+/// Writes sample `n` of the group's real lanes into the recording.
+fn record(
+    signals: &[Signals; QUADS],
+    input: &StepInput,
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+    steps: usize,
+    n: usize,
+    lanes: usize,
+) {
+    for l in 0..lanes.min(WIDTH) {
+        let (q, j) = (l / QUAD, l % QUAD);
+        let Some(sig) = signals.get(q) else {
+            continue;
+        };
+        let lane = l;
+        let l = j;
+        let sample = Sample {
+            theta: sig.theta[l],
+            omega: sig.omega[l],
+            theta_meas: sig.theta[l],
+            omega_meas: sig.omega_meas[l],
+            i_ref: sig.i_ref[l],
+            current: sig.current[l],
+            tau_dis_hat: sig.tau_dis_hat[l],
+            tau_ext_hat: sig.tau_ext_hat[l],
+            tau_fric: sig.tau_fric[l],
+            tau_ext: input.tau_ext,
+            p: sig.p[l],
+            i: sig.i[l],
+            d: sig.d[l],
+            compensation: sig.compensation[l],
+            omega_ref: input.omega_ref,
+        };
+        for (row, field) in rows.iter_mut().zip(fields) {
+            if let Some(slot) = row.get_mut(lane * steps + n) {
+                *slot = field.of(&sample);
+            }
+        }
+    }
+}

@@ -1,0 +1,382 @@
+//! The lane-parallel `f64` kernel: [`WIDTH`] motors per group as four quads
+//! of [`QUAD`] lanes, one array per signal (structure of arrays), each
+//! control period of a quad one block of packed AVX2 instructions over its
+//! four motors (`vmulpd`, `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`,
+//! `vmaxpd`/`vminpd`, one `ymm` register per signal; see `crate::lanes`). The
+//! quads of a group are stepped one after the other within each period, so
+//! their independent dependency chains overlap in the CPU. The only branches
+//! in a period are on the group's structure (uniform across lanes) and the
+//! rare fallback. AVX2 is detected at run time through `pulp`'s safe token;
+//! without it (or off x86-64) every group runs the scalar group loop, so the
+//! build stays portable and no `unsafe` is written here.
+//!
+//! # What it mirrors
+//!
+//! It performs, lane by lane, the very floating-point operations of
+//! [`ClosedLoopConfig::step`] in the same order (Rust never contracts `a*b + c`
+//! into an FMA, and nothing here is reassociated), so each motor's trajectory
+//! is bit-identical to a single run of its config:
+//!
+//! - `sensor::SensorConfig::measure` for an exact sensor
+//!   ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`;
+//! - `compensator::ControllerConfig::step` (via `observe`) in SI units for
+//!   `controller = none | velocity` and every compensation:
+//!   `dob::DobConfig::{filter, smooth}` (`u = Ktn*i[k-1] + c*omega`,
+//!   `y = a*y + b_now*u (+ b_prev*u[k-1])`, `tau_dis_hat = y - c*omega`), the
+//!   RTOB through the DOB's filter (`g/(s+g) F_hat - tau_dis_hat`) or its own
+//!   (`-(y_r - c_r*omega)` with `F_hat` removed from its input),
+//!   `friction::FrictionModel::torque` without a Stribeck bump
+//!   (`sat((omega*g0)*g1)*Tc_d + B_d*omega`; `*g1` skipped when `g1 = 1`,
+//!   as `x*1 = x` to the bit), `Scalar::clamp_to` (two selects, which are
+//!   exactly `vmaxpd(lo, x)` then `vminpd(hi, _)`), and `pid::PidConfig::step`
+//!   (clamping anti-windup);
+//! - `motor::MotorConfig::step` for an ideal current source with Coulomb +
+//!   viscous friction ([`MotorConfig::ideal_period`]) in its two cheap cases:
+//!   sliding a whole period in one exact step when the speed keeps its sign
+//!   (`slide_whole_period`: `next[r] = (g[r][0]*i + g[r][1]*(tau - Tc_d)) +
+//!   phi[r][0]*theta + phi[r][1]*omega`), and staying stuck at zero speed
+//!   while `|Kt*i + tau|` does not exceed the breakaway torque (`substep`);
+//! - [`crate::Accumulator::record`] for the metrics (its running peaks are
+//!   `if x > peak { x } else { peak }`, exactly `vmaxpd(x, peak)`).
+//!
+//! A structural choice uniform across the group is a branch around the
+//! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
+//! every lane's plant and model are the same both ways, which skips the
+//! per-direction selects): the lanes' arithmetic is the same either way.
+//!
+//! # What falls back to the core
+//!
+//! A lane whose plant step is neither (a zero crossing to find, a breakaway,
+//! a NaN) takes that one step through [`MotorConfig::step`] itself, the
+//! exact scalar code, and rejoins the lanes. A group any of whose configs is
+//! outside the fast case (another electrical model, Stribeck friction in the
+//! plant or the model, an encoder, a speed difference or filter, a
+//! computation delay, scaled units, position mode, or configs of one group
+//! that differ in mode, compensation or filter structure) runs the scalar
+//! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
+//! for bit against [`ClosedLoopConfig::run`].
+
+use stribeck_core::motor::PeriodStep;
+use stribeck_core::{ClosedLoopConfig, Compensation, ControlMode, Scaling};
+
+#[cfg(doc)]
+use stribeck_core::{MotorConfig, SensorConfig};
+
+use crate::metrics::{LaneAccumulator, Metrics, Reference};
+use crate::{Field, Job};
+
+/// Motors of a quad: one `ymm` register per signal.
+pub const QUAD: usize = 4;
+
+/// Quads of a group, stepped one after the other in each control period (so
+/// that their independent dependency chains overlap in the CPU, each within
+/// the 16 `ymm` registers).
+const QUADS: usize = 4;
+
+/// Motors of one group.
+pub const WIDTH: usize = QUAD * QUADS;
+
+/// One value per lane of a quad, in memory.
+type Lanes = [f64; QUAD];
+
+/// What every motor of a group shares: the structure of the step.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+struct Shape {
+    velocity_loop: bool,
+    compensation: Compensation,
+    friction_from_reference: bool,
+    rtob_shares_dob_filter: bool,
+    previous_input: bool,
+    /// Every lane's plant has the same discretisation both ways (no selects).
+    symmetric: bool,
+    /// Every lane's friction model is the same both ways.
+    model_symmetric: bool,
+    /// Every lane's second ramp factor is 1 (`x*1 == x`: skipped).
+    unit_ramp: bool,
+}
+
+/// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
+#[derive(Clone, Copy, Debug, Default)]
+struct Dir {
+    pos: Lanes,
+    neg: Lanes,
+}
+
+/// The whole-period plant step of each lane, one direction.
+#[derive(Clone, Copy, Debug, Default)]
+struct Period {
+    phi: [[Lanes; 2]; 2],
+    gamma: [[Lanes; 2]; 2],
+}
+
+/// Per-lane coefficients, read off each lane's config.
+#[derive(Clone, Copy, Debug, Default)]
+struct Coefficients {
+    // DOB
+    a: Lanes,
+    b_now: Lanes,
+    b_prev: Lanes,
+    ktn: Lanes,
+    pseudo: Lanes,
+    // RTOB with its own filter
+    ra: Lanes,
+    rb_now: Lanes,
+    rb_prev: Lanes,
+    rktn: Lanes,
+    rpseudo: Lanes,
+    // friction model F_hat
+    model_coulomb: Dir,
+    model_viscous: Dir,
+    ramp0: Lanes,
+    ramp1: Lanes,
+    // command
+    inv_kt: Lanes,
+    limit: Lanes,
+    // velocity PID
+    kp: Lanes,
+    ki_ts: Lanes,
+    alpha: Lanes,
+    beta: Lanes,
+    integral_limit: Lanes,
+    // plant
+    kt: Lanes,
+    breakaway: Dir,
+    coulomb: Dir,
+    viscous: Dir,
+    forward: Period,
+    backward: Period,
+}
+
+/// The shape and coefficients of a group, or `None` if a config is outside
+/// the fast case (see the module docs). Lanes beyond `configs.len()` repeat
+/// the last config.
+fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUADS])> {
+    let first = configs.first()?;
+    let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
+        let k = &c.controller;
+        let velocity_loop = match k.mode() {
+            ControlMode::None => false,
+            ControlMode::Velocity => true,
+            ControlMode::Position => return None,
+        };
+        let [forward, backward] = c.motor.ideal_period()?;
+        let previous_input = k.dob().uses_previous_input;
+        let fast = c.sensor.is_exact()
+            && *k.scaling() == Scaling::SI
+            && !k.rtob().friction.has_stribeck
+            && k.rtob().observer.uses_previous_input == previous_input;
+        let f = c.motor.params().friction;
+        fast.then_some(Shape {
+            velocity_loop,
+            compensation: k.compensation(),
+            friction_from_reference: k.friction_from_reference(),
+            rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
+            previous_input,
+            symmetric: forward == backward && f.positive == f.negative,
+            model_symmetric: k.rtob().friction.positive == k.rtob().friction.negative,
+            unit_ramp: k.rtob().friction.ramp_gain[1] == 1.0,
+        })
+    };
+    let shape = shape_of(first)?;
+    let (mut symmetric, mut model_symmetric, mut unit_ramp) = (true, true, true);
+    for c in configs {
+        let other = shape_of(c)?;
+        if (Shape {
+            symmetric: shape.symmetric,
+            model_symmetric: shape.model_symmetric,
+            unit_ramp: shape.unit_ramp,
+            ..other
+        }) != shape
+        {
+            return None;
+        }
+        symmetric &= other.symmetric;
+        model_symmetric &= other.model_symmetric;
+        unit_ramp &= other.unit_ramp;
+    }
+    let shape = Shape {
+        symmetric,
+        model_symmetric,
+        unit_ramp,
+        ..shape
+    };
+    let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
+    let mut periods = [[PeriodStep {
+        phi: [[0.0; 2]; 2],
+        gamma: [[0.0; 2]; 2],
+    }; 2]; WIDTH];
+    for (l, p) in periods.iter_mut().enumerate() {
+        *p = lane(l).motor.ideal_period()?;
+    }
+    Some((
+        shape,
+        core::array::from_fn(|q| coefficients(q, &lane, &periods)),
+    ))
+}
+
+/// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of the group.
+fn coefficients<'c>(
+    q: usize,
+    lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
+    periods: &[[PeriodStep; 2]; WIDTH],
+) -> Coefficients {
+    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> Lanes {
+        core::array::from_fn(|j| f(lane(q * QUAD + j)))
+    };
+    let period = |d: usize| {
+        let at = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| -> Lanes {
+            core::array::from_fn(|j| {
+                periods
+                    .get(q * QUAD + j)
+                    .and_then(|p| p.get(d))
+                    .and_then(|s| m(s).get(r).and_then(|row| row.get(col)).copied())
+                    .unwrap_or(f64::NAN)
+            })
+        };
+        let matrix = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2]| {
+            [[at(m, 0, 0), at(m, 0, 1)], [at(m, 1, 0), at(m, 1, 1)]]
+        };
+        Period {
+            phi: matrix(&|s| s.phi),
+            gamma: matrix(&|s| s.gamma),
+        }
+    };
+    let model = |c: &ClosedLoopConfig<f64>| c.controller.rtob().friction;
+    let plant = |c: &ClosedLoopConfig<f64>| c.motor.params().friction;
+    Coefficients {
+        a: v(&|c| c.controller.dob().a),
+        b_now: v(&|c| c.controller.dob().b_now),
+        b_prev: v(&|c| c.controller.dob().b_prev),
+        ktn: v(&|c| c.controller.dob().torque_constant),
+        pseudo: v(&|c| c.controller.dob().pseudo_gain),
+        ra: v(&|c| c.controller.rtob().observer.a),
+        rb_now: v(&|c| c.controller.rtob().observer.b_now),
+        rb_prev: v(&|c| c.controller.rtob().observer.b_prev),
+        rktn: v(&|c| c.controller.rtob().observer.torque_constant),
+        rpseudo: v(&|c| c.controller.rtob().observer.pseudo_gain),
+        model_coulomb: Dir {
+            pos: v(&|c| model(c).positive.coulomb),
+            neg: v(&|c| model(c).negative.coulomb),
+        },
+        model_viscous: Dir {
+            pos: v(&|c| model(c).positive.viscous),
+            neg: v(&|c| model(c).negative.viscous),
+        },
+        ramp0: v(&|c| model(c).ramp_gain[0]),
+        ramp1: v(&|c| model(c).ramp_gain[1]),
+        inv_kt: v(&|c| c.controller.inv_torque_constant()),
+        limit: v(&|c| c.controller.current_limit()),
+        kp: v(&|c| c.controller.velocity_pid().kp),
+        ki_ts: v(&|c| c.controller.velocity_pid().ki_ts),
+        alpha: v(&|c| c.controller.velocity_pid().alpha),
+        beta: v(&|c| c.controller.velocity_pid().beta),
+        integral_limit: v(&|c| c.controller.velocity_pid().integral_limit),
+        kt: v(&|c| c.motor.params().torque_constant),
+        breakaway: Dir {
+            pos: v(&|c| plant(c).positive.breakaway),
+            neg: v(&|c| plant(c).negative.breakaway),
+        },
+        coulomb: Dir {
+            pos: v(&|c| plant(c).positive.coulomb),
+            neg: v(&|c| plant(c).negative.coulomb),
+        },
+        viscous: Dir {
+            pos: v(&|c| plant(c).positive.viscous),
+            neg: v(&|c| plant(c).negative.viscous),
+        },
+        forward: period(0),
+        backward: period(1),
+    }
+}
+
+/// The loop's memory for the lanes.
+#[derive(Clone, Copy, Debug, Default)]
+struct State {
+    theta: Lanes,
+    omega: Lanes,
+    /// `i[k-1]`, the last command after saturation.
+    current: Lanes,
+    dob_y: Lanes,
+    dob_u: Lanes,
+    rtob_y: Lanes,
+    rtob_u: Lanes,
+    integral: Lanes,
+    derivative: Lanes,
+    measurement: Lanes,
+}
+
+/// A step's signals, for the recording.
+#[derive(Clone, Copy, Debug, Default)]
+struct Signals {
+    theta: Lanes,
+    omega: Lanes,
+    omega_meas: Lanes,
+    i_ref: Lanes,
+    current: Lanes,
+    tau_dis_hat: Lanes,
+    tau_ext_hat: Lanes,
+    tau_fric: Lanes,
+    p: Lanes,
+    i: Lanes,
+    d: Lanes,
+    compensation: Lanes,
+}
+
+/// Whether a group of these configs (at most [`WIDTH`]) is taken
+/// through the lane-parallel kernel on this CPU, rather than through the
+/// scalar group loop (for tests and diagnostics; the results are the same).
+pub fn takes(configs: &[ClosedLoopConfig<f64>]) -> bool {
+    configs.len() <= WIDTH && available() && plan(configs).is_some()
+}
+
+/// Whether this CPU runs the kernel (x86-64 with AVX2).
+pub fn available() -> bool {
+    #[cfg(target_arch = "x86_64")]
+    {
+        pulp::x86::V3::is_available()
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        false
+    }
+}
+
+/// Runs the fast kernel on a group if the CPU and the group's configs allow
+/// it (else `None`, nothing done). `rows[j]` is the group's part of field `j`.
+pub(crate) fn run_group(
+    job: &Job<'_>,
+    reference: Reference,
+    configs: &[ClosedLoopConfig<f64>],
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+) -> Option<[Metrics; WIDTH]> {
+    #[cfg(target_arch = "x86_64")]
+    {
+        let simd = pulp::x86::V3::try_new()?;
+        let (shape, coefficients) = plan(configs)?;
+        let kernel = avx2::Kernel {
+            simd,
+            job,
+            reference,
+            shape: &shape,
+            c: &coefficients,
+            configs,
+            fields,
+            rows,
+        };
+        let acc = pulp::Simd::vectorize(simd, kernel);
+        Some(core::array::from_fn(|l| {
+            let (q, j) = (l / QUAD, l % QUAD);
+            let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
+            a.finish(j, job.steps, job.metrics, reference)
+        }))
+    }
+    #[cfg(not(target_arch = "x86_64"))]
+    {
+        let _ = (job, reference, configs, fields, rows, plan);
+        None
+    }
+}
+
+#[cfg(target_arch = "x86_64")]
+mod avx2;
