@@ -16,9 +16,10 @@ use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 use pulp::bytemuck;
 use pulp::x86::V3;
 
-use crate::kernel::QUAD;
+/// `f64` lanes of a `ymm` register: the motors of a quad (`kernel::QUAD`).
+pub(crate) const QUAD: usize = 4;
 
-/// The lanes in memory: one `f64` per motor of a group.
+/// The lanes in memory: one `f64` per motor of a quad.
 pub(crate) type Lanes = [f64; QUAD];
 
 type Raw = __m256d;

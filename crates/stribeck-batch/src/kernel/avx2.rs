@@ -7,6 +7,9 @@ use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInpu
 
 use super::{Coefficients, Dir, Lanes, Shape, Signals, State, QUAD, QUADS, WIDTH};
 use crate::lanes::{Load, X, XM};
+
+// The kernel's quads are the lanes' registers.
+const _: () = assert!(crate::lanes::QUAD == QUAD);
 use crate::metrics::{LaneAccumulator, Reference};
 use crate::{Field, Job};
 
