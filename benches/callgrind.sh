@@ -8,7 +8,9 @@
 # number of steps it made, so the harness around it (input selection, the
 # loop, black_box, start-up, building configs) is not counted:
 #
-#   controller step     stribeck_core::...::ControllerConfig<T>::step
+#   controller step     stribeck_core::...::ControllerConfig<T>::step, velocity
+#                       loop a PI (Kd = 0, as the benches' controller has it)
+#   ... full PID        the same with a filtered derivative (Kd > 0)
 #   block of 1024       the block wrapper (ControllerConfig::block inlined into
 #                       it: the loop over the block and the output stores count)
 #   closed-loop step    the ClosedLoopConfig::step wrapper (plant with 10
