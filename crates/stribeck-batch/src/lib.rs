@@ -285,8 +285,10 @@ pub trait Lane: Scalar + Send + Sync {
     ) -> [Metrics; LANES];
 }
 
+/// `impl Lane` for a number type whose group loop is `$run` (called with
+/// the trait method's arguments).
 macro_rules! lane {
-    ($t:ty) => {
+    ($t:ty, $run:expr) => {
         impl Lane for $t {
             #[inline(never)]
             fn run_group(
@@ -296,28 +298,28 @@ macro_rules! lane {
                 fields: &[Field],
                 rows: &mut [&mut [f64]],
             ) -> [Metrics; LANES] {
-                run_group(job, reference, configs, fields, rows)
+                $run(job, reference, configs, fields, rows)
             }
         }
     };
 }
 
-impl Lane for f64 {
-    #[inline(never)]
-    fn run_group(
-        job: &Job<'_>,
-        reference: Reference,
-        configs: &[ClosedLoopConfig<Self>],
-        fields: &[Field],
-        rows: &mut [&mut [f64]],
-    ) -> [Metrics; LANES] {
-        kernel::run_group(job, reference, configs, fields, rows)
-            .unwrap_or_else(|| run_group(job, reference, configs, fields, rows))
-    }
+/// The `f64` group loop: the lane-parallel kernel when the group is in its
+/// fast case, the scalar loop otherwise.
+fn run_group_f64(
+    job: &Job<'_>,
+    reference: Reference,
+    configs: &[ClosedLoopConfig<f64>],
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+) -> [Metrics; LANES] {
+    kernel::run_group(job, reference, configs, fields, rows)
+        .unwrap_or_else(|| run_group(job, reference, configs, fields, rows))
 }
 
-lane!(f32);
-lane!(Q24);
+lane!(f64, run_group_f64);
+lane!(f32, run_group);
+lane!(Q24, run_group);
 
 #[inline(always)]
 fn run_group<T: Scalar>(
