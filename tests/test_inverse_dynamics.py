@@ -206,7 +206,7 @@ def test_pooled_refusals():
         identify.inverse_dynamics([(r.t, r.theta, r.i_ref)], r.theta)
     with pytest.raises(ValueError, match="must have keys t, drive"):
         identify.inverse_dynamics([{"t": r.t, "position": r.theta}])
-    with pytest.raises(ValueError, match="the runs do not move"):
+    with pytest.raises(ValueError, match=r"position is constant \(every sample = 0\): the log does not move"):
         identify.inverse_dynamics(r.t, np.zeros_like(r.t), r.i_ref)
     with pytest.raises(ValueError, match="cutoff = 'best' is not known"):
         identify.inverse_dynamics(r.t, r.theta, r.i_ref, cutoff="best")

@@ -21,6 +21,7 @@ from typing import List, Mapping, Sequence, Tuple
 
 import numpy as np
 
+from ._numerics import column_norms
 from .identifiability import Solution
 from .pooled import Options, quantities, solve_runs
 from .regression import Run, _butter, _lowpass, full_columns, kept_samples
@@ -114,7 +115,7 @@ def _held_out_error(runs: Sequence[Run], keeps: Sequence[np.ndarray], targets: S
         else:
             for f, idx in enumerate(np.array_split(np.arange(len(y)), n_folds)):
                 blocks.append((f, W[idx], y[idx], target[idx]))
-    scale = np.sqrt(sum(np.sum(b[1] ** 2, axis=0) for b in blocks))
+    scale = column_norms(np.vstack([b[1] for b in blocks]))  # without squaring a 1e160 column
     scale[scale == 0] = 1.0
     grams = [((b[1] / scale).T @ (b[1] / scale), (b[1] / scale).T @ b[2]) for b in blocks]
     squared, total = 0.0, 0.0

@@ -13,6 +13,7 @@ from .._config import Config, Friction
 from .._simulate import _check_config
 from ..io import check_signal
 from ._named import NamedParameters
+from ._numerics import check_magnitude, inverse_gram, scaled_solve
 
 
 _MODELS = ("coulomb_viscous", "stribeck")
@@ -158,7 +159,8 @@ def fit_friction(
     -------
     FrictionFit
     """
-    w, tau = check_signal("speed", speed), check_signal("torque", torque)
+    w = check_magnitude("speed", check_signal("speed", speed))
+    tau = check_magnitude("torque", check_signal("torque", torque))
     if len(w) != len(tau):
         raise ValueError(f"speed and torque must have one length, got {len(w)} and {len(tau)}")
     if model not in _MODELS:
@@ -182,11 +184,11 @@ def fit_friction(
             jac = np.column_stack([pos * 1.0, w * pos, -1.0 * neg, w * neg])
         else:
             names, jac = ("coulomb", "viscous"), np.column_stack([np.sign(w), w])
-        values = np.linalg.lstsq(jac, tau, rcond=None)[0]
+        values = scaled_solve(jac, tau).beta  # unit-scaled columns: speeds of 1e8 beside a unit sgn column
         predicted = jac @ values
     residuals = tau - predicted
     s2 = float(residuals @ residuals) / max(len(tau) - len(values), 1)
-    stderr = np.sqrt(np.clip(np.diag(s2 * np.linalg.pinv(jac.T @ jac)), 0.0, None))
+    stderr = np.sqrt(np.clip(np.diag(s2 * inverse_gram(jac)), 0.0, None))
     total = float(np.sum((tau - tau.mean()) ** 2))
     r2 = 1.0 - float(residuals @ residuals) / total if total > 0 else 1.0
     params: Dict[str, Any] = dict(zip(names, (float(v) for v in values)))

@@ -25,6 +25,8 @@ from typing import Dict, List, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from ._numerics import column_norms, scaled_solve
+
 __all__ = ["IdentifiabilityWarning", "Combination", "Solution", "solve"]
 
 #: Worst condition number of the unit-scaled kept regressor that is not warned about.
@@ -107,7 +109,7 @@ class Solution:
 
 
 def _scaled_condition(W: np.ndarray) -> float:
-    norms = np.linalg.norm(W, axis=0)
+    norms = column_norms(W)
     if W.shape[1] == 0:
         return 1.0
     if np.any(norms == 0):
@@ -157,7 +159,10 @@ def solve(
     names = tuple(names)
     n, p = W.shape
     forced = dict(forced or {})
-    norms = np.linalg.norm(W, axis=0)
+    if not (np.all(np.isfinite(W)) and np.all(np.isfinite(y))):  # an SVD of inf/NaN may never return
+        raise ValueError("the regression has non-finite entries: the signals are too large or the sample period "
+                         "too small (rescale the units)")
+    norms = column_norms(W)
     reasons: Dict[str, str] = {}
     kept: List[int] = []
     R: Dict[str, Dict[str, float]] = {}  # dependent -> {kept: coefficient}
@@ -196,18 +201,9 @@ def solve(
     k = len(kept)
     if n <= k:
         raise ValueError(f"{n} samples cannot determine {k} parameters")
-    if instruments is None:
-        beta, *_ = np.linalg.lstsq(Wk, y, rcond=None)
-        residuals = y - Wk @ beta
-        s2 = float(residuals @ residuals) / (n - k)
-        covariance = s2 * np.linalg.pinv(Wk.T @ Wk)
-    else:
-        Z = instruments[:, kept]
-        A = np.linalg.pinv(Z.T @ Wk)
-        beta = A @ (Z.T @ y)
-        residuals = y - Wk @ beta
-        s2 = float(residuals @ residuals) / (n - k)
-        covariance = s2 * A @ (Z.T @ Z) @ A.T
+    # unit-scaled columns: lstsq's cutoff on raw ones drops a column 1e14 times smaller than the others
+    fit = scaled_solve(Wk, y, None if instruments is None else instruments[:, kept])
+    beta, residuals, covariance = fit.beta, fit.residuals, fit.covariance
     transform = np.zeros((k, p))
     for row, j in enumerate(kept):
         transform[row, j] = 1.0
@@ -236,6 +232,6 @@ def solve(
                 reasons[dep] += f"; {found} is determined"
     return Solution(
         names=names, values=values, stderr=stderr, reasons=reasons, combinations=tuple(combinations), theta=theta,
-        condition_number=_scaled_condition(W), kept_condition_number=_scaled_condition(Wk), residuals=residuals,
+        condition_number=_scaled_condition(W), kept_condition_number=fit.condition_number, residuals=residuals,
         _transform=transform, _covariance=covariance,
     )

@@ -21,7 +21,7 @@ from .closed_loop import iv_refine
 from .cutoff import CutoffChoice, CutoffSensitivity, choose_cutoff, sensitivity as cutoff_sensitivity
 from .identifiability import CONDITION_LIMIT, Combination, IdentifiabilityWarning, Solution
 from .pooled import OFFSETS, Options, levels, relative_error, solve_runs, stack
-from .regression import Columns, as_runs, differentiate
+from .regression import Columns, as_runs, check_excited, differentiate
 
 __all__ = ["InverseDynamicsFit", "CutoffSensitivity", "differentiate", "inverse_dynamics"]
 
@@ -352,6 +352,7 @@ def inverse_dynamics(
     InverseDynamicsFit
     """
     runs = as_runs(t, position, drive, velocity, gain)
+    check_excited(runs)
     _check_options(cutoff, decimation, order, asymmetric, delay, min_speed, offset, method)
     rate = min(1.0 / r.ts for r in runs)
     if isinstance(cutoff, str):

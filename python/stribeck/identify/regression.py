@@ -16,8 +16,10 @@ import numpy as np
 import numpy.typing as npt
 
 from ..io import Log, _positive, check_signal, check_time
+from ._numerics import check_magnitude, check_varies
 
-__all__ = ["Run", "Columns", "as_runs", "differentiate", "columns", "full_columns", "kept_samples"]
+__all__ = ["Run", "Columns", "as_runs", "check_excited", "differentiate", "columns", "full_columns",
+           "kept_samples"]
 
 
 def _butter(cutoff: float, ts: float, order: int) -> np.ndarray:
@@ -93,7 +95,23 @@ def _run(t: Any, position: Any, velocity: Any, drive: Any, gain: Any, name: str)
     for label, x in ((kind, signal), ("drive", u)):
         if len(x) != len(t):
             raise ValueError(f"t and {label} must have one length, got {len(t)} and {len(x)}")
-    return Run(t=t, signal=signal, kind=kind, drive=u, gain=_positive("gain", gain), name=name)
+    g = _positive("gain", gain)
+    where = f" of {name}" if name != "run 0" else ""
+    check_magnitude(f"time{where}", t)
+    check_magnitude(f"{kind}{where}", signal)
+    check_magnitude(f"gain*drive{where}", g * u)
+    return Run(t=t, signal=signal, kind=kind, drive=u, gain=g, name=name)
+
+
+def check_excited(runs: Sequence[Run]) -> None:
+    """Refuse a run whose motion or drive never changes: it holds nothing to fit (and gave garbage or an SVD
+    failure before)."""
+    for r in runs:
+        where = f" of {r.name}" if r.name != "run 0" else ""
+        check_varies(f"{r.kind}{where}", r.signal, "the log does not move, so no friction or inertia can be "
+                     "identified")
+        check_varies(f"drive{where}", r.drive, "with no change of input the parameters are determined only up "
+                     "to a scale")
 
 
 def _is_runs(t: Any) -> bool:
@@ -164,11 +182,16 @@ def full_columns(run: Run, cutoff: float, order: int, asymmetric: bool, delay: f
         u = np.interp(grid - delay, grid, u)
     sos = _butter(cutoff, ts, order)
     x = run.signal if signal is None else signal
-    if run.kind == "position":
-        v = np.gradient(_lowpass(sos, x, "position", order), ts)
-    else:  # the regression written on velocity: the same filter, one derivative fewer
-        v = _lowpass(sos, x, "velocity", order)
-    a = np.gradient(v, ts)
+    with np.errstate(over="ignore", invalid="ignore"):  # an overflow is refused below, by name
+        if run.kind == "position":
+            v = np.gradient(_lowpass(sos, x, "position", order), ts)
+        else:  # the regression written on velocity: the same filter, one derivative fewer
+            v = _lowpass(sos, x, "velocity", order)
+        a = np.gradient(v, ts)
+    for label, z in (("velocity", v), ("acceleration", a)):
+        if not np.all(np.isfinite(z)):
+            raise ValueError(f"the {label} of {run.name} leaves the float range (the {run.kind} over a sample "
+                             f"period of {ts:.3g} s): rescale the {run.kind} or time units")
     sgn = _lowpass(sos, np.sign(v), "position", order)
     y = _lowpass(sos, run.gain * u, "drive", order)
     cols = [a, v] if not asymmetric else [a, np.maximum(v, 0.0), np.minimum(v, 0.0)]
