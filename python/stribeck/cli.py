@@ -20,6 +20,7 @@ from pathlib import Path
 from typing import Any, Dict, List, Optional, Sequence
 
 from . import __version__
+from ._cli_args import CliError, Parser, fail, integer, number, one_line
 from .paper import NOISY_SENSOR, SWEEP_BANDWIDTH, paper, write_csv
 
 __all__ = ["main", "paper", "write_csv", "identify_log", "compare_command", "NOISY_SENSOR", "SWEEP_BANDWIDTH"]
@@ -81,26 +82,26 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
     from . import identify, plot
 
     out: Path = args.out
-    out.mkdir(parents=True, exist_ok=True)
     read = dict(time=args.time, ts=args.ts, time_scale=args.time_scale, skip=args.skip, delimiter=args.delimiter)
     args.log = _expand(args.log)
     report: Dict[str, Any] = {"logs": [str(p) for p in args.log]}
     if args.position or args.velocity or args.drive:
         if not ((args.position or args.velocity) and args.drive):
-            raise SystemExit("stribeck identify: --position and --drive go together (or --velocity and --drive)")
+            raise CliError("--position and --drive go together (or --velocity and --drive)")
         if args.position and args.velocity:
-            raise SystemExit("stribeck identify: give --position or --velocity, not both")
+            raise CliError("give --position or --velocity, not both")
         kind = "position" if args.position else "velocity"
         columns: Dict[str, Any] = {kind: args.position or args.velocity, "drive": args.drive}
         gain = _gain(args.gain, columns)
         loop: Dict[str, Any] = {}
         if args.method == "iv":
             if not (args.reference and args.kp and args.kv):
-                raise SystemExit("stribeck identify: --method iv needs --reference, --kp and --kv (the P position / "
+                raise CliError("--method iv needs --reference, --kp and --kv (the P position / "
                                  "P velocity loop the log was recorded in)")
             columns["reference"] = args.reference
             gains = {"kp": _gain(args.kp, columns, "kp"), "kv": _gain(args.kv, columns, "kv")}
         logs = [_read(path, columns, read, args.resample) for path in args.log]
+        other = None if args.validate is None else _read(args.validate, columns, read, args.resample)  # before the fit
         if args.method == "iv":
             first = logs[0]
             kp, kv = (float(first[k]) if v is None else v for k, v in gains.items())
@@ -110,8 +111,7 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
                                         asymmetric=args.asymmetric, delay=args.delay, min_speed=args.min_speed,
                                         offset=args.offset, **loop)
         report["inverse_dynamics"] = _fit_report(fit)
-        if args.validate:
-            other = _read(args.validate, columns, read, args.resample)
+        if other is not None:
             report["inverse_dynamics"]["validation_relative_error"] = fit.validate(other)
         fig, _ = plot.identification(fit, unit="N" if args.linear else "N·m")
         table = fit.table()
@@ -140,8 +140,9 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
         plot.friction(speeds, torques, fit=law, unit="m/s" if args.linear else "rad/s",
                       torque_unit="N" if args.linear else "N·m", ax=fig.subplots(), label="steady states")
     else:
-        raise SystemExit("stribeck identify: give --position and --drive, or --speed and --torque")
+        raise CliError("give --position and --drive, or --speed and --torque")
     report = json.loads(json.dumps(report))
+    out.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves no empty folder behind
     (out / "fit.json").write_text(json.dumps(report, indent=2) + "\n")
     fig.savefig(out / "fit.png", dpi=110)
     numbers = next(v for k, v in report.items() if k != "logs")
@@ -153,7 +154,7 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
     return report
 
 
-def _read(path: Path, columns: Dict[str, Any], read: Dict[str, Any], resample: str) -> Any:
+def _read(path: Path, columns: Dict[str, Any], read: Dict[str, Any], resample: Any) -> Any:
     """One log: a CSV or .mat file, or a ``.json`` list of files read as one.
 
     Each entry of the JSON list holds the fields of :class:`stribeck.io.File`
@@ -178,7 +179,7 @@ def _read(path: Path, columns: Dict[str, Any], read: Dict[str, Any], resample: s
             files.append(io.File(where if where.is_absolute() else path.parent / where, **entry))
         except TypeError as e:
             raise ValueError(f"{path.name}: {e}") from None
-    merged = io.load_log(files, resample=float(resample) if resample[:1].isdigit() else resample)
+    merged = io.load_log(files, resample=resample)
     signals, scalars = {}, {}
     for role, name in columns.items():
         if name in merged.signals:
@@ -227,9 +228,12 @@ def _cutoff(text: Optional[str]) -> Any:
     if text is None or text == "auto":
         return text
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
-        raise SystemExit(f"stribeck identify: --cutoff {text!r}: must be a number of Hz or 'auto'") from None
+        raise CliError(f"--cutoff {text!r}: must be a number of Hz or 'auto'") from None
+    if not (math.isfinite(value) and value > 0):
+        raise CliError(f"--cutoff {text} is out of range: must be a finite number of Hz > 0, or 'auto'")
+    return value
 
 
 def _expand(paths: Sequence[Path]) -> List[Path]:
@@ -240,7 +244,7 @@ def _expand(paths: Sequence[Path]) -> List[Path]:
         if any(ch in text for ch in "*?["):
             matches = sorted(glob.glob(text))
             if not matches:
-                raise SystemExit(f"stribeck identify: {text!r} matches no file")
+                raise CliError(f"{text!r} matches no file")
             found.extend(Path(m) for m in matches)
         else:
             found.append(p)
@@ -249,10 +253,20 @@ def _expand(paths: Sequence[Path]) -> List[Path]:
 
 def _gain(text: str, columns: Dict[str, Any], name: str = "gain") -> Optional[float]:
     try:
-        return float(text)
+        value = float(text)
     except ValueError:
         columns[name] = text  # a variable of the log holding one number
         return None
+    if not (math.isfinite(value) and value > 0):
+        raise CliError(f"--{name} {text} is out of range: must be a finite number > 0, or the name of a "
+                       f"variable of the log holding one")
+    return value
+
+
+def _resample(text: str) -> Any:
+    if text in ("first", "finest", "coarsest"):
+        return text
+    return number("--resample", unit="s (or first, finest, coarsest)")(text)
 
 
 def _plant_names() -> Sequence[str]:
@@ -262,12 +276,15 @@ def _plant_names() -> Sequence[str]:
 
 
 def _parser() -> argparse.ArgumentParser:
-    parser = argparse.ArgumentParser(prog="stribeck", description=__doc__.splitlines()[0])
+    parser = Parser(prog="stribeck", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"stribeck {__version__}")
+    parser.add_argument("--debug", action="store_true", help="a traceback instead of a one-line error")
+    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     commands = parser.add_subparsers(dest="command", required=True)
-    p = commands.add_parser("paper", help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
+    p = commands.add_parser("paper", parents=[common], help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
     p.add_argument("--out", type=Path, required=True, help="folder for the CSV traces, figures and reports")
-    c = commands.add_parser("compare", help="compare the friction compensators at low speed (issue 9's study)")
+    c = commands.add_parser("compare", parents=[common], help="compare the friction compensators at low speed (issue 9's study)")
     c.add_argument("--out", type=Path, required=True, help="folder for the figures, report.md and report.json")
     c.add_argument("--preset", action="append", choices=_plant_names(), default=None,
                    help="plant (repeatable; default all): table1 = Table I with Stribeck friction, "
@@ -275,20 +292,22 @@ def _parser() -> argparse.ArgumentParser:
                         "hardware = table1 on hardware_realistic()")
     c.add_argument("--scenario", action="append", default=None,
                    help="scenario (repeatable; default all): slow_sine, hunting, circle, pulses")
-    c.add_argument("--threads", type=int, default=None, help="simulations at once (default: the CPU count)")
+    c.add_argument("--threads", type=integer("--threads", low=1), default=None,
+                   help="simulations at once (default: the CPU count)")
     c.add_argument("--compensation", action="append", default=None,
                    help="compensator (repeatable; default all): see stribeck.comparison.COMPENSATORS")
-    i = commands.add_parser("identify", help="identify friction on your own log (CSV or .mat)")
+    i = commands.add_parser("identify", parents=[common], help="identify friction on your own log (CSV or .mat)")
     i.add_argument("log", type=Path, nargs="+",
                    help="the log file(s), or glob patterns ('runs/*.mat'); several logs are one machine's runs; "
                         "a .json list of files (the fields of stribeck.io.File) is one log from several files")
-    i.add_argument("--resample", default="first",
+    i.add_argument("--resample", type=_resample, default="first",
                    help="a .json log: time base 'first', 'finest', 'coarsest' or a sample period, s")
     i.add_argument("--out", type=Path, default=Path("identify-out"), help="folder for fit.json, fit.md and fit.png")
     i.add_argument("--time", default="t", help="time column (default t; 'data:0' for column 0 of a .mat matrix)")
-    i.add_argument("--ts", type=float, default=None, help="sample period, s, when the log has no time column")
-    i.add_argument("--time-scale", type=float, default=1.0, help="factor to seconds (1e-3 for ms)")
-    i.add_argument("--skip", type=int, default=0, help="CSV lines before the header")
+    i.add_argument("--ts", type=number("--ts", unit="s"), default=None,
+                   help="sample period, s, when the log has no time column")
+    i.add_argument("--time-scale", type=number("--time-scale"), default=1.0, help="factor to seconds (1e-3 for ms)")
+    i.add_argument("--skip", type=integer("--skip", low=0), default=0, help="CSV lines before the header")
     i.add_argument("--delimiter", default=None, help="CSV delimiter (default: guessed)")
     i.add_argument("--linear", action="store_true", help="a linear axis: m, m/s and N in the figure labels")
     i.add_argument("--position", help="inverse dynamics: position column (rad or m)")
@@ -296,49 +315,73 @@ def _parser() -> argparse.ArgumentParser:
     i.add_argument("--drive", help="inverse dynamics: drive column (torque, current or voltage)")
     i.add_argument("--gain", default="1", help="torque per drive unit, a number or a variable of the log")
     i.add_argument("--cutoff", default=None, help="low-pass cutoff, Hz, or 'auto' (cross-validated; default rate/20)")
-    i.add_argument("--decimation", type=int, default=None, help="decimation factor (default rate/(4 cutoff))")
-    i.add_argument("--delay", type=float, default=0.0, help="samples the drive acts after it is logged")
+    i.add_argument("--decimation", type=integer("--decimation", low=1), default=None,
+                   help="decimation factor (default rate/(4 cutoff))")
+    i.add_argument("--delay", type=number("--delay", low=0.0, low_open=False, high=10.0, unit="samples"),
+                   default=0.0, help="samples the drive acts after it is logged")
     i.add_argument("--asymmetric", action="store_true", help="inverse dynamics: viscous per direction")
     i.add_argument("--offset", choices=("shared", "per_run"), default="shared",
                    help="inverse dynamics: one offset for all logs, or one per log")
-    i.add_argument("--min-speed", type=float, default=0.0, help="inverse dynamics: leave out slower samples")
+    i.add_argument("--min-speed", type=number("--min-speed", low_open=False), default=0.0,
+                   help="inverse dynamics: leave out slower samples")
     i.add_argument("--validate", type=Path, default=None, help="another log for validation")
     i.add_argument("--method", choices=("ls", "iv"), default="ls",
                    help="inverse dynamics: least squares, or IDIM-IV for a log recorded in closed loop")
     i.add_argument("--reference", help="--method iv: the position reference column")
     i.add_argument("--kp", help="--method iv: position gain, 1/s (a number or a variable of the log)")
     i.add_argument("--kv", help="--method iv: velocity gain, drive per (position/s) (a number or a variable)")
-    i.add_argument("--limit", type=float, default=None, help="--method iv: drive saturation")
+    i.add_argument("--limit", type=number("--limit"), default=None, help="--method iv: drive saturation")
     i.add_argument("--speed", help="steady states: speed column")
     i.add_argument("--torque", help="steady states: torque column")
-    i.add_argument("--window", type=float, default=1.0, help="steady-state window, s")
-    i.add_argument("--tolerance", type=float, default=0.01, help="relative steadiness tolerance")
-    i.add_argument("--split", type=float, nargs="*", default=[], help="times (s from the start) between segments")
+    i.add_argument("--window", type=number("--window", unit="s"), default=1.0, help="steady-state window, s")
+    i.add_argument("--tolerance", type=number("--tolerance"), default=0.01, help="relative steadiness tolerance")
+    i.add_argument("--split", type=number("--split", low_open=False, unit="s"), nargs="*", default=[],
+                   help="times (s from the start) between segments")
     i.add_argument("--model", choices=("coulomb_viscous", "stribeck"), default="coulomb_viscous")
     i.add_argument("--symmetric", action="store_true", help="one parameter set for both directions")
     return parser
 
 
 def main(argv: Optional[Sequence[str]] = None) -> int:
+    """Run a command; an anticipated error is one line ``stribeck: error: ...`` and ``SystemExit(2)``."""
     args = _parser().parse_args(argv)
+    try:
+        return _command(args)
+    except (ValueError, OSError) as e:  # bad input or data that cannot give a fit: say so, without a traceback
+        if args.debug:
+            raise
+        fail(e)
+    except Warning:  # turned into an error (python -W error): the caller asked for it as it is
+        raise
+    except KeyboardInterrupt:
+        if args.debug:
+            raise
+        print("stribeck: interrupted", file=sys.stderr)
+        return 130
+    except Exception as e:  # a bug: still one line, and the way to the traceback
+        if args.debug:
+            raise
+        print(f"stribeck: internal error: {type(e).__name__}: {one_line(e)} (rerun with --debug for the "
+              f"traceback, and please report it)", file=sys.stderr)
+        return 1
+
+
+def _command(args: argparse.Namespace) -> int:
     started = time.perf_counter()
+    out: Path = args.out
+    if out.exists() and not out.is_dir():
+        raise CliError(f"--out {str(out)!r} is an existing file: give a folder (new or existing)")
     if args.command == "paper":
-        report = paper(args.out)
-        _print_paper(report, args.out, time.perf_counter() - started)
+        report = paper(out)
+        _print_paper(report, out, time.perf_counter() - started)
     elif args.command == "compare":
-        try:
-            report = compare_command(args)
-        except ValueError as err:  # an unknown --scenario or --compensation
-            raise SystemExit(f"stribeck compare: {err}") from None
-        print(f"wrote {len(report['figures'])} figures, report.md and report.json to {args.out} "
+        report = compare_command(args)
+        print(f"wrote {len(report['figures'])} figures, report.md and report.json to {out} "
               f"in {time.perf_counter() - started:.1f} s")
     else:
-        try:
-            report = identify_log(args)
-        except ValueError as e:  # bad input or data that cannot give a fit: say so, without a traceback
-            raise SystemExit(f"stribeck identify: {e}") from None
+        report = identify_log(args)
         print(json.dumps(report, indent=2))
-        print(f"wrote fit.json, fit.md and fit.png to {args.out}")
+        print(f"wrote fit.json, fit.md and fit.png to {out}")
     return 0
 
 

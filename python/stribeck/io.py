@@ -99,6 +99,7 @@ def check_time(t: "npt.ArrayLike", *, name: str = "t", tolerance: float = 1e-3) 
     ValueError
         Naming ``name`` and the first offending sample.
     """
+    _tolerance(tolerance)
     t = check_signal(name, t)
     if len(t) < 2:
         raise ValueError(f"{name} must have at least 2 samples, got {len(t)}")
@@ -116,6 +117,14 @@ def check_time(t: "npt.ArrayLike", *, name: str = "t", tolerance: float = 1e-3) 
             f"step {float(mean):.6g} s by more than tolerance = {tolerance} (relative); resample the log first"
         )
     return t
+
+
+def _tolerance(tolerance: object) -> float:
+    """A NaN tolerance would pass every step (comparisons with NaN are false): refuse it by name."""
+    number = real_number("tolerance", tolerance)
+    if not (math.isfinite(number) and number >= 0):
+        raise ValueError(f"tolerance = {tolerance!r} is out of range: must be finite and >= 0 (relative step error)")
+    return number
 
 
 def check_signal(name: str, value: "npt.ArrayLike") -> np.ndarray:
@@ -292,17 +301,25 @@ def load_log(
         raise ValueError("time = None needs ts: the sample period, s")
     if not (isinstance(time_scale, (int, float)) and math.isfinite(time_scale) and time_scale > 0):
         raise ValueError(f"time_scale = {time_scale!r} is out of range: must be finite and > 0")
+    _tolerance(tolerance)
     if not path.is_file():
         raise ValueError(f"path = {str(path)!r}: no such file")
     suffix = path.suffix.lower()
-    table: Union[_MatTable, _TextTable]
-    if suffix == ".mat":
-        table = _MatTable(path)
-    elif suffix in _TEXT:
-        table = _TextTable(path, delimiter=delimiter, skip=skip)
-    else:
+    if suffix != ".mat" and suffix not in _TEXT:
         raise ValueError(f"path = {str(path)!r}: unknown log type {suffix!r}: must be .mat or one of {_TEXT}")
+    try:
+        return _load_one(path, suffix, columns, time, ts, time_scale, delimiter, skip, tolerance, scale)
+    except ValueError as e:  # whatever is wrong with the contents, say which file it is in
+        if path.name in str(e):
+            raise
+        raise ValueError(f"{path}: {e}") from None
 
+
+def _load_one(path: Path, suffix: str, columns: Mapping[str, Source], time: Optional[Source], ts: Optional[float],
+              time_scale: float, delimiter: Optional[str], skip: int, tolerance: float,
+              scale: Optional[Mapping[str, float]]) -> Log:
+    table: Union[_MatTable, _TextTable]
+    table = _MatTable(path) if suffix == ".mat" else _TextTable(path, delimiter=delimiter, skip=skip)
     wanted: Dict[str, Source] = dict(columns)
     if time is not None:
         if "t" in wanted:
@@ -350,6 +367,10 @@ class _MatTable:
             self.data = {k: v for k, v in scipy.io.loadmat(str(path)).items() if not k.startswith("__")}
         except NotImplementedError as e:
             raise ValueError(f"{path.name} is a MATLAB v7.3 (HDF5) file: save it with -v7 to read it here") from e
+        except Exception as e:  # noqa: BLE001 - a damaged file fails inside scipy in many ways (IndexError,
+            # OSError, MatReadError, zlib.error, ...): each is the same news to the user
+            raise ValueError(f"{path} is not a readable MATLAB 5/7 .mat file (truncated or damaged?): "
+                             f"{type(e).__name__}: {e}") from None
         self.name = path.name
 
     def get(self, name: str, source: Source) -> np.ndarray:
@@ -363,6 +384,9 @@ class _MatTable:
                 f"{name} = {source!r}: no variable {key!r} in {self.name}; it has {sorted(self.data)}"
             )
         value = np.asarray(self.data[key])
+        if value.dtype.kind not in "iuf":  # a struct, cell, string or complex variable holds no signal
+            raise ValueError(f"{name} = {source!r}: {key!r} in {self.name} is not an array of real numbers "
+                             f"(MATLAB class {value.dtype})")
         if column is None:
             if value.ndim > 1 and min(value.shape) > 1:
                 raise ValueError(
@@ -381,7 +405,16 @@ class _TextTable:
     def __init__(self, path: Path, *, delimiter: Optional[str], skip: int) -> None:
         if isinstance(skip, bool) or not isinstance(skip, int) or skip < 0:
             raise ValueError(f"skip = {skip!r} is out of range: must be an integer >= 0")
-        lines = [ln.strip() for ln in path.read_text(encoding="utf-8-sig").splitlines()[skip:]]
+        if delimiter is not None and not (isinstance(delimiter, str) and delimiter):
+            raise ValueError(f"delimiter = {delimiter!r} is out of range: must be None or a non-empty string")
+        try:
+            text = path.read_bytes().decode("utf-8-sig")
+        except UnicodeDecodeError as e:
+            raise ValueError(f"{path} is not a UTF-8 text log: byte {e.start} is {e.object[e.start:e.start + 1]!r} "
+                             f"(a binary file?)") from None
+        except OSError as e:
+            raise ValueError(f"{path} cannot be read: {e.strerror or e}") from None
+        lines = [ln.strip() for ln in text.splitlines()[skip:]]
         lines = [ln for ln in lines if ln and not ln.startswith("#")]
         if not lines:
             raise ValueError(f"{path.name} has no header line after skip = {skip} lines")

@@ -28,12 +28,13 @@ __all__ = ["MAGNITUDE_LIMIT", "check_magnitude", "check_varies", "column_norms",
 MAGNITUDE_LIMIT = 1e150
 
 
-def check_magnitude(name: str, x: np.ndarray) -> np.ndarray:
-    """``x`` (finite), or a ``ValueError`` naming ``name`` when a sample exceeds :data:`MAGNITUDE_LIMIT`."""
+def check_magnitude(name: str, x: np.ndarray, where: str = "") -> np.ndarray:
+    """``x`` (finite), or a ``ValueError`` naming ``name`` (of ``where``) when a sample exceeds
+    :data:`MAGNITUDE_LIMIT`."""
     if x.size:
         k = int(np.argmax(np.abs(x)))
         if not abs(float(x[k])) <= MAGNITUDE_LIMIT:
-            raise ValueError(f"{name} is too large to fit: {name}[{k}] = {float(x[k]):.6g}, beyond "
+            raise ValueError(f"{name}{where} is too large to fit: {name}[{k}] = {float(x[k]):.6g}, beyond "
                              f"{MAGNITUDE_LIMIT:g} in magnitude (rescale it to sensible units)")
     return x
 

@@ -97,9 +97,9 @@ def _run(t: Any, position: Any, velocity: Any, drive: Any, gain: Any, name: str)
             raise ValueError(f"t and {label} must have one length, got {len(t)} and {len(x)}")
     g = _positive("gain", gain)
     where = f" of {name}" if name != "run 0" else ""
-    check_magnitude(f"time{where}", t)
-    check_magnitude(f"{kind}{where}", signal)
-    check_magnitude(f"gain*drive{where}", g * u)
+    check_magnitude("time", t, where)
+    check_magnitude(kind, signal, where)
+    check_magnitude("gain*drive", g * u, where)
     return Run(t=t, signal=signal, kind=kind, drive=u, gain=g, name=name)
 
 
