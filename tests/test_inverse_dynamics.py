@@ -556,9 +556,9 @@ def test_emps_iv_beside_least_squares():
 def test_rack_from_the_command_line_fails_with_a_message_or_fits_the_velocity(tmp_path, capsys):
     common = ["identify", str(RACK / "a3MR.csv"), "--time", "Time", "--time-scale", "1e-3", "--skip", "3",
               "--out", str(tmp_path)]
-    with pytest.raises(SystemExit, match="stribeck: error: no steady state found in 1 log"):
+    with pytest.raises(SystemExit, match="stribeck: error: a3MR.csv: no steady state found in 1 log"):
         cli.main([*common, "--speed", "Analog 1", "--torque", "Analog 2"])
-    with pytest.raises(SystemExit, match=r"stribeck: error: cutoff = 5000(\.0)? is out of range"):
+    with pytest.raises(SystemExit, match=r"stribeck: error: a3MR\.csv: cutoff = 5000(\.0)? is out of range"):
         cli.main([*common, "--velocity", "Analog 1", "--drive", "Analog 2", "--cutoff", "5000"])
     # the servo's own torque trace (% of rated, by the look of it) against its speed: the inertia in those units
     with pytest.warns(identify.IdentifiabilityWarning):

@@ -379,7 +379,15 @@ def _command(args: argparse.Namespace) -> int:
         print(f"wrote {len(report['figures'])} figures, report.md and report.json to {out} "
               f"in {time.perf_counter() - started:.1f} s")
     else:
-        report = identify_log(args)
+        try:
+            report = identify_log(args)
+        except CliError:
+            raise
+        except ValueError as e:  # the data of these logs cannot give a fit: say which logs
+            names = [Path(p).name for p in args.log]
+            if any(n in str(e) for n in names):
+                raise
+            raise ValueError(f"{', '.join(names)}: {e}") from None
         print(json.dumps(report, indent=2))
         print(f"wrote fit.json, fit.md and fit.png to {out}")
     return 0
