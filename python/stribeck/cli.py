@@ -279,7 +279,7 @@ def _parser() -> argparse.ArgumentParser:
     parser = Parser(prog="stribeck", description=__doc__.splitlines()[0])
     parser.add_argument("--version", action="version", version=f"stribeck {__version__}")
     parser.add_argument("--debug", action="store_true", help="a traceback instead of a one-line error")
-    common = argparse.ArgumentParser(add_help=False)  # --debug after the command too
+    common = Parser(add_help=False)  # --debug after the command too
     common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
     commands = parser.add_subparsers(dest="command", required=True)
     p = commands.add_parser("paper", parents=[common], help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
