@@ -133,7 +133,10 @@ def mutated_mat(draw, source: Path) -> bytes:
         return draw(mutated_bytes(source.read_bytes()))
     variables = {k: v for k, v in scipy.io.loadmat(source).items() if not k.startswith("__")}
     for _ in range(draw(st.integers(1, 3))):
-        name = draw(st.sampled_from(sorted(variables)))
+        numeric = sorted(k for k, v in variables.items() if not isinstance(v, str))
+        if not numeric:
+            break
+        name = draw(st.sampled_from(numeric))
         x = np.array(variables[name], dtype=float)
         kind = draw(st.sampled_from(["value", "value", "cut", "transpose", "text", "empty", "drop"]))
         if kind == "value" and x.size:

@@ -107,7 +107,7 @@ def test_a_constant_velocity_log_and_a_constant_run_among_several_are_refused_by
 def test_columns_that_overflow_after_differentiation_are_refused_not_solved():
     # 1e140 is accepted, but at 1e-90 s per sample the acceleration leaves the float range
     t, q, u = law(1e140)
-    with pytest.raises(ValueError, match=r"the acceleration of run 0 leaves the float range .* rescale the position or time units"):
+    with pytest.raises(ValueError, match=r"the acceleration of run 0 leaves the float range .* rescale the position"):
         identify.inverse_dynamics(t * 1e-87, q, u)
 
 

@@ -97,11 +97,12 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
         if args.method == "iv":
             if not (args.reference and args.kp and args.kv):
                 raise CliError("--method iv needs --reference, --kp and --kv (the P position / "
-                                 "P velocity loop the log was recorded in)")
+                               "P velocity loop the log was recorded in)")
             columns["reference"] = args.reference
             gains = {"kp": _gain(args.kp, columns, "kp"), "kv": _gain(args.kv, columns, "kv")}
         logs = [_read(path, columns, read, args.resample) for path in args.log]
-        other = None if args.validate is None else _read(args.validate, columns, read, args.resample)  # before the fit
+        # the validation log is read before the fit: a bad one fails in a second, not after the fit
+        other = None if args.validate is None else _read(args.validate, columns, read, args.resample)
         if args.method == "iv":
             first = logs[0]
             kp, kv = (float(first[k]) if v is None else v for k, v in gains.items())
@@ -280,11 +281,14 @@ def _parser() -> argparse.ArgumentParser:
     parser.add_argument("--version", action="version", version=f"stribeck {__version__}")
     parser.add_argument("--debug", action="store_true", help="a traceback instead of a one-line error")
     common = Parser(add_help=False)  # --debug after the command too
-    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS, help=argparse.SUPPRESS)
+    common.add_argument("--debug", action="store_true", default=argparse.SUPPRESS,
+                        help="a traceback instead of a one-line error")
     commands = parser.add_subparsers(dest="command", required=True)
-    p = commands.add_parser("paper", parents=[common], help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
+    p = commands.add_parser("paper", parents=[common],
+                            help="reproduce the paper (Figs. 2, 9-13, eq. 13) on Table I")
     p.add_argument("--out", type=Path, required=True, help="folder for the CSV traces, figures and reports")
-    c = commands.add_parser("compare", parents=[common], help="compare the friction compensators at low speed (issue 9's study)")
+    c = commands.add_parser("compare", parents=[common],
+                            help="compare the friction compensators at low speed (issue 9's study)")
     c.add_argument("--out", type=Path, required=True, help="folder for the figures, report.md and report.json")
     c.add_argument("--preset", action="append", choices=_plant_names(), default=None,
                    help="plant (repeatable; default all): table1 = Table I with Stribeck friction, "

@@ -22,7 +22,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-__all__ = ["MAGNITUDE_LIMIT", "check_magnitude", "check_varies", "column_norms", "inverse_gram", "ScaledSolve", "scaled_solve"]
+__all__ = ["MAGNITUDE_LIMIT", "check_magnitude", "check_varies", "column_norms", "inverse_gram", "ScaledSolve",
+           "scaled_solve"]
 
 #: Largest |value| of a signal a fit accepts: a square of it (1e300) still fits in a float64.
 MAGNITUDE_LIMIT = 1e150
