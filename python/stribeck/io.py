@@ -92,7 +92,8 @@ def check_time(t: "npt.ArrayLike", *, name: str = "t", tolerance: float = 1e-3) 
     name : str
         What to call it in error messages.
     tolerance : float
-        Largest allowed deviation of a step from the mean step, relative to it.
+        Largest allowed deviation of a step from the mean step, relative to
+        it: finite and >= 0 (a NaN would let every step pass).
 
     Raises
     ------
@@ -280,9 +281,12 @@ def load_log(
     Raises
     ------
     ValueError
-        A missing column, NaN/inf, time not increasing or unevenly sampled,
-        signals of different lengths, an unknown file type, files that do
-        not overlap or a span they do not all cover.
+        Naming the file: a missing file, an unknown file type, a file that
+        cannot be read (truncated, empty or damaged .mat, a binary or
+        non-UTF-8 text file, no permission), a missing column or a variable
+        that is not numbers, NaN/inf, time not increasing or unevenly
+        sampled, signals of different lengths; files that do not overlap or
+        a span they do not all cover; ``tolerance`` not finite and >= 0.
     """
     if isinstance(path, File):
         path = [path]

@@ -55,7 +55,9 @@ class InverseDynamicsFit:
         Of the regression matrix with its columns scaled to unit norm (so it
         does not depend on units), all columns; ``inf`` when rank deficient.
     kept_condition_number : float
-        The same for the columns actually solved.
+        The same for the columns actually solved: the unit-scaled matrix
+        whose SVD gives the fit (:mod:`._numerics`), so it is the same in any
+        units.
     relative_error : float
         ``||y - W theta|| / ||y||`` on the filtered, decimated regression.
     cross_validation : tuple of float
