@@ -56,7 +56,7 @@ class InverseDynamicsFit:
         does not depend on units), all columns; ``inf`` when rank deficient.
     kept_condition_number : float
         The same for the columns actually solved: the unit-scaled matrix
-        whose SVD gives the fit (:mod:`._numerics`), so it is the same in any
+        whose SVD gives the fit, so it is the same in any
         units.
     relative_error : float
         ``||y - W theta|| / ||y||`` on the filtered, decimated regression.
