@@ -146,6 +146,10 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves no empty folder behind
     (out / "fit.json").write_text(json.dumps(report, indent=2) + "\n")
     fig.savefig(out / "fit.png", dpi=110)
+    if "matplotlib.pyplot" in sys.modules:  # plot made a pyplot figure: main() called again must not pile them up
+        import matplotlib.pyplot as plt
+
+        plt.close(fig)
     numbers = next(v for k, v in report.items() if k != "logs")
     rows = [f"| {k} | {v:.6g} |" if isinstance(v, float) else f"| {k} | {v} |" for k, v in numbers.items()
             if not isinstance(v, dict) and k not in skip]
