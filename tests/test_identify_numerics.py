@@ -102,6 +102,14 @@ def test_a_constant_velocity_log_and_a_constant_run_among_several_are_refused_by
     runs = [(t, q, u), (t, np.zeros_like(q), u)]
     with pytest.raises(ValueError, match=r"position of run 1 is constant"):
         identify.inverse_dynamics(runs)
+    # a constant drive in one run of several is information (the others fix the scale); in all of them, not
+    c, v0, tau = 500.0, 0.1, J_TRUE / B_TRUE  # a run at a held drive: J v' + B v + Tc + offset = c from v0
+    v_end = (c - TC_TRUE - OFFSET_TRUE) / B_TRUE
+    q_held = v_end * t + (v0 - v_end) * tau * (1 - np.exp(-t / tau))
+    fit = identify.inverse_dynamics([(t, q, u), (t, q_held, np.full_like(u, c))], sensitivity=False)
+    assert fit["viscous"] == pytest.approx(B_TRUE, rel=1e-3) and fit["inertia"] == pytest.approx(J_TRUE, rel=1e-3)
+    with pytest.raises(ValueError, match=r"drive of run 0 is constant .* in every run with no change of input"):
+        identify.inverse_dynamics([(t, q, np.full_like(u, 2.0))] * 2)
 
 
 def test_columns_that_overflow_after_differentiation_are_refused_not_solved():

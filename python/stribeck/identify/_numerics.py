@@ -22,8 +22,8 @@ from typing import Optional, Tuple
 
 import numpy as np
 
-__all__ = ["MAGNITUDE_LIMIT", "check_magnitude", "check_varies", "column_norms", "inverse_gram", "ScaledSolve",
-           "scaled_solve"]
+__all__ = ["MAGNITUDE_LIMIT", "check_magnitude", "check_varies", "is_constant", "column_norms", "inverse_gram",
+           "ScaledSolve", "scaled_solve"]
 
 #: Largest |value| of a signal a fit accepts: a square of it (1e300) still fits in a float64.
 MAGNITUDE_LIMIT = 1e150
@@ -40,9 +40,14 @@ def check_magnitude(name: str, x: np.ndarray, where: str = "") -> np.ndarray:
     return x
 
 
+def is_constant(x: np.ndarray) -> bool:
+    """Every sample has one value, to rounding."""
+    return bool(x.size) and float(np.ptp(x)) <= 8 * np.finfo(float).eps * float(np.max(np.abs(x)))
+
+
 def check_varies(name: str, x: np.ndarray, why: str) -> np.ndarray:
     """``x``, or a ``ValueError`` naming ``name`` when every sample has one value (to rounding)."""
-    if x.size and float(np.ptp(x)) <= 8 * np.finfo(float).eps * float(np.max(np.abs(x))):
+    if is_constant(x):
         raise ValueError(f"{name} is constant (every sample = {float(x[0]):.6g}): {why}")
     return x
 

@@ -16,7 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from ..io import Log, _positive, check_signal, check_time
-from ._numerics import check_magnitude, check_varies
+from ._numerics import check_magnitude, check_varies, is_constant
 
 __all__ = ["Run", "Columns", "as_runs", "check_excited", "differentiate", "columns", "full_columns",
            "kept_samples"]
@@ -104,14 +104,24 @@ def _run(t: Any, position: Any, velocity: Any, drive: Any, gain: Any, name: str)
 
 
 def check_excited(runs: Sequence[Run]) -> None:
-    """Refuse a run whose motion or drive never changes: it holds nothing to fit (and gave garbage or an SVD
-    failure before)."""
+    """Refuse a run that never moves, or runs whose drive never changes: there is nothing to fit (before,
+    garbage or an SVD failure).
+
+    A constant drive ``c`` makes ``J a + B v + Tc sgn(v) + offset = c`` hold for the true parameters and
+    for ``(0, 0, 0, c)`` alike, so it is refused only when every run's drive is constant: one such run
+    among others that vary still adds information.
+    """
+    def where(r: Run) -> str:  # a lone run of arrays has no name worth giving
+        return f" of {r.name}" if len(runs) > 1 or r.name != "run 0" else ""
+
     for r in runs:
-        where = f" of {r.name}" if r.name != "run 0" else ""
-        check_varies(f"{r.kind}{where}", r.signal, "the log does not move, so no friction or inertia can be "
+        check_varies(f"{r.kind}{where(r)}", r.signal, "the log does not move, so no friction or inertia can be "
                      "identified")
-        check_varies(f"drive{where}", r.drive, "with no change of input the parameters are determined only up "
-                     "to a scale")
+    if all(is_constant(r.drive) for r in runs):
+        r = runs[0]
+        check_varies(f"drive{where(r)}", r.drive,
+                     f"{'in every run ' if len(runs) > 1 else ''}with no change of input the parameters are not "
+                     f"determined (the fit could be all offset)")
 
 
 def _is_runs(t: Any) -> bool:
