@@ -42,7 +42,7 @@ def check_magnitude(name: str, x: np.ndarray, where: str = "") -> np.ndarray:
 
 def is_constant(x: np.ndarray) -> bool:
     """Every sample has one value, to rounding."""
-    return bool(x.size) and float(np.ptp(x)) <= 8 * np.finfo(float).eps * float(np.max(np.abs(x)))
+    return x.size > 0 and bool(np.ptp(x) <= 8 * np.finfo(float).eps * np.max(np.abs(x)))
 
 
 def check_varies(name: str, x: np.ndarray, why: str) -> np.ndarray:
