@@ -32,9 +32,15 @@
 //! Each motor gets its [`Metrics`], computed online; with a [`Recording`],
 //! chosen signals are also written to caller-provided `motors x steps` arrays
 //! (row `m` is motor `m`).
+//!
+//! [`simulate_with`] also takes a [`Cancel`] flag, polled by every group once
+//! per chunk of steps (see [`guard`]); at the same points each group checks
+//! that its plants' states are finite, so a diverging loop stops early with
+//! [`BatchError::Diverged`] instead of filling its metrics with NaN.
 
 #![forbid(unsafe_code)]
 
+pub mod guard;
 pub mod kernel;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
@@ -44,6 +50,7 @@ pub mod params;
 use rayon::prelude::*;
 use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q24};
 
+pub use guard::{Cancel, Stop};
 pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
 
@@ -199,6 +206,37 @@ pub enum BatchError<E> {
         /// The builder's error.
         error: E,
     },
+    /// The [`Cancel`] flag was set: the batch stopped early.
+    Cancelled,
+    /// A plant's state left the finite range (an unstable loop, or a
+    /// parameter outside its physical range). Among the motors found so at
+    /// the first check that failed in each group, the lowest is reported.
+    Diverged {
+        /// Its index.
+        motor: usize,
+        /// Its first non-finite sample (see [`Stop::Diverged`]).
+        step: usize,
+    },
+}
+
+/// Why a group of [`Lane::run_group`] stopped before its end.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum GroupStop {
+    /// The [`Cancel`] flag was set.
+    Cancelled,
+    /// Lane `lane`'s plant state was not finite after `by` steps.
+    Diverged {
+        /// The lane (motor of the group).
+        lane: usize,
+        /// Steps run when it was found.
+        by: usize,
+    },
+}
+
+/// Why a group did not finish: its builder failed or it stopped.
+enum Failure<E> {
+    Build(usize, E),
+    Stop(BatchError<E>),
 }
 
 /// The metrics of every motor, and how many threads ran them.
@@ -219,6 +257,22 @@ pub fn simulate<T, E, B>(
     job: &Job<'_>,
     build: B,
     recording: Option<Recording<'_>>,
+) -> Result<Outcome, BatchError<E>>
+where
+    T: Lane,
+    E: Send,
+    B: Fn(usize) -> Result<ClosedLoopConfig<T>, E> + Sync,
+{
+    simulate_with(job, build, recording, &Cancel::new())
+}
+
+/// [`simulate`], stopping early with [`BatchError::Cancelled`] once `cancel`
+/// is set (from another thread; checked per chunk of steps, see [`guard`]).
+pub fn simulate_with<T, E, B>(
+    job: &Job<'_>,
+    build: B,
+    recording: Option<Recording<'_>>,
+    cancel: &Cancel,
 ) -> Result<Outcome, BatchError<E>>
 where
     T: Lane,
@@ -262,24 +316,45 @@ where
     let reference = Reference::of(&job.inputs, steps);
     let fields = &fields;
     let build = &build;
-    let results: Vec<Result<[Metrics; LANES], (usize, E)>> = pool.install(|| {
+    let results: Vec<Result<[Metrics; LANES], Failure<E>>> = pool.install(|| {
         parts
             .into_par_iter()
             .enumerate()
             .map(|(g, mut rows)| {
+                if cancel.requested() {
+                    return Err(Failure::Stop(BatchError::Cancelled));
+                }
                 let first = g * LANES;
                 let lanes = LANES.min(motors - first);
                 let mut configs = Vec::with_capacity(lanes);
                 for m in first..first + lanes {
-                    configs.push(build(m).map_err(|e| (m, e))?);
+                    configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
                 }
-                Ok(T::run_group(job, reference, &configs, fields, &mut rows))
+                T::run_group(job, reference, &configs, fields, &mut rows, cancel).map_err(|stop| {
+                    Failure::Stop(match stop {
+                        GroupStop::Cancelled => BatchError::Cancelled,
+                        GroupStop::Diverged { lane, by } => BatchError::Diverged {
+                            motor: first + lane,
+                            step: configs.get(lane).map_or(by, |c| {
+                                guard::first_divergence(c, &job.inputs, by)
+                            }),
+                        },
+                    })
+                })
             })
             .collect()
     });
+    // A cancelled batch reports that first: its other errors may be partial.
+    let stopped = |r: &Result<_, Failure<E>>| matches!(r, Err(Failure::Stop(BatchError::Cancelled)));
+    if results.iter().any(stopped) {
+        return Err(BatchError::Cancelled);
+    }
     let mut metrics = Vec::with_capacity(motors);
     for (g, result) in results.into_iter().enumerate() {
-        let group = result.map_err(|(motor, error)| BatchError::Motor { motor, error })?;
+        let group = result.map_err(|f| match f {
+            Failure::Build(motor, error) => BatchError::Motor { motor, error },
+            Failure::Stop(e) => e,
+        })?;
         let lanes = LANES.min(motors - g * LANES);
         metrics.extend(group.iter().take(lanes).copied());
     }
@@ -295,14 +370,16 @@ where
 /// here, in this crate, so the optimiser's inlining of the closed-loop step
 /// into it does not depend on the crate that calls [`simulate`].
 pub trait Lane: Scalar + Send + Sync {
-    /// Up to [`LANES`] motors in lock-step; `rows[j]` is the group's part of field `j`.
+    /// Up to [`LANES`] motors in lock-step; `rows[j]` is the group's part of
+    /// field `j`. Stops early when `cancel` is set or a plant diverges.
     fn run_group(
         job: &Job<'_>,
         reference: Reference,
         configs: &[ClosedLoopConfig<Self>],
         fields: &[Field],
         rows: &mut [&mut [f64]],
-    ) -> [Metrics; LANES];
+        cancel: &Cancel,
+    ) -> Result<[Metrics; LANES], GroupStop>;
 }
 
 /// `impl Lane` for a number type whose group loop is `$run` (called with
@@ -317,8 +394,9 @@ macro_rules! lane {
                 configs: &[ClosedLoopConfig<Self>],
                 fields: &[Field],
                 rows: &mut [&mut [f64]],
-            ) -> [Metrics; LANES] {
-                $run(job, reference, configs, fields, rows)
+                cancel: &Cancel,
+            ) -> Result<[Metrics; LANES], GroupStop> {
+                $run(job, reference, configs, fields, rows, cancel)
             }
         }
     };
@@ -332,9 +410,10 @@ fn run_group_f64(
     configs: &[ClosedLoopConfig<f64>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
-) -> [Metrics; LANES] {
-    kernel::run_group(job, reference, configs, fields, rows)
-        .unwrap_or_else(|| run_group(job, reference, configs, fields, rows))
+    cancel: &Cancel,
+) -> Result<[Metrics; LANES], GroupStop> {
+    kernel::run_group(job, reference, configs, fields, rows, cancel)
+        .unwrap_or_else(|| run_group(job, reference, configs, fields, rows, cancel))
 }
 
 lane!(f64, run_group_f64);
@@ -348,26 +427,41 @@ fn run_group<T: Scalar>(
     configs: &[ClosedLoopConfig<T>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
-) -> [Metrics; LANES] {
+    cancel: &Cancel,
+) -> Result<[Metrics; LANES], GroupStop> {
     let steps = job.steps;
     let mut states = [ClosedLoopState::<T>::default(); LANES];
     let mut accumulators = [Accumulator::new(job.metrics, reference); LANES];
-    for k in 0..steps {
-        let input = job.inputs.at(k);
-        for (lane, ((config, state), acc)) in configs
-            .iter()
-            .zip(states.iter_mut())
-            .zip(accumulators.iter_mut())
-            .enumerate()
-        {
-            let sample = config.step(state, &input);
-            acc.record(k, &sample);
-            for (row, field) in rows.iter_mut().zip(fields) {
-                if let Some(slot) = row.get_mut(lane * steps + k) {
-                    *slot = field.of(&sample);
+    let substeps = configs.iter().map(|c| c.motor.substeps()).max().unwrap_or(1);
+    let chunk = guard::chunk(substeps, configs.len());
+    let mut from = 0;
+    while from < steps {
+        let to = steps.min(from.saturating_add(chunk));
+        for k in from..to {
+            let input = job.inputs.at(k);
+            for (lane, ((config, state), acc)) in configs
+                .iter()
+                .zip(states.iter_mut())
+                .zip(accumulators.iter_mut())
+                .enumerate()
+            {
+                let sample = config.step(state, &input);
+                acc.record(k, &sample);
+                for (row, field) in rows.iter_mut().zip(fields) {
+                    if let Some(slot) = row.get_mut(lane * steps + k) {
+                        *slot = field.of(&sample);
+                    }
                 }
             }
         }
+        let lanes = states.iter().take(configs.len());
+        if let Some(lane) = lanes.map(|s| guard::finite(&s.motor)).position(|ok| !ok) {
+            return Err(GroupStop::Diverged { lane, by: to });
+        }
+        if cancel.requested() {
+            return Err(GroupStop::Cancelled);
+        }
+        from = to;
     }
-    accumulators.map(|a| a.finish())
+    Ok(accumulators.map(|a| a.finish()))
 }

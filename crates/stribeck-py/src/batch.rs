@@ -1,10 +1,11 @@
 //! `simulate_batch`: many motors in one call, through `stribeck-batch`.
 //!
-//! Thin like the rest of the binding: read the config and the per-motor
-//! parameter arrays, borrow the caller's output arrays, release the GIL, let
-//! `stribeck_batch::simulate` run, hand the metrics back as numpy arrays.
+//! Thin like the rest of the binding: read the config and copy the inputs and
+//! per-motor parameter arrays, borrow the caller's output arrays, release the
+//! GIL, let `stribeck_batch::simulate_with` run (interruptible, see
+//! [`crate::interrupt`]), hand the metrics back as numpy arrays.
 
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray1, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
@@ -14,7 +15,9 @@ use stribeck_batch::{
 use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
 
 use crate::config::{parse, value_error, Parsed, Precision};
-use crate::RunInputs;
+use crate::interrupt::interruptible;
+use crate::{owned, stopped, RunInputs};
+use stribeck_batch::Stop;
 
 /// Runs the batch in number type `T` with the GIL released.
 fn run<T: Precision + Lane>(
@@ -46,11 +49,11 @@ fn run<T: Precision + Lane>(
             },
         })
     };
-    let (result, seconds) = py.detach(|| {
+    let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();
-        let result = stribeck_batch::simulate(job, build, recording);
+        let result = stribeck_batch::simulate_with(job, build, recording, cancel);
         (result, start.elapsed().as_secs_f64())
-    });
+    })?;
     let outcome = result.map_err(|e| match e {
         BatchError::Input(name) => PyValueError::new_err(format!("{name} has the wrong length")),
         BatchError::Recording { expected, found } => PyValueError::new_err(format!(
@@ -64,6 +67,10 @@ fn run<T: Precision + Lane>(
             job.motors,
             error.value(py)
         )),
+        BatchError::Cancelled => stopped(Stop::Cancelled, parsed, None),
+        BatchError::Diverged { motor, step } => {
+            stopped(Stop::Diverged { step }, parsed, Some((motor, job.motors)))
+        }
     })?;
     Ok((outcome, seconds))
 }
@@ -109,21 +116,19 @@ pub fn simulate_batch<'py>(
         )));
     }
 
+    // Copied, like the inputs: the run reads its own values.
     let arrays = params
         .iter()
         .map(|(name, values)| {
             let name: String = name.extract()?;
-            let values: PyReadonlyArray1<'py, f64> = values.extract()?;
+            let values = owned(&format!("params[{name:?}]"), &values)?;
             Ok((name, values))
         })
         .collect::<PyResult<Vec<_>>>()?;
     let mut overrides = Overrides::new();
     for (name, values) in &arrays {
-        let slice = values
-            .as_slice()
-            .map_err(|_| PyValueError::new_err(format!("params[{name:?}] must be C-contiguous")))?;
         overrides
-            .push(name, slice, motors)
+            .push(name, values, motors)
             .map_err(|e| PyValueError::new_err(e.to_string()))?;
     }
 

@@ -62,7 +62,9 @@ struct PyPid {
 
 #[derive(FromPyObject)]
 struct PySensor {
-    counts_per_revolution: u32,
+    /// Any Python int: range-checked in [`parse`] (a bad one would fail the
+    /// whole extraction with an unhelpful `TypeError`).
+    counts_per_revolution: Py<PyAny>,
     velocity: String,
     velocity_filter_cutoff: Option<f64>,
     computation_delay: bool,
@@ -84,7 +86,8 @@ struct PyConfig {
     position_pid: PyPid,
     sensor: PySensor,
     ts: f64,
-    substeps: u32,
+    /// Any Python int, as `PySensor::counts_per_revolution`.
+    substeps: Py<PyAny>,
     controller: String,
     compensation: String,
     current_limit: Option<f64>,
@@ -190,8 +193,26 @@ pub struct Parsed {
     pub ranges: (f64, f64),
 }
 
+/// A Python int as a `u32`, or a `ValueError` naming `parameter` and `allowed`.
+fn integer(value: &Py<PyAny>, py: Python<'_>, parameter: &str, allowed: &str) -> PyResult<u32> {
+    let value = value.bind(py);
+    value.extract::<u32>().map_err(|_| {
+        PyValueError::new_err(format!(
+            "{parameter} = {value} is out of range: must be {allowed}"
+        ))
+    })
+}
+
 pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
+    let py = config.py();
     let c: PyConfig = config.extract()?;
+    let counts = integer(
+        &c.sensor.counts_per_revolution,
+        py,
+        "sensor.counts_per_revolution",
+        "an integer in [0, 4294967295] (0: an exact angle)",
+    )?;
+    let substeps = integer(&c.substeps, py, "substeps", "an integer in [1, 10000]")?;
     let (friction, _) = c.friction.params("friction")?;
     let (friction_model, zero_speed_band) = match &c.friction_model {
         Some(model) => model.params("friction_model")?,
@@ -286,7 +307,7 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
             friction,
         },
         sensor: SensorParams {
-            counts_per_revolution: c.sensor.counts_per_revolution,
+            counts_per_revolution: counts,
             velocity,
             velocity_filter_cutoff: c.sensor.velocity_filter_cutoff.unwrap_or(0.0),
             computation_delay: c.sensor.computation_delay,
@@ -308,7 +329,7 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
             speed_limit: c.speed_limit.unwrap_or(f64::INFINITY),
         },
         ts: c.ts,
-        substeps: c.substeps,
+        substeps,
         ranges: (c.ranges.speed, c.ranges.position),
     })
 }

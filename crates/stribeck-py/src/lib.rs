@@ -4,25 +4,32 @@
 //! the core, hand the recorded arrays to numpy without copying.
 
 use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
-use pyo3::exceptions::PyValueError;
+use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use stribeck_core::{ClosedLoopState, ControllerState, Inputs, Sample, Signal, Q24};
+use stribeck_batch::{guard, Cancel, Stop};
+use stribeck_core::{ControllerConfig, ControllerState, Inputs, Sample, Signal, Q24};
 
 mod batch;
 mod config;
 mod controller;
+mod interrupt;
 
 use config::{parse, Parsed, Precision};
+use interrupt::interruptible;
 
 /// An input that is either one float for every step or one value per step.
-enum Input<'py> {
+///
+/// A series is copied while the GIL is held: the run reads its own copy, so
+/// another Python thread writing into the caller's array mid-run (with the
+/// GIL released) cannot change it, nor slip a NaN past the check below.
+enum Input {
     Constant(f64),
-    Series(PyReadonlyArray1<'py, f64>),
+    Series(Vec<f64>),
 }
 
-impl<'py> Input<'py> {
-    fn read(name: &str, value: &Bound<'py, PyAny>, steps: usize) -> PyResult<Self> {
+impl Input {
+    fn read(name: &str, value: &Bound<'_, PyAny>, steps: usize) -> PyResult<Self> {
         if let Ok(v) = value.extract::<f64>() {
             if !v.is_finite() {
                 return Err(PyValueError::new_err(format!(
@@ -31,41 +38,53 @@ impl<'py> Input<'py> {
             }
             return Ok(Input::Constant(v));
         }
-        let array: PyReadonlyArray1<'py, f64> = value.extract()?;
-        let slice = array.as_slice().map_err(|_| {
-            PyValueError::new_err(format!("{name} must be a C-contiguous 1-D float64 array"))
-        })?;
-        if slice.len() != steps {
+        let values = owned(name, value)?;
+        if values.len() != steps {
             return Err(PyValueError::new_err(format!(
                 "{name} has {} values: must be a float or have one value per control step ({steps})",
-                slice.len()
+                values.len()
             )));
         }
-        if let Some(k) = slice.iter().position(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!(
-                "{name}[{k}] = {} must be finite",
-                slice.get(k).copied().unwrap_or(f64::NAN)
-            )));
-        }
-        Ok(Input::Series(array))
+        check_finite(name, &values)?;
+        Ok(Input::Series(values))
     }
 
     fn signal(&self) -> Signal<'_> {
         match self {
             Input::Constant(v) => Signal::Constant(*v),
-            Input::Series(a) => Signal::Series(a.as_slice().unwrap_or(&[])),
+            Input::Series(a) => Signal::Series(a),
         }
+    }
+}
+
+/// A private copy of a C-contiguous 1-D float64 array (see [`Input`]).
+fn owned(name: &str, value: &Bound<'_, PyAny>) -> PyResult<Vec<f64>> {
+    let array: PyReadonlyArray1<'_, f64> = value.extract()?;
+    let slice = array.as_slice().map_err(|_| {
+        PyValueError::new_err(format!("{name} must be a C-contiguous 1-D float64 array"))
+    })?;
+    Ok(slice.to_vec())
+}
+
+/// A `ValueError` naming the first non-finite value of `values`.
+fn check_finite(name: &str, values: &[f64]) -> PyResult<()> {
+    match values.iter().position(|v| !v.is_finite()) {
+        Some(k) => Err(PyValueError::new_err(format!(
+            "{name}[{k}] = {} must be finite",
+            values.get(k).copied().unwrap_or(f64::NAN)
+        ))),
+        None => Ok(()),
     }
 }
 
 /// The five input signals of a run, each read and checked by [`Input::read`]
 /// (`simulate` and `simulate_batch` take the same ones).
-struct RunInputs<'py>([Input<'py>; 5]);
+struct RunInputs([Input; 5]);
 
-impl<'py> RunInputs<'py> {
+impl RunInputs {
     /// `tau_ext`, `omega_ref`, `theta_ref`, `current_noise`, `velocity_noise`,
     /// in that order, each a float or one value per step of `steps`.
-    fn read(values: [&Bound<'py, PyAny>; 5], steps: usize) -> PyResult<Self> {
+    fn read(values: [&Bound<'_, PyAny>; 5], steps: usize) -> PyResult<Self> {
         let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = values;
         Ok(Self([
             Input::read("tau_ext", tau_ext, steps)?,
@@ -76,7 +95,7 @@ impl<'py> RunInputs<'py> {
         ]))
     }
 
-    /// The signals, borrowing the arrays.
+    /// The signals, borrowing the copies.
     fn signals(&self) -> Inputs<'_> {
         let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &self.0;
         Inputs {
@@ -138,8 +157,9 @@ fn fields(s: &Sample) -> [f64; 20] {
     ]
 }
 
-/// Runs the loop with the GIL released, writing each sample straight into
-/// the numpy arrays `traces` (one per entry of [`SIGNALS`], `steps` long).
+/// Runs the loop with the GIL released (interruptible, see [`interrupt`]),
+/// writing each sample straight into the numpy arrays `traces` (one per
+/// entry of [`SIGNALS`], `steps` long).
 fn run<T: Precision>(
     py: Python<'_>,
     parsed: &Parsed,
@@ -148,10 +168,12 @@ fn run<T: Precision>(
     traces: &mut [&mut [f64]],
 ) -> PyResult<f64> {
     let config = parsed.closed_loop::<T>()?;
-    let (result, seconds) = py.detach(|| {
+    if let Some(name) = inputs.mismatch(steps) {
+        return Err(PyValueError::new_err(format!("{name} has the wrong length")));
+    }
+    let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();
-        let mut state = ClosedLoopState::<T>::default();
-        let result = config.run(&mut state, steps, inputs, |k, sample| {
+        let result = guard::run(&config, steps, inputs, cancel, |k, sample| {
             for (trace, value) in traces.iter_mut().zip(fields(sample)) {
                 if let Some(slot) = trace.get_mut(k) {
                     *slot = value;
@@ -159,9 +181,20 @@ fn run<T: Precision>(
             }
         });
         (result, start.elapsed().as_secs_f64())
-    });
-    result.map_err(|name| PyValueError::new_err(format!("{name} has the wrong length")))?;
+    })?;
+    result.map_err(|stop| stopped(stop, parsed, None))?;
     Ok(seconds)
+}
+
+/// The Python error of a run that stopped early (`motor`: its index in a batch).
+fn stopped(stop: Stop, parsed: &Parsed, motor: Option<(usize, usize)>) -> PyErr {
+    match stop {
+        Stop::Diverged { step } => {
+            interrupt::diverged(step, parsed.ts, parsed.controller.current_limit, motor)
+        }
+        // `interruptible` returns the handler's exception first; this is for completeness.
+        Stop::Cancelled => PyKeyboardInterrupt::new_err("the run was cancelled"),
+    }
 }
 
 /// Simulates `steps` control periods of `config`; returns a dict of arrays.
@@ -223,41 +256,63 @@ fn unknown_precision(value: &str) -> PyErr {
     ))
 }
 
+/// The observers of `controller` over the log, or `None` if cancelled
+/// (checked once per [`guard::CHECK_BUDGET`] samples).
 fn replay<T: Precision>(
+    controller: &ControllerConfig<T>,
+    omega: &[f64],
+    current: &[f64],
+    cancel: &Cancel,
+) -> Option<(Vec<f64>, Vec<f64>)> {
+    let units = *controller.scaling();
+    let (per_amp, per_rad_s) = (1.0 / units.current, 1.0 / units.omega);
+    let mut state = ControllerState::<T>::default();
+    let (mut dis, mut ext) = (
+        Vec::with_capacity(omega.len()),
+        Vec::with_capacity(omega.len()),
+    );
+    // i_ref[k-1] is the command the observers see at sample k (0 at k = 0).
+    let mut previous = 0.0;
+    let chunks = omega.chunks(guard::CHECK_BUDGET);
+    for (ws, is) in chunks.zip(current.chunks(guard::CHECK_BUDGET)) {
+        if cancel.requested() {
+            return None;
+        }
+        for (&w, &i) in ws.iter().zip(is) {
+            state.current = T::from_f64(previous * per_amp);
+            let e = controller.observe(&mut state, T::from_f64(w * per_rad_s));
+            dis.push(e.tau_dis_hat.to_f64() * units.torque);
+            ext.push(e.tau_ext_hat.to_f64() * units.torque);
+            previous = i;
+        }
+    }
+    Some((dis, ext))
+}
+
+fn observe_in<T: Precision>(
+    py: Python<'_>,
     parsed: &Parsed,
     omega: &[f64],
     current: &[f64],
 ) -> PyResult<(Vec<f64>, Vec<f64>)> {
     let controller = parsed.controller::<T>()?;
-    let units = *controller.scaling();
-    let (per_amp, per_rad_s) = (1.0 / units.current, 1.0 / units.omega);
-    let mut state = ControllerState::<T>::default();
-    let previous = std::iter::once(0.0).chain(current.iter().copied());
-    let (mut dis, mut ext) = (
-        Vec::with_capacity(omega.len()),
-        Vec::with_capacity(omega.len()),
-    );
-    for (&w, i) in omega.iter().zip(previous) {
-        state.current = T::from_f64(i * per_amp);
-        let e = controller.observe(&mut state, T::from_f64(w * per_rad_s));
-        dis.push(e.tau_dis_hat.to_f64() * units.torque);
-        ext.push(e.tau_ext_hat.to_f64() * units.torque);
-    }
-    Ok((dis, ext))
+    interruptible(py, |cancel| replay(&controller, omega, current, cancel))?
+        .ok_or_else(|| PyKeyboardInterrupt::new_err("the replay was cancelled"))
 }
 
-/// The observers of `config` replayed over logged `omega` and `i_ref`.
+/// The observers of `config` replayed over logged `omega` and `i_ref`
+/// (both copied first, see [`Input`]).
 #[pyfunction]
 #[pyo3(signature = (config, omega, i_ref, precision = "f64"))]
 fn observe<'py>(
     py: Python<'py>,
     config: &Bound<'py, PyAny>,
-    omega: PyReadonlyArray1<'py, f64>,
-    i_ref: PyReadonlyArray1<'py, f64>,
+    omega: &Bound<'py, PyAny>,
+    i_ref: &Bound<'py, PyAny>,
     precision: &str,
 ) -> PyResult<(Bound<'py, PyAny>, Bound<'py, PyAny>)> {
     let parsed = parse(config)?;
-    let (omega, current) = (omega.as_slice()?, i_ref.as_slice()?);
+    let (omega, current) = (owned("omega", omega)?, owned("i_ref", i_ref)?);
     if omega.len() != current.len() {
         return Err(PyValueError::new_err(format!(
             "i_ref has {} values: must have as many as omega ({})",
@@ -265,15 +320,12 @@ fn observe<'py>(
             omega.len()
         )));
     }
-    for (name, s) in [("omega", omega), ("i_ref", current)] {
-        if let Some(k) = s.iter().position(|v| !v.is_finite()) {
-            return Err(PyValueError::new_err(format!("{name}[{k}] must be finite")));
-        }
-    }
+    check_finite("omega", &omega)?;
+    check_finite("i_ref", &current)?;
     let (dis, ext) = match precision {
-        "f64" => py.detach(|| replay::<f64>(&parsed, omega, current))?,
-        "f32" => py.detach(|| replay::<f32>(&parsed, omega, current))?,
-        "q" => py.detach(|| replay::<Q24>(&parsed, omega, current))?,
+        "f64" => observe_in::<f64>(py, &parsed, &omega, &current)?,
+        "f32" => observe_in::<f32>(py, &parsed, &omega, &current)?,
+        "q" => observe_in::<Q24>(py, &parsed, &omega, &current)?,
         other => return Err(unknown_precision(other)),
     };
     Ok((
@@ -337,8 +389,26 @@ fn coarse_gains(config: &Bound<'_, PyAny>) -> PyResult<Vec<(&'static str, f64, f
     Ok(gains.map(|g| (g.parameter, g.exact, g.held)).collect())
 }
 
+/// Initialises rust-numpy's array API and borrow checker now, at import.
+///
+/// Both initialise lazily on first use and panic if that fails, and the
+/// first use would import numpy's C module, running Python code where a
+/// pending Ctrl-C raises: the first native call of a process could turn a
+/// KeyboardInterrupt into an uncatchable `PanicException`. Importing numpy
+/// first (a Python error here fails the import cleanly) leaves nothing for
+/// the lazy steps to run but lookups in `sys.modules`.
+fn init_numpy(py: Python<'_>) -> PyResult<()> {
+    py.import("numpy")?;
+    let probe = PyArray1::<f64>::zeros(py, 0, false);
+    probe
+        .try_readonly()
+        .map(drop)
+        .map_err(|e| PyValueError::new_err(e.to_string()))
+}
+
 #[pymodule]
 fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
+    init_numpy(m.py())?;
     m.add("__version__", env!("CARGO_PKG_VERSION"))?;
     m.add(
         "build_profile",

@@ -11,7 +11,7 @@ use crate::lanes::{Load, X, XM};
 // The kernel's quads are the lanes' registers.
 const _: () = assert!(crate::lanes::QUAD == QUAD);
 use crate::metrics::{LaneAccumulator, Reference};
-use crate::{Field, Job};
+use crate::{Cancel, Field, GroupStop, Job};
 
 #[inline(always)]
 fn load2(k: V3, m: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
@@ -75,10 +75,11 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) configs: &'a [ClosedLoopConfig<f64>],
     pub(super) fields: &'a [Field],
     pub(super) rows: &'a mut [&'r mut [f64]],
+    pub(super) cancel: &'a Cancel,
 }
 
 impl pulp::WithSimd for Kernel<'_, '_, '_> {
-    type Output = [LaneAccumulator<QUAD>; QUADS];
+    type Output = Result<[LaneAccumulator<QUAD>; QUADS], GroupStop>;
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
@@ -91,8 +92,9 @@ impl pulp::WithSimd for Kernel<'_, '_, '_> {
             configs,
             fields,
             rows,
+            cancel,
         } = self;
-        run(simd, job, reference, shape, c, configs, fields, rows)
+        run(simd, job, reference, shape, c, configs, fields, rows, cancel)
     }
 }
 
@@ -107,8 +109,9 @@ fn run(
     configs: &[ClosedLoopConfig<f64>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
-) -> [LaneAccumulator<QUAD>; QUADS] {
-    let a = (k, job, reference, shape, c, configs, fields);
+    cancel: &Cancel,
+) -> Result<[LaneAccumulator<QUAD>; QUADS], GroupStop> {
+    let a = (k, job, reference, shape, c, configs, fields, cancel);
     match (shape.velocity_loop, !fields.is_empty()) {
         (false, false) => steps::<false, false>(a, rows),
         (false, true) => steps::<false, true>(a, rows),
@@ -125,56 +128,75 @@ type Args<'a, 'j> = (
     &'a [Coefficients; QUADS],
     &'a [ClosedLoopConfig<f64>],
     &'a [Field],
+    &'a Cancel,
 );
 
-/// Every control period of the group, the quads one after the other in each.
+/// Every control period of the group, the quads one after the other in
+/// each; after each chunk of periods, the cancel flag and the lanes'
+/// finiteness (see [`crate::guard`]).
 #[inline(always)]
 fn steps<const VELOCITY: bool, const RECORD: bool>(
-    (k, job, reference, shape, c, configs, fields): Args<'_, '_>,
+    (k, job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
-) -> [LaneAccumulator<QUAD>; QUADS] {
+) -> Result<[LaneAccumulator<QUAD>; QUADS], GroupStop> {
     let steps = job.steps;
     let mut state = [State::default(); QUADS];
     let mut acc = [LaneAccumulator::<QUAD>::new(); QUADS];
     let mut signals = [Signals::default(); QUADS];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
-    for n in 0..steps {
-        let input = job.inputs.at(n);
-        if n + 1 == steps || job.metrics.at == Some(n) {
-            for (a, s) in acc.iter_mut().zip(&state) {
-                if n + 1 == steps {
-                    a.final_omega = s.omega;
-                    a.final_theta = s.theta;
-                }
-                if job.metrics.at == Some(n) {
-                    a.omega_at = s.omega;
+    let substeps = configs.iter().map(|c| c.motor.substeps()).max().unwrap_or(1);
+    let chunk = crate::guard::chunk(substeps, configs.len());
+    let mut from = 0;
+    while from < steps {
+        let to = steps.min(from.saturating_add(chunk));
+        for n in from..to {
+            let input = job.inputs.at(n);
+            if n + 1 == steps || job.metrics.at == Some(n) {
+                for (a, s) in acc.iter_mut().zip(&state) {
+                    if n + 1 == steps {
+                        a.final_omega = s.omega;
+                        a.final_theta = s.theta;
+                    }
+                    if job.metrics.at == Some(n) {
+                        a.omega_at = s.omega;
+                    }
                 }
             }
+            let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
+            let first = n == 0;
+            let mut need = 0;
+            for q in 0..QUADS {
+                let (Some(c), Some(st), Some(ac), Some(sg)) = (
+                    c.get(q),
+                    state.get_mut(q),
+                    acc.get_mut(q),
+                    signals.get_mut(q),
+                ) else {
+                    continue;
+                };
+                let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
+                need |= bits << (q * QUAD);
+            }
+            if need != 0 {
+                fall_back(configs, &mut state, &mut signals, &input, need);
+            }
+            if RECORD {
+                record(&signals, &input, fields, rows, steps, n, configs);
+            }
         }
-        let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
-        let first = n == 0;
-        let mut need = 0;
-        for q in 0..QUADS {
-            let (Some(c), Some(st), Some(ac), Some(sg)) = (
-                c.get(q),
-                state.get_mut(q),
-                acc.get_mut(q),
-                signals.get_mut(q),
-            ) else {
-                continue;
-            };
-            let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
-            need |= bits << (q * QUAD);
+        if let Some(lane) = (0..configs.len()).position(|l| {
+            let (q, j) = (l / QUAD, l % QUAD);
+            state.get(q).is_some_and(|s| !(s.theta[j].is_finite() && s.omega[j].is_finite()))
+        }) {
+            return Err(GroupStop::Diverged { lane, by: to });
         }
-        if need != 0 {
-            fall_back(configs, &mut state, &mut signals, &input, need);
+        if cancel.requested() {
+            return Err(GroupStop::Cancelled);
         }
-        if RECORD {
-            record(&signals, &input, fields, rows, steps, n, configs);
-        }
+        from = to;
     }
-    acc
+    Ok(acc)
 }
 
 /// One control period of every lane; returns the lanes (as bits) whose

@@ -63,7 +63,7 @@ use stribeck_core::{ClosedLoopConfig, Compensation, ControlMode, Scaling};
 use stribeck_core::{MotorConfig, SensorConfig};
 
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
-use crate::{Field, Job};
+use crate::{Cancel, Field, GroupStop, Job};
 
 /// Motors of a quad: one `ymm` register per signal.
 pub const QUAD: usize = 4;
@@ -344,13 +344,16 @@ pub fn available() -> bool {
 
 /// Runs the fast kernel on a group if the CPU and the group's configs allow
 /// it (else `None`, nothing done). `rows[j]` is the group's part of field `j`.
+/// Like the scalar group loop it checks `cancel` and the lanes' finiteness
+/// once per chunk of steps ([`crate::guard`]), outside the packed arithmetic.
 pub(crate) fn run_group(
     job: &Job<'_>,
     reference: Reference,
     configs: &[ClosedLoopConfig<f64>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
-) -> Option<[Metrics; WIDTH]> {
+    cancel: &Cancel,
+) -> Option<Result<[Metrics; WIDTH], GroupStop>> {
     #[cfg(target_arch = "x86_64")]
     {
         let simd = pulp::x86::V3::try_new()?;
@@ -364,17 +367,21 @@ pub(crate) fn run_group(
             configs,
             fields,
             rows,
+            cancel,
         };
-        let acc = pulp::Simd::vectorize(simd, kernel);
-        Some(core::array::from_fn(|l| {
+        let acc = match pulp::Simd::vectorize(simd, kernel) {
+            Ok(acc) => acc,
+            Err(stop) => return Some(Err(stop)),
+        };
+        Some(Ok(core::array::from_fn(|l| {
             let (q, j) = (l / QUAD, l % QUAD);
             let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
             a.finish(j, job.steps, job.metrics, reference)
-        }))
+        })))
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = (job, reference, configs, fields, rows, plan);
+        let _ = (job, reference, configs, fields, rows, cancel, plan);
         None
     }
 }

@@ -34,6 +34,7 @@ use nalgebra::SMatrix;
 use crate::error::{positive, ConfigError};
 use crate::friction::{FrictionParams, FrictionRole};
 
+pub mod limits;
 mod linear;
 pub mod lugre;
 
@@ -200,6 +201,7 @@ impl MotorConfig {
                     ))
                 }
             };
+            limits::check(&params, h)?;
             let plant = LugrePlant::new(bristles, params.friction, j, kt, lag, h, substeps);
             return Ok(Self {
                 params,
@@ -299,6 +301,8 @@ impl MotorConfig {
                 }),
             ),
         };
+        // After the checks above: every parameter is finite and positive here.
+        limits::check(&params, h)?;
         Ok(Self {
             params,
             plant,
