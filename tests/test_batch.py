@@ -192,7 +192,7 @@ def test_bad_input_is_named(table1, monkeypatch):
         stribeck.simulate_batch(table1, 0.01, motors=1, tau_ext=np.zeros(5))
     with pytest.raises(TypeError, match="config"):
         stribeck.simulate_batch("table1", 0.01, motors=1)
-    monkeypatch.setattr(batch, "_available_memory", lambda: 10_000)
+    monkeypatch.setattr(stribeck._simulate, "_available_memory", lambda: 10_000)
     with pytest.raises(MemoryError, match=rf"needs [0-9.]+ MiB \(20 motors x 1000 steps x {len(batch.SIGNALS)} signals x 8 bytes\).*9.8 KiB"):
         stribeck.simulate_batch(table1, 0.1, motors=20)
     stribeck.simulate_batch(table1, 0.1, motors=20, record="metrics")  # fits: a few bytes per motor

@@ -17,12 +17,26 @@ import numpy.typing as npt
 
 __all__ = ["Motor", "Friction", "Observer", "Pid", "Sensor", "Ranges", "Adaptation", "Config"]
 
+#: Most control periods one run may have: 2**53, the last integer a float64
+#: holds exactly (so each sample's time ``k*ts`` is exact).
+MAX_STEPS = 2**53
+
 
 def real_number(name: str, value: object) -> float:
-    """``value`` as a float if it is a real number (bool excluded), else a TypeError naming ``name``."""
+    """``value`` as a float if it is a real number (bool excluded), else a TypeError naming ``name``
+    (a ValueError for an int beyond the float range, such as ``10**400``)."""
+    if type(value) is float:  # the common case, first: Controller.step calls this per period
+        return value
     if isinstance(value, (bool, np.bool_)) or not isinstance(value, (int, float, np.integer, np.floating)):
         raise TypeError(f"{name} must be a real number, got {type(value).__name__}")
-    return float(value)
+    try:
+        return float(value)
+    except OverflowError:
+        digits = len(str(abs(int(value))))
+        raise ValueError(
+            f"{name} (an integer of {digits} digits) is out of range: must be within the float range, "
+            f"|{name}| <= {np.finfo(np.float64).max:.4g}"
+        ) from None
 
 
 def _check_types(obj: object, group: str) -> None:
@@ -98,6 +112,18 @@ class Motor:
     supply_voltage : float or None
         The PI current loop's output saturates at this voltage, V, and its
         integrator holds meanwhile (``"voltage"`` only); ``None``: no limit.
+
+    Notes
+    -----
+    Physical range: every rate of the plant times a substep ``h = ts/substeps``
+    must be at most 1e6, i.e. ``B/J`` (each direction's viscous friction),
+    ``1/current_time_constant``, and for ``"voltage"`` ``R/L``,
+    ``current_loop_bandwidth`` and ``sqrt(Kt*Ke/(J*L))``. Real drives stay
+    below about 1e3; beyond 1e6 the exact discretisation loses digits, and
+    far beyond (``inertia = 1e-30``, ``inductance = 1e-25``) it would give NaN.
+    A config outside the range is refused with a ``ValueError`` that names
+    the parameter farthest from 1 in SI units (see "Physical range" in the
+    conventions page of the docs).
     """
 
     inertia: float = _real(9.1e-5)
@@ -264,7 +290,7 @@ class Sensor:
     Parameters
     ----------
     counts_per_revolution : int
-        Encoder resolution; 0 means an exact angle.
+        Encoder resolution, in [0, 2**32 - 1]; 0 means an exact angle.
     velocity : {"ideal", "difference"}
         The true speed, or the backward difference of the measured angle.
     velocity_filter_cutoff : float or None
@@ -449,8 +475,12 @@ class Config:
         if not (math.isfinite(self.ts) and self.ts > 0):
             raise ValueError(f"ts = {self.ts} is out of range: must be finite and > 0 s")
         periods = duration / self.ts
-        if not math.isfinite(periods):  # a subnormal ts: more periods than a float holds
-            raise ValueError(f"ts = {self.ts} is out of range: {duration} s would be {periods} control periods")
+        if not periods < MAX_STEPS:  # also inf, for a subnormal ts
+            raise ValueError(
+                f"duration = {duration} s at ts = {self.ts} s is out of range: {periods:.4g} control periods, "
+                f"more than the 2**53 = {MAX_STEPS:.4g} a run can count (each time k*ts exact): "
+                "shorten duration or lengthen ts"
+            )
         n = int(round(periods))
         if n < 1:
             raise ValueError(f"duration = {duration} is out of range: must be at least one control period ({self.ts} s)")

@@ -37,7 +37,9 @@ def simulate(
     precision: _Precision = "f64",
 ) -> Dict[str, Any]:
     """Run `steps` control periods; a dict of float64 arrays (the signals of
-    SimulationResult, `z` last) plus "loop_seconds"."""
+    SimulationResult, `z` last) plus "loop_seconds". Input arrays are copied
+    before the GIL is released; Ctrl-C raises KeyboardInterrupt within ms; a
+    plant state that leaves the finite range raises FloatingPointError."""
 
 def simulate_batch(
     config: Any,
@@ -60,6 +62,8 @@ def simulate_batch(
     `params` maps resolved parameter names to one value per motor; `out` maps
     signal names to C-contiguous (motors, steps) arrays filled with the traces.
     Returns one float64 array per metric plus "loop_seconds" and "threads".
+    Inputs and `params` are copied first; interruptible and divergence-checked
+    like `simulate` (FloatingPointError naming the motor).
     """
 
 def observe(
@@ -68,7 +72,7 @@ def observe(
     i_ref: npt.NDArray[np.float64],
     precision: _Precision = "f64",
 ) -> Tuple[npt.NDArray[np.float64], npt.NDArray[np.float64]]:
-    """DOB and RTOB replayed over logs: (tau_dis_hat, tau_ext_hat)."""
+    """DOB and RTOB replayed over logs (copied first; interruptible): (tau_dis_hat, tau_ext_hat)."""
 
 def lowpass_coefficients(cutoff: float, ts: float, method: str = "zoh") -> Tuple[float, float, float]:
     """(a, b0, b1) of g/(s+g): y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]."""

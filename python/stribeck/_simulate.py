@@ -2,8 +2,9 @@
 
 from __future__ import annotations
 
+import os
 from dataclasses import dataclass
-from typing import Literal, Tuple, Union, cast
+from typing import Literal, Optional, Tuple, Union, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -21,6 +22,7 @@ FloatArray = npt.NDArray[np.float64]
 #: Number type of the controller: IEEE double, single, or Q7.24 fixed point.
 Precision = Literal["f64", "f32", "q"]
 _PRECISIONS = ("f64", "f32", "q")
+_RECORDED = 20  # signals of a SimulationResult (stribeck-py's SIGNALS)
 
 
 @dataclass(frozen=True, eq=False)
@@ -127,6 +129,79 @@ def _signal(name: str, value: object, steps: int) -> ArrayLike:
     return np.ascontiguousarray(array, dtype=np.float64)
 
 
+#: Environment variable that caps, in bytes (``"2e9"``, ``"512MiB"``), the
+#: memory one call of :func:`simulate`, :func:`stribeck.simulate_batch` or
+#: :func:`observe` may plan to allocate; without it the cap is the memory
+#: the system reports available (Linux ``MemAvailable``).
+MEMORY_LIMIT = "STRIBECK_MEMORY_LIMIT"
+
+_UNITS = {"": 1, "B": 1, "KIB": 1 << 10, "MIB": 1 << 20, "GIB": 1 << 30, "TIB": 1 << 40,
+          "KB": 10**3, "MB": 10**6, "GB": 10**9, "TB": 10**12}
+
+
+def _available_memory() -> Optional[int]:
+    """Bytes of memory available to a new allocation (Linux MemAvailable), or None."""
+    try:
+        with open("/proc/meminfo") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (AttributeError, ValueError, OSError):
+        return None
+
+
+def _memory_cap() -> Optional[float]:
+    """``STRIBECK_MEMORY_LIMIT`` in bytes, or None when it is not set."""
+    text = os.environ.get(MEMORY_LIMIT, "").strip()
+    if not text:
+        return None
+    number = text.rstrip("KMGTiBb").strip()
+    unit = text[len(number):].strip().upper()
+    try:
+        cap = float(number) * _UNITS[unit]
+    except (ValueError, KeyError):
+        cap = -1.0
+    if not cap >= 0:
+        raise ValueError(f"{MEMORY_LIMIT} = {text!r} is not a size: must be bytes, e.g. '2e9' or '512MiB'")
+    return cap
+
+
+def _size(n: float) -> str:
+    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"):
+        if n < 1024 or unit == "EiB":
+            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
+        n /= 1024
+    return ""  # pragma: no cover
+
+
+def _check_memory(call: str, need: int, detail: str, advice: str) -> None:
+    """A MemoryError, before anything is allocated, when ``need`` bytes exceed the limit.
+
+    The one estimate of :func:`simulate`, :func:`stribeck.simulate_batch` and
+    :func:`observe`: each passes what it will allocate, results and private
+    copies of the inputs; the limit is :data:`MEMORY_LIMIT` if set, else the
+    memory the system reports available.
+    """
+    limit, source = _memory_cap(), MEMORY_LIMIT
+    available = _available_memory()
+    if available is not None and (limit is None or available < limit):
+        limit, source = available, "available"
+    if limit is not None and need > limit:
+        raise MemoryError(
+            f"{call} needs {_size(need)} ({detail}) but only {_size(limit)} of memory is {source}"
+            f"{'' if source == 'available' else ' (the cap)'}: {advice}"
+        )
+
+
+def _series(*values: object) -> int:
+    """How many of the inputs are arrays (each costs a copy per control period)."""
+    return sum(not isinstance(v, (int, float, np.integer, np.floating)) for v in values)
+
+
 def _noise(std: float, seed: int, stream: int, steps: int) -> ArrayLike:
     if std == 0.0:
         return 0.0
@@ -169,6 +244,26 @@ def simulate(
     -------
     SimulationResult
 
+    Raises
+    ------
+    ValueError
+        A parameter out of range (named, with its range; the plant's
+        physical range is in :class:`Motor`), or more than 2**53 periods.
+    MemoryError
+        Before anything is allocated, when the run would need more memory
+        than the system reports available, or than the environment variable
+        ``STRIBECK_MEMORY_LIMIT`` allows (bytes, e.g. ``"2e9"`` or
+        ``"512MiB"``); the message gives the sizes.
+    FloatingPointError
+        The plant's state left the finite range (an unstable loop, or a
+        parameter outside its physical range); the message gives the step
+        and its time. Checked once per chunk of steps, not per sample.
+    KeyboardInterrupt
+        Ctrl-C: the native loop stops within a few milliseconds.
+
+    Inputs given as arrays are copied before the loop starts, so another
+    thread writing into them meanwhile cannot change the run.
+
     Examples
     --------
     The paper's pulse: DOB + RTOB compensation leaves a frictionless inertia,
@@ -187,6 +282,15 @@ def simulate(
     warn_coarse_gains(config, precision)
     steps = config.steps(duration)
     sensor = config.sensor
+    # Per step: the recorded signals and the time grid, and for each input
+    # array (noise included) the conversion and the native copy.
+    noises = (sensor.current_noise > 0) + (sensor.velocity_noise > 0)
+    arrays = _RECORDED + 1 + 2 * (_series(tau_ext, omega_ref, theta_ref) + noises)
+    _check_memory(
+        "simulate", steps * arrays * 8, f"duration = {duration} s is {steps} steps x {arrays} arrays x 8 bytes",
+        "shorten duration (or run stribeck.simulate_batch with record='metrics', whose memory does not grow "
+        "with steps but for the time grid)",
+    )
     out = _native.simulate(
         config,
         steps,
@@ -231,6 +335,10 @@ def observe(
             raise TypeError(f"{name} must be a 1-D array of real numbers, got dtype {array.dtype}")
         if array.ndim != 1:
             raise ValueError(f"{name} must be 1-D, got shape {array.shape}")
+        if not arrays:  # two estimates, a conversion and a native copy of each input
+            n = array.size
+            _check_memory("observe", n * 6 * 8, f"signals of {n} samples x 6 arrays x 8 bytes",
+                          "replay the log in parts")
         arrays.append(np.ascontiguousarray(array, dtype=np.float64))
     return _native.observe(config, arrays[0], arrays[1], precision)
 

@@ -25,7 +25,8 @@ import numpy as np
 from . import _native
 from ._config import Config, real_number
 from ._simulate import (
-    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_precision, _noise, _signal,
+    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_memory, _check_precision, _noise,
+    _series, _signal, _size,
 )
 
 __all__ = ["BatchResult", "simulate_batch", "PARAMETERS", "SIGNALS", "METRICS"]
@@ -154,45 +155,40 @@ def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) ->
     if motors < 1:
         raise ValueError("motors must be >= 1: params arrays are empty")
     for name, a in arrays.items():
-        if a.ndim == 0:
-            arrays[name] = np.full(motors, float(a))
-        if np.isnan(arrays[name]).any():
-            k = int(np.flatnonzero(np.isnan(arrays[name]))[0])
+        if np.isnan(a).any():
+            k = int(np.flatnonzero(np.isnan(a))[0]) if a.ndim else 0
             raise ValueError(f"params[{name!r}][{k}] is NaN")
     return arrays, motors
 
 
-def _available_memory() -> Optional[int]:
-    """Bytes of memory available to a new allocation (Linux MemAvailable), or None."""
-    try:
-        with open("/proc/meminfo") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (AttributeError, ValueError, OSError):
-        return None
+def _broadcast(arrays: Dict[str, np.ndarray], motors: int) -> Dict[str, np.ndarray]:
+    """Each float of ``params`` as one value per motor (after the memory check)."""
+    return {name: np.full(motors, float(a)) if a.ndim == 0 else a for name, a in arrays.items()}
 
 
-def _size(n: float) -> str:
-    for unit in ("bytes", "KiB", "MiB", "GiB", "TiB"):
-        if n < 1024 or unit == "TiB":
-            return f"{n:.0f} {unit}" if unit == "bytes" else f"{n:.1f} {unit}"
-        n /= 1024
-    return f"{n:.1f} TiB"  # pragma: no cover
+_MAX_THREADS = 1024
 
 
-def _check_memory(motors: int, steps: int, signals: Sequence[str]) -> None:
-    need = motors * steps * len(signals) * 8 + motors * len(METRICS) * 8
-    available = _available_memory()
-    if available is not None and need > available:
-        raise MemoryError(
-            f"record='full' needs {_size(need)} ({motors} motors x {steps} steps x {len(signals)} signals "
-            f"x 8 bytes) but only {_size(available)} of memory is available: record fewer signals "
-            "(signals=[...]), fewer motors or steps, or use record='metrics' (memory independent of steps)"
+def _check_batch_memory(motors: int, steps: int, signals: Sequence[str], params: int, series: int) -> None:
+    """The shared estimate (see ``_simulate._check_memory``) for a batch: the traces, the
+    per-motor metrics and parameters (and their copies), the time grid and the input arrays."""
+    traces = motors * steps * len(signals) * 8
+    per_motor = len(METRICS) + 2 * params
+    rest = motors * per_motor * 8 + steps * (1 + 2 * series) * 8
+    if signals:
+        _check_memory(
+            "record='full'", traces + rest,
+            f"{motors} motors x {steps} steps x {len(signals)} signals x 8 bytes) and {_size(rest)} "
+            "(per-motor metrics and parameters, the time grid and the inputs",
+            "record fewer signals (signals=[...]), fewer motors or steps, or use record='metrics' "
+            "(memory independent of steps but for the time grid)",
+        )
+    else:
+        _check_memory(
+            "record='metrics'", rest,
+            f"motors = {motors}: {motors} motors x {per_motor} values x 8 bytes for the metrics and "
+            f"parameters, and {steps} steps x {1 + 2 * series} arrays x 8 bytes for the time grid and inputs",
+            "use fewer motors (in several calls) or fewer steps",
         )
 
 
@@ -375,8 +371,16 @@ def simulate_batch(
         ones), arrays of the wrong length, a motor whose parameters are out of
         range (the message names the motor and the parameter).
     MemoryError
-        Before anything is allocated, when ``record="full"`` would need more
-        memory than is available (the message gives the sizes).
+        Before anything is allocated, when the run would need more memory
+        than is available or than ``STRIBECK_MEMORY_LIMIT`` allows (the
+        message gives the sizes; see :func:`stribeck.simulate`).
+    FloatingPointError
+        A motor's plant state left the finite range (an unstable loop, or a
+        parameter outside its physical range): the message names the motor,
+        the step and its time. Checked once per chunk of steps, so it costs
+        nothing measurable.
+    KeyboardInterrupt
+        Ctrl-C, within a few milliseconds, whether or not ``progress`` is set.
     """
     config = _check_config(config)
     precision = _check_precision(precision)
@@ -396,8 +400,9 @@ def simulate_batch(
         if record == "metrics" and signals:
             raise ValueError("signals is only used with record='full'")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))
-                                or threads < 1):
-        raise ValueError(f"threads = {threads!r} is out of range: must be an integer >= 1 (or None)")
+                                or not 1 <= threads <= _MAX_THREADS):
+        raise ValueError(f"threads = {threads!r} is out of range: must be an integer in [1, {_MAX_THREADS}] "
+                         "(or None: one per core)")
     at_index = None
     if at is not None:
         real_number("at (s)", at)
@@ -407,6 +412,10 @@ def simulate_batch(
     if not (isinstance(settling_band, (int, float, np.integer, np.floating)) and settling_band > 0
             and math.isfinite(settling_band)):
         raise ValueError(f"settling_band = {settling_band!r} is out of range: must be finite and > 0")
+    per_motor = sum(isinstance(v, np.ndarray) for v in _resolved(config, arrays).values())
+    noises = (config.sensor.current_noise > 0) + (config.sensor.velocity_noise > 0)
+    _check_batch_memory(motors, steps, signals, per_motor, _series(tau_ext, omega_ref, theta_ref) + noises)
+    arrays = _broadcast(arrays, motors)
     resolved = {k: v for k, v in _resolved(config, arrays).items() if isinstance(v, np.ndarray)}
     inputs = (
         _signal("tau_ext", tau_ext, steps),
@@ -415,7 +424,6 @@ def simulate_batch(
         _noise(config.sensor.current_noise, config.sensor.seed, 0, steps),
         _noise(config.sensor.velocity_noise, config.sensor.seed, 1, steps),
     )
-    _check_memory(motors, steps, signals)
     traces = {s: np.empty((motors, steps)) for s in signals}
 
     chunk = motors

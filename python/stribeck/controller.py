@@ -5,7 +5,7 @@ from __future__ import annotations
 from typing import NamedTuple, Tuple
 
 from . import _native
-from ._config import Config
+from ._config import Config, real_number
 from ._fidelity import warn_coarse_gains
 from ._simulate import Precision, _check_config, _check_precision
 
@@ -92,8 +92,16 @@ class Controller:
     def step(
         self, omega: float, *, theta: float = 0.0, omega_ref: float = 0.0, theta_ref: float = 0.0
     ) -> ControllerStep:
-        """One control period: measured ``omega`` (rad/s) and ``theta`` (rad), references."""
-        out = ControllerStep(*self._native.step(float(omega), float(theta), float(omega_ref), float(theta_ref)))
+        """One control period: measured ``omega`` (rad/s) and ``theta`` (rad), references.
+
+        Each argument must be a real number (``TypeError`` naming it
+        otherwise: a str such as ``"1"`` or ``None`` is refused, not
+        converted; ``ValueError`` for an int beyond the float range).
+        """
+        out = ControllerStep(*self._native.step(
+            real_number("omega", omega), real_number("theta", theta),
+            real_number("omega_ref", omega_ref), real_number("theta_ref", theta_ref),
+        ))
         if out.held:
             self._held_steps += 1
         return out

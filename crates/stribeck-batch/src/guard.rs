@@ -4,8 +4,9 @@
 //! A long run is cut into chunks of about [`CHECK_BUDGET`] plant substeps
 //! (summed over the motors stepped together). After each chunk the run
 //! stops if another thread has set its [`Cancel`] flag (the Python binding
-//! does, on Ctrl-C) or if the plant's state is no longer finite (the loop
-//! diverged, or a parameter is outside its physical range). The chunks only
+//! does, on Ctrl-C) or if the plant's state has left the finite range
+//! [`STATE_LIMIT`] (the loop diverged, or a parameter is outside its
+//! physical range). The chunks only
 //! decide where the loop pauses to look: the arithmetic of every step is
 //! the same as in one unbroken [`ClosedLoopConfig::run`], so the results
 //! are bit-identical. Checking per chunk rather than per sample keeps the
@@ -49,7 +50,7 @@ pub enum Stop {
     /// [`Cancel::request`] was called.
     Cancelled,
     /// The plant's state at sample `step` (time `step*ts`, `1..=steps`; `steps`
-    /// is the state after the last period) is the first that is not finite.
+    /// is the state after the last period) is the first outside [`STATE_LIMIT`].
     Diverged {
         /// The sample.
         step: usize,
@@ -62,14 +63,27 @@ pub fn chunk(substeps: u32, motors: usize) -> usize {
     (CHECK_BUDGET / per_step).max(1)
 }
 
-/// Whether every state variable of the plant is finite.
+/// The plant's finite range: every state variable within `+-1e30` (in its
+/// SI unit, or in any consistent unit system: no drive comes within 20
+/// orders of magnitude of it). Beyond it a run has diverged even if it has
+/// not reached `inf` yet: an unstable loop around a float controller, which
+/// saturates what it reads at `2^256`, can swing at `1e76` rad/s for ever.
+pub const STATE_LIMIT: f64 = 1e30;
+
+/// Whether `x` is within the finite range (false for NaN).
+#[inline(always)]
+pub fn bounded(x: f64) -> bool {
+    x.abs() <= STATE_LIMIT
+}
+
+/// Whether every state variable of the plant is within [`STATE_LIMIT`].
 #[inline]
 pub fn finite(m: &MotorState) -> bool {
-    m.theta.is_finite()
-        && m.omega.is_finite()
-        && m.current.is_finite()
-        && m.current_error_integral.is_finite()
-        && m.z.is_finite()
+    bounded(m.theta)
+        && bounded(m.omega)
+        && bounded(m.current)
+        && bounded(m.current_error_integral)
+        && bounded(m.z)
 }
 
 /// `steps` periods of `config` from rest, `record(k, &sample)` for each,
@@ -108,7 +122,7 @@ pub fn run<T: Scalar>(
 }
 
 /// The first sample (`1..=until`) at which a run of `config` from rest has
-/// a non-finite plant state; `until` if there is none before.
+/// its plant state outside [`STATE_LIMIT`]; `until` if there is none before.
 pub fn first_divergence<T: Scalar>(
     config: &ClosedLoopConfig<T>,
     inputs: &Inputs<'_>,

@@ -53,11 +53,17 @@ impl fmt::Display for ConfigError {
                 "{} = {:?} is not allowed here: must be {}",
                 self.parameter, name, self.allowed
             ),
-            None => write!(
-                f,
-                "{} = {} is out of range: must be {}",
-                self.parameter, self.value, self.allowed
-            ),
+            None => {
+                write!(f, "{} = ", self.parameter)?;
+                // Far from 1, the exponent form: "1e-30", not thirty zeros.
+                let v = self.value;
+                if v.is_finite() && v != 0.0 && !(1e-5..1e16).contains(&v.abs()) {
+                    write!(f, "{v:e}")?;
+                } else {
+                    write!(f, "{v}")?;
+                }
+                write!(f, " is out of range: must be {}", self.allowed)
+            }
         }
     }
 }

@@ -85,8 +85,8 @@ pub fn diverged(
         " with no current_limit".to_string()
     };
     PyFloatingPointError::new_err(format!(
-        "{whose}the simulation diverged: the plant's state is not finite at step {step} \
-         (t = {t} s). Likely causes: an unstable loop (gains too high for this plant and \
+        "{whose}the simulation diverged: the plant's state left the finite range \
+         (|theta|, |omega|, |current| <= 1e30) at step {step} (t = {t} s). Likely causes: an unstable loop (gains too high for this plant and \
          ts{limit}; check stribeck.analysis.margins(config)), or a parameter outside its \
          physical range",
         t = seven_digits(step as f64 * ts),

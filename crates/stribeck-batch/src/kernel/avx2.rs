@@ -187,7 +187,8 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
             let (q, j) = (l / QUAD, l % QUAD);
-            state.get(q).is_some_and(|s| !(s.theta[j].is_finite() && s.omega[j].is_finite()))
+            let bounded = crate::guard::bounded;
+            state.get(q).is_some_and(|s| !(bounded(s.theta[j]) && bounded(s.omega[j])))
         }) {
             return Err(GroupStop::Diverged { lane, by: to });
         }

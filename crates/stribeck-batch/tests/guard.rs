@@ -1,0 +1,150 @@
+//! Runs checked per chunk (`stribeck_batch::guard`): bit-identical to an
+//! unbroken run, stopped by the cancel flag, and a diverging plant named
+//! with its exact first out-of-range sample, through the lane kernel and
+//! through the scalar group loop alike.
+#![allow(clippy::unwrap_used, clippy::indexing_slicing)]
+
+use stribeck_batch::guard::{self, Cancel, Stop, STATE_LIMIT};
+use stribeck_batch::{kernel, simulate_with, BatchError, Job, MetricOptions, Overrides};
+use stribeck_core::*;
+
+const TS: f64 = 1e-4;
+
+/// Table I in a velocity loop with proportional gain `kp` and no current limit.
+fn velocity(kp: f64, substeps: u32) -> ClosedLoopConfig<f64> {
+    let pid = PidParams {
+        kp,
+        ki: 0.0,
+        kd: 0.0,
+        derivative_filter: 0.0,
+        integral_limit: f64::INFINITY,
+    };
+    let controller = ControllerParams {
+        velocity_pid: pid,
+        position_pid: pid,
+        current_limit: f64::INFINITY,
+        ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
+    };
+    ClosedLoopConfig {
+        motor: MotorConfig::new(presets::table1_motor(), TS, substeps).unwrap(),
+        sensor: SensorConfig::new(&SensorParams::default(), TS).unwrap(),
+        controller: ControllerConfig::new(&controller, TS).unwrap(),
+    }
+}
+
+/// The first sample whose plant state is out of range, stepping by hand.
+fn oracle(config: &ClosedLoopConfig<f64>, inputs: &Inputs<'_>, steps: usize) -> Option<usize> {
+    let mut state = ClosedLoopState::default();
+    (0..steps).find_map(|k| {
+        config.step(&mut state, &inputs.at(k));
+        let m = state.motor;
+        let out = [m.theta, m.omega, m.current].iter().any(|x| !(x.abs() <= STATE_LIMIT));
+        out.then_some(k + 1)
+    })
+}
+
+fn job(motors: usize, steps: usize, inputs: Inputs<'_>, threads: usize) -> Job<'_> {
+    Job {
+        motors,
+        steps,
+        inputs,
+        metrics: MetricOptions::default(),
+        threads,
+    }
+}
+
+#[test]
+fn a_chunked_run_is_bit_identical_to_an_unbroken_one() {
+    let reference: Vec<f64> = (0..20_000).map(|k| (k as f64 * 1e-3).sin()).collect();
+    for substeps in [10, 100, 3000] {
+        // Three chunks and a part of one.
+        let steps = 3 * guard::chunk(substeps, 1) + 7;
+        let inputs = Inputs {
+            omega_ref: Signal::Series(&reference[..steps]),
+            ..Inputs::default()
+        };
+        let config = velocity(0.01, substeps);
+        let (mut whole, mut chunked) = (Vec::new(), Vec::new());
+        let mut state = ClosedLoopState::default();
+        config
+            .run(&mut state, steps, &inputs, |_, s| whole.push(s.omega.to_bits()))
+            .unwrap();
+        guard::run(&config, steps, &inputs, &Cancel::new(), |_, s| {
+            chunked.push(s.omega.to_bits())
+        })
+        .unwrap();
+        assert_eq!(whole, chunked, "substeps = {substeps}");
+    }
+}
+
+#[test]
+fn a_cancelled_run_stops_at_its_first_check() {
+    let config = velocity(0.01, 10);
+    let cancel = Cancel::new();
+    cancel.request();
+    let mut seen = 0;
+    let stop = guard::run(&config, 1 << 30, &Inputs::default(), &cancel, |_, _| seen += 1);
+    assert_eq!(stop, Err(Stop::Cancelled));
+    assert_eq!(seen, guard::chunk(10, 1));
+    let batch = simulate_with(
+        &job(40, 1 << 30, Inputs::default(), 2),
+        |_| Ok::<_, ConfigError>(config),
+        None,
+        &cancel,
+    );
+    assert!(matches!(batch, Err(BatchError::Cancelled)));
+}
+
+#[test]
+fn an_unstable_loop_is_named_with_its_exact_step() {
+    // kp = 1e3 A per rad/s: the loop gain per period is about -147.
+    let unstable = velocity(1e3, 10);
+    let inputs = Inputs {
+        omega_ref: Signal::Constant(1.0),
+        ..Inputs::default()
+    };
+    let steps = 5000;
+    let first = oracle(&unstable, &inputs, steps).unwrap();
+    assert!(first > 1 && first < 100, "{first}");
+    let stop = guard::run(&unstable, steps, &inputs, &Cancel::new(), |_, _| {});
+    assert_eq!(stop, Err(Stop::Diverged { step: first }));
+    // Motors 0..40 are stable but for 23 and 37; with an ideal current
+    // source the group of 23 takes the lane kernel, with a current lag the
+    // scalar group loop, and both name motor 23 and its exact step.
+    let mut kp = vec![0.01; 40];
+    kp[23] = 1e3;
+    kp[37] = 1e3;
+    let mut overrides = Overrides::new();
+    overrides.push("velocity_pid.kp", &kp, 40).unwrap();
+    for lag in [false, true] {
+        let build = |m: usize| {
+            let mut motor = presets::table1_motor();
+            if lag {
+                motor.electrical = Electrical::CurrentLag {
+                    time_constant: 1e-4,
+                };
+            }
+            let mut controller = ControllerParams {
+                current_limit: f64::INFINITY,
+                ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
+            };
+            overrides.apply(m, &mut motor, &mut controller);
+            Ok::<_, ConfigError>(ClosedLoopConfig {
+                motor: MotorConfig::new(motor, TS, 10)?,
+                sensor: SensorConfig::new(&SensorParams::default(), TS)?,
+                controller: ControllerConfig::<f64>::new(&controller, TS)?,
+            })
+        };
+        let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
+        assert_eq!(stribeck_batch::kernel::takes(&group), !lag && kernel::available());
+        let first = oracle(&build(23).unwrap(), &inputs, steps).unwrap();
+        for threads in [1, 2] {
+            match simulate_with(&job(40, steps, inputs, threads), build, None, &Cancel::new()) {
+                Err(BatchError::Diverged { motor, step }) => {
+                    assert_eq!((motor, step), (23, first), "lag {lag}")
+                }
+                other => panic!("{other:?}"),
+            }
+        }
+    }
+}
