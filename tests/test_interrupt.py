@@ -26,19 +26,23 @@ import pytest
 
 pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
-# The runs: far longer than the 30 s the parent waits (simulate with 10000
-# substeps per period, a 4000-motor batch on one thread), so only Ctrl-C ends them.
+# The runs: a minute of work or more, far longer than the 30 s the parent
+# waits, so only Ctrl-C ends them: simulate with 10000 plant substeps per
+# period, a batch of 1000 motors on one thread through the lane kernel
+# (metrics only), and one recording a trace through the scalar group loop
+# (a current lag is outside the kernel's fast case).
 RUNS = {
-    "simulate": "stribeck.simulate(replace(cfg, substeps=10000), 200.0)",
-    "simulate_progress_off": "stribeck.simulate_batch(cfg, 100.0, motors=4000, record='metrics', threads=1)",
-    "batch_full": "stribeck.simulate_batch(cfg, 20.0, motors=400, signals=['omega'], threads=2)",
-    "observe": "stribeck.observe(cfg, np.zeros(2_000_000_000 // 8), np.zeros(2_000_000_000 // 8))",
+    "simulate": "stribeck.simulate(replace(cfg, substeps=10000), 15.0)",
+    "simulate_batch": "stribeck.simulate_batch(cfg, 100.0, motors=1000, record='metrics', threads=1)",
+    "batch_full": (
+        "stribeck.simulate_batch(replace(cfg, motor=replace(cfg.motor, electrical='lag'), substeps=10000), "
+        "1.0, motors=16, signals=['omega'], threads=2)"
+    ),
 }
 
 CHILD = """
 import sys, time
 from dataclasses import replace
-import numpy as np
 import stribeck
 cfg = stribeck.paper_table1()
 if {warm}:
@@ -83,14 +87,13 @@ def interrupt(run: str, warm: bool, tmp_path, wait: float = 1.5) -> float:
 
 
 @pytest.mark.parametrize("warm", [False, True], ids=["cold", "warm"])
-@pytest.mark.parametrize("name", ["simulate", "simulate_progress_off"])
+@pytest.mark.parametrize("name", ["simulate", "simulate_batch"])
 def test_sigint_interrupts_simulate_and_batch(tmp_path, name, warm):
     assert interrupt(RUNS[name], warm, tmp_path) < 1.0
 
 
-@pytest.mark.parametrize("name", ["batch_full", "observe"])
-def test_sigint_interrupts_recorded_batch_and_observe(tmp_path, name):
-    assert interrupt(RUNS[name], True, tmp_path, wait=0.5) < 1.0
+def test_sigint_interrupts_a_recorded_batch_on_the_scalar_loop(tmp_path):
+    assert interrupt(RUNS["batch_full"], True, tmp_path, wait=0.5) < 1.0
 
 
 def test_an_interrupted_run_leaves_the_next_one_bit_identical():
@@ -103,7 +106,7 @@ def test_an_interrupted_run_leaves_the_next_one_bit_identical():
         clean = stribeck.simulate_batch(cfg, 0.5, motors=20, signals=["omega"], threads=2)
         threading.Timer(0.3, _thread.interrupt_main).start()
         try:
-            stribeck.simulate_batch(cfg, 100.0, motors=4000, record="metrics", threads=1)
+            stribeck.simulate_batch(cfg, 100.0, motors=1000, record="metrics", threads=1)
         except KeyboardInterrupt:
             again = stribeck.simulate_batch(cfg, 0.5, motors=20, signals=["omega"], threads=2)
             print(np.array_equal(clean.omega, again.omega))

@@ -191,10 +191,8 @@ def _check_memory(call: str, need: int, detail: str, advice: str) -> None:
     if available is not None and (limit is None or available < limit):
         limit, source = available, "available"
     if limit is not None and need > limit:
-        raise MemoryError(
-            f"{call} needs {_size(need)} ({detail}) but only {_size(limit)} of memory is {source}"
-            f"{'' if source == 'available' else ' (the cap)'}: {advice}"
-        )
+        where = "of memory is available" if source == "available" else f"is allowed ({MEMORY_LIMIT})"
+        raise MemoryError(f"{call} needs {_size(need)} ({detail}) but only {_size(limit)} {where}: {advice}")
 
 
 def _series(*values: object) -> int:
