@@ -112,7 +112,7 @@ def test_input_arrays_are_checked(table1):
 def test_observe_checks_its_arrays(table1):
     with pytest.raises(ValueError, match=r"i_ref has 3 values: must have as many as omega \(4\)"):
         stribeck.observe(table1, np.zeros(4), np.zeros(3))
-    with pytest.raises(ValueError, match=r"omega\[1\] must be finite"):
+    with pytest.raises(ValueError, match=r"omega\[1\] = inf must be finite"):
         stribeck.observe(table1, np.array([0.0, np.inf]), np.zeros(2))
 
 

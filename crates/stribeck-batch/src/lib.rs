@@ -335,9 +335,9 @@ where
                         GroupStop::Cancelled => BatchError::Cancelled,
                         GroupStop::Diverged { lane, by } => BatchError::Diverged {
                             motor: first + lane,
-                            step: configs.get(lane).map_or(by, |c| {
-                                guard::first_divergence(c, &job.inputs, by)
-                            }),
+                            step: configs
+                                .get(lane)
+                                .map_or(by, |c| guard::first_divergence(c, &job.inputs, by)),
                         },
                     })
                 })
@@ -345,7 +345,8 @@ where
             .collect()
     });
     // A cancelled batch reports that first: its other errors may be partial.
-    let stopped = |r: &Result<_, Failure<E>>| matches!(r, Err(Failure::Stop(BatchError::Cancelled)));
+    let stopped =
+        |r: &Result<_, Failure<E>>| matches!(r, Err(Failure::Stop(BatchError::Cancelled)));
     if results.iter().any(stopped) {
         return Err(BatchError::Cancelled);
     }
@@ -432,7 +433,11 @@ fn run_group<T: Scalar>(
     let steps = job.steps;
     let mut states = [ClosedLoopState::<T>::default(); LANES];
     let mut accumulators = [Accumulator::new(job.metrics, reference); LANES];
-    let substeps = configs.iter().map(|c| c.motor.substeps()).max().unwrap_or(1);
+    let substeps = configs
+        .iter()
+        .map(|c| c.motor.substeps())
+        .max()
+        .unwrap_or(1);
     let chunk = guard::chunk(substeps, configs.len());
     let mut from = 0;
     while from < steps {

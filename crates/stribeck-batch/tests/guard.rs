@@ -38,7 +38,9 @@ fn oracle(config: &ClosedLoopConfig<f64>, inputs: &Inputs<'_>, steps: usize) -> 
     (0..steps).find_map(|k| {
         config.step(&mut state, &inputs.at(k));
         let m = state.motor;
-        let out = [m.theta, m.omega, m.current].iter().any(|x| !(x.abs() <= STATE_LIMIT));
+        let out = [m.theta, m.omega, m.current]
+            .iter()
+            .any(|x| x.is_nan() || x.abs() > STATE_LIMIT);
         out.then_some(k + 1)
     })
 }
@@ -67,7 +69,9 @@ fn a_chunked_run_is_bit_identical_to_an_unbroken_one() {
         let (mut whole, mut chunked) = (Vec::new(), Vec::new());
         let mut state = ClosedLoopState::default();
         config
-            .run(&mut state, steps, &inputs, |_, s| whole.push(s.omega.to_bits()))
+            .run(&mut state, steps, &inputs, |_, s| {
+                whole.push(s.omega.to_bits())
+            })
             .unwrap();
         guard::run(&config, steps, &inputs, &Cancel::new(), |_, s| {
             chunked.push(s.omega.to_bits())
@@ -83,7 +87,9 @@ fn a_cancelled_run_stops_at_its_first_check() {
     let cancel = Cancel::new();
     cancel.request();
     let mut seen = 0;
-    let stop = guard::run(&config, 1 << 30, &Inputs::default(), &cancel, |_, _| seen += 1);
+    let stop = guard::run(&config, 1 << 30, &Inputs::default(), &cancel, |_, _| {
+        seen += 1
+    });
     assert_eq!(stop, Err(Stop::Cancelled));
     assert_eq!(seen, guard::chunk(10, 1));
     let batch = simulate_with(
@@ -136,10 +142,18 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
             })
         };
         let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
-        assert_eq!(stribeck_batch::kernel::takes(&group), !lag && kernel::available());
+        assert_eq!(
+            stribeck_batch::kernel::takes(&group),
+            !lag && kernel::available()
+        );
         let first = oracle(&build(23).unwrap(), &inputs, steps).unwrap();
         for threads in [1, 2] {
-            match simulate_with(&job(40, steps, inputs, threads), build, None, &Cancel::new()) {
+            match simulate_with(
+                &job(40, steps, inputs, threads),
+                build,
+                None,
+                &Cancel::new(),
+            ) {
                 Err(BatchError::Diverged { motor, step }) => {
                     assert_eq!((motor, step), (23, first), "lag {lag}")
                 }

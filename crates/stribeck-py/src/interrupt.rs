@@ -72,12 +72,7 @@ fn panic_message(panic: &Box<dyn std::any::Any + Send>) -> &str {
 
 /// The `FloatingPointError` of a run whose plant state left the finite
 /// range at sample `step`; `motor` prefixes the batch's motor index.
-pub fn diverged(
-    step: usize,
-    ts: f64,
-    current_limit: f64,
-    motor: Option<(usize, usize)>,
-) -> PyErr {
+pub fn diverged(step: usize, ts: f64, current_limit: f64, motor: Option<(usize, usize)>) -> PyErr {
     let whose = motor.map_or(String::new(), |(m, n)| format!("motor {m} of {n}: "));
     let limit = if current_limit.is_finite() {
         String::new()

@@ -169,7 +169,9 @@ fn run<T: Precision>(
 ) -> PyResult<f64> {
     let config = parsed.closed_loop::<T>()?;
     if let Some(name) = inputs.mismatch(steps) {
-        return Err(PyValueError::new_err(format!("{name} has the wrong length")));
+        return Err(PyValueError::new_err(format!(
+            "{name} has the wrong length"
+        )));
     }
     let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();

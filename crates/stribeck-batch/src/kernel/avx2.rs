@@ -94,7 +94,9 @@ impl pulp::WithSimd for Kernel<'_, '_, '_> {
             rows,
             cancel,
         } = self;
-        run(simd, job, reference, shape, c, configs, fields, rows, cancel)
+        run(
+            simd, job, reference, shape, c, configs, fields, rows, cancel,
+        )
     }
 }
 
@@ -145,7 +147,11 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
     let mut signals = [Signals::default(); QUADS];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
-    let substeps = configs.iter().map(|c| c.motor.substeps()).max().unwrap_or(1);
+    let substeps = configs
+        .iter()
+        .map(|c| c.motor.substeps())
+        .max()
+        .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
     let mut from = 0;
     while from < steps {
@@ -188,7 +194,9 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
         if let Some(lane) = (0..configs.len()).position(|l| {
             let (q, j) = (l / QUAD, l % QUAD);
             let bounded = crate::guard::bounded;
-            state.get(q).is_some_and(|s| !(bounded(s.theta[j]) && bounded(s.omega[j])))
+            state
+                .get(q)
+                .is_some_and(|s| !(bounded(s.theta[j]) && bounded(s.omega[j])))
         }) {
             return Err(GroupStop::Diverged { lane, by: to });
         }

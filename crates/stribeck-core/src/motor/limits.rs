@@ -47,7 +47,10 @@ fn refuse<const N: usize>(
 ) -> ConfigError {
     let mut worst = 0;
     for (i, v) in values.iter().enumerate() {
-        if values.get(worst).is_some_and(|w| off_unity(*v) > off_unity(*w)) {
+        if values
+            .get(worst)
+            .is_some_and(|w| off_unity(*v) > off_unity(*w))
+        {
             worst = i;
         }
     }
@@ -168,7 +171,12 @@ mod tests {
             ..
         } = &mut p.electrical
         {
-            change(resistance, inductance, back_emf_constant, current_loop_bandwidth);
+            change(
+                resistance,
+                inductance,
+                back_emf_constant,
+                current_loop_bandwidth,
+            );
         }
         p
     }
@@ -189,7 +197,10 @@ mod tests {
         };
         assert_eq!(refused(lag), "motor.current_time_constant");
         assert_eq!(refused(voltage(|r, _, _, _| *r = 1e22)), "motor.resistance");
-        assert_eq!(refused(voltage(|_, l, _, _| *l = 1e-25)), "motor.inductance");
+        assert_eq!(
+            refused(voltage(|_, l, _, _| *l = 1e-25)),
+            "motor.inductance"
+        );
         assert_eq!(
             refused(voltage(|_, _, ke, _| *ke = 1e21)),
             "motor.back_emf_constant"
