@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import os
 from dataclasses import dataclass
-from typing import Literal, Optional, Tuple, Union, cast
+from typing import List, Literal, Optional, Tuple, Union, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -326,7 +326,7 @@ def observe(
     """
     config = _check_config(config)
     precision = _check_precision(precision)
-    arrays = []
+    arrays: List[np.ndarray] = []
     for name, value in (("omega", omega), ("i_ref", i_ref)):
         array = np.asarray(value)
         if array.dtype.kind not in "iuf":
