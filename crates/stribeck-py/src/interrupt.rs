@@ -29,16 +29,18 @@ pub fn interruptible<R: Send>(
 ) -> PyResult<R> {
     let cancel = Cancel::new();
     let flag = &cancel;
-    let (result, raised) = py.detach(|| {
+    let outcome = py.detach(|| {
         std::thread::scope(|scope| {
             let (done, finished) = mpsc::channel::<()>();
             // `done` moves in, so a panic drops it and ends the wait below too.
-            let worker = scope.spawn(move || {
-                let result = work(flag);
-                // The receiver outlives the worker: a send cannot fail that matters.
-                let _ = done.send(());
-                result
-            });
+            let worker = std::thread::Builder::new()
+                .name("stribeck-run".into())
+                .spawn_scoped(scope, move || {
+                    let result = work(flag);
+                    // The receiver outlives the worker: a send cannot fail that matters.
+                    let _ = done.send(());
+                    result
+                })?;
             let mut raised = None;
             // Until the worker is done (a message, or its sender dropped by a panic).
             while let Err(mpsc::RecvTimeoutError::Timeout) = finished.recv_timeout(POLL) {
@@ -49,13 +51,16 @@ pub fn interruptible<R: Send>(
                     }
                 }
             }
-            (worker.join(), raised)
+            Ok::<_, std::io::Error>((worker.join(), raised))
         })
     });
-    match (result, raised) {
-        (_, Some(e)) => Err(e),
-        (Ok(r), None) => Ok(r),
-        (Err(panic), None) => Err(PyRuntimeError::new_err(format!(
+    match outcome {
+        Err(e) => Err(PyRuntimeError::new_err(format!(
+            "could not start stribeck's native worker thread: {e}"
+        ))),
+        Ok((_, Some(e))) => Err(e),
+        Ok((Ok(r), None)) => Ok(r),
+        Ok((Err(panic), None)) => Err(PyRuntimeError::new_err(format!(
             "internal error in stribeck's native loop: {}",
             panic_message(&panic)
         ))),
