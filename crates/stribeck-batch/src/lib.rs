@@ -208,9 +208,11 @@ pub enum BatchError<E> {
     },
     /// The [`Cancel`] flag was set: the batch stopped early.
     Cancelled,
-    /// A plant's state left the finite range (an unstable loop, or a
-    /// parameter outside its physical range). Among the motors found so at
-    /// the first check that failed in each group, the lowest is reported.
+    /// A plant's state left the finite range [`guard::STATE_LIMIT`] (an
+    /// unstable loop, or a parameter outside its physical range). Reported:
+    /// the lowest group with such a motor, and in it the lowest motor out of
+    /// range at the group's first failing check (the same for any thread
+    /// count: groups and chunks do not depend on it).
     Diverged {
         /// Its index.
         motor: usize,
