@@ -120,3 +120,25 @@ def test_histogram(table1):
     with pytest.raises(ValueError, match="metric = 'nope'"):
         plot_histogram(r, "nope")
     plt.close("all")
+
+
+def test_unstable_draws_are_counted_not_raised(table1):
+    """A draw whose loop is unstable is marked diverged with NaN metrics, and
+    the other draws are what simulate gives them: the oracle is each draw run
+    alone (simulate raises FloatingPointError exactly for the diverged ones)."""
+    # P gain per period kp*Kt*ts/J: unstable above about 2, i.e. kp above ~14 A*s/rad.
+    vel = replace(table1, controller="velocity", velocity_pid=stribeck.Pid(kp=1.0), current_limit=None)
+    r = stribeck.robustness(vel, {"velocity_pid.kp": (1.0, 30.0)}, n=12, seed=3, scenario="step", duration=0.05)
+    assert 0 < r.diverged.sum() < 12
+    for kp, diverged, final in zip(r.params["velocity_pid.kp"], r.diverged, r.metrics["final_omega"]):
+        one = replace(r.config, velocity_pid=stribeck.Pid(kp=float(kp)))
+        ref = stribeck.scenarios.step(one, 0.05, amplitude=r.amplitude)
+        if diverged:
+            assert np.isnan(final)
+            with pytest.raises(FloatingPointError, match="diverged"):
+                stribeck.simulate(one, 0.05, omega_ref=ref)
+        else:
+            assert final == stribeck.simulate(one, 0.05, omega_ref=ref).omega[-1]
+    assert r.summary["final_omega"]["count"] == 12 - r.diverged.sum()
+    with pytest.raises(ValueError, match="on_divergence"):
+        stribeck.simulate_batch(vel, 0.01, motors=2, on_divergence="ignore")

@@ -56,6 +56,7 @@ def simulate_batch(
     settling_band: float = 0.02,
     threads: int = 0,
     precision: _Precision = "f64",
+    on_divergence: Literal["raise", "nan"] = "raise",
 ) -> Dict[str, Any]:
     """Run `motors` closed loops of `steps` periods (GIL released, `threads` workers, 0: one per core).
 
@@ -63,7 +64,8 @@ def simulate_batch(
     signal names to C-contiguous (motors, steps) arrays filled with the traces.
     Returns one float64 array per metric plus "loop_seconds" and "threads".
     Inputs and `params` are copied first; interruptible and divergence-checked
-    like `simulate` (FloatingPointError naming the motor).
+    like `simulate` (FloatingPointError naming the motor; with
+    `on_divergence="nan"` that motor's metrics and samples are NaN instead).
     """
 
 def observe(

@@ -12,6 +12,7 @@ from dataclasses import dataclass, replace
 from typing import Any, Dict, Mapping, Optional, Tuple
 
 import numpy as np
+import numpy.typing as npt
 
 from . import scenarios
 from ._config import Config, real_number
@@ -66,6 +67,9 @@ class RobustnessResult:
         The nominal config, with the controller's model pinned (see :func:`robustness`).
     loop_seconds : float
         Wall time of the Rust loops, s (summed over chunks).
+    diverged : ndarray of bool, shape (n,)
+        The draws whose plant state left the finite range (an unstable loop):
+        their metrics are NaN and the summary leaves them out.
     """
 
     params: Mapping[str, FloatArray]
@@ -79,6 +83,7 @@ class RobustnessResult:
     seed: int
     config: Config
     loop_seconds: float
+    diverged: npt.NDArray[np.bool_]
 
     @property
     def n(self) -> int:
@@ -174,7 +179,7 @@ def _run_chunk(
     config: Config, duration: float, params: Dict[str, np.ndarray], options: Dict[str, Any]
 ) -> Tuple[Dict[str, np.ndarray], float]:
     """One chunk of draws (a Dask task): metrics and loop time."""
-    result = simulate_batch(config, duration, params=params, record="metrics", **options)
+    result = simulate_batch(config, duration, params=params, record="metrics", on_divergence="nan", **options)
     return dict(result.metrics), result.loop_seconds
 
 
@@ -335,6 +340,8 @@ def robustness(
         seed=int(seed),
         config=nominal_config,
         loop_seconds=loop_seconds,
+        # A diverged motor's metrics are all NaN; a finished run's final speed never is.
+        diverged=np.isnan(raw["final_omega"]),
     )
 
 

@@ -292,6 +292,7 @@ def simulate_batch(
     precision: Precision = "f64",
     threads: Optional[int] = None,
     progress: bool = False,
+    on_divergence: str = "raise",
 ) -> BatchResult:
     """Simulate many motors, each with its own parameters, in one call.
 
@@ -345,6 +346,12 @@ def simulate_batch(
     progress : bool
         Draw a progress bar on stderr (the batch then runs in chunks of motors;
         results do not depend on it).
+    on_divergence : {"raise", "nan"}
+        What a motor whose plant state leaves the finite range does:
+        ``"raise"`` stops the batch with a :class:`FloatingPointError`;
+        ``"nan"`` gives that motor NaN metrics (and NaN samples from the
+        first out-of-range one on) and runs the others to the end, exactly as
+        they would run without it (a Monte-Carlo study counts its unstable draws).
 
     Returns
     -------
@@ -375,7 +382,7 @@ def simulate_batch(
         than is available or than ``STRIBECK_MEMORY_LIMIT`` allows (the
         message gives the sizes; see :func:`stribeck.simulate`).
     FloatingPointError
-        A motor's plant state left the finite range (an unstable loop, or a
+        With ``on_divergence="raise"``, a motor's plant state left the finite range (an unstable loop, or a
         parameter outside its physical range): the message names the motor,
         the step and its time. Checked once per chunk of steps, so it costs
         nothing measurable.
@@ -386,6 +393,8 @@ def simulate_batch(
     precision = _check_precision(precision)
     steps = config.steps(duration)
     arrays, motors = _check_params(params, motors)
+    if on_divergence not in ("raise", "nan"):
+        raise ValueError(f"on_divergence = {on_divergence!r} is not known: must be 'raise' or 'nan'")
     if record not in ("full", "metrics"):
         raise ValueError(f"record = {record!r} is not known: must be 'full' or 'metrics'")
     if signals is None:
@@ -439,6 +448,7 @@ def simulate_batch(
             config, steps, b - a, {k: v[a:b] for k, v in resolved.items()}, *inputs,
             {s: traces[s][a:b] for s in signals},
             at=at_index, settling_band=float(settling_band), threads=threads or 0, precision=precision,
+            on_divergence=on_divergence,
         )
         loop_seconds += out.pop("loop_seconds")
         used_threads = out.pop("threads")

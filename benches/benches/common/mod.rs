@@ -283,6 +283,7 @@ impl BatchScenario {
                 ..MetricOptions::default()
             },
             threads,
+            on_divergence: stribeck_batch::OnDivergence::Stop,
         }
     }
 

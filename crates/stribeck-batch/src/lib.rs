@@ -183,6 +183,31 @@ pub struct Job<'a> {
     pub metrics: MetricOptions,
     /// Worker threads (0: one per core).
     pub threads: usize,
+    /// What a motor whose plant diverges does to the batch.
+    pub on_divergence: OnDivergence,
+}
+
+/// What a batch does when a motor's plant state leaves [`guard::STATE_LIMIT`].
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum OnDivergence {
+    /// Stop the batch with [`BatchError::Diverged`].
+    #[default]
+    Stop,
+    /// Give that motor NaN metrics (and NaN samples from its first
+    /// out-of-range one on) and run the others to the end, bit-identical to a
+    /// batch without it: a Monte-Carlo study counts its unstable draws.
+    Nan,
+}
+
+impl OnDivergence {
+    /// Parses `"raise" | "nan"`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "raise" => Some(Self::Stop),
+            "nan" => Some(Self::Nan),
+            _ => None,
+        }
+    }
 }
 
 /// Why a batch did not run (or not to the end).
@@ -332,7 +357,14 @@ where
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
                 }
-                T::run_group(job, reference, &configs, fields, &mut rows, cancel).map_err(|stop| {
+                let run = T::run_group(job, reference, &configs, fields, &mut rows, cancel);
+                match (run, job.on_divergence) {
+                    (Err(GroupStop::Diverged { .. }), OnDivergence::Nan) => {
+                        one_by_one(job, reference, &configs, fields, &mut rows, cancel)
+                    }
+                    (run, _) => run,
+                }
+                .map_err(|stop| {
                     Failure::Stop(match stop {
                         GroupStop::Cancelled => BatchError::Cancelled,
                         GroupStop::Diverged { lane, by } => BatchError::Diverged {
@@ -365,6 +397,47 @@ where
         metrics,
         threads: pool.current_num_threads(),
     })
+}
+
+/// A group with a diverged motor, rerun motor by motor ([`OnDivergence::Nan`]):
+/// each runs alone through the same group loop (bit-identical: lanes do not
+/// interact), and a diverged one gets NaN metrics and NaN samples from its
+/// first out-of-range one on.
+fn one_by_one<T: Lane>(
+    job: &Job<'_>,
+    reference: Reference,
+    configs: &[ClosedLoopConfig<T>],
+    fields: &[Field],
+    rows: &mut [&mut [f64]],
+    cancel: &Cancel,
+) -> Result<[Metrics; LANES], GroupStop> {
+    let steps = job.steps;
+    let mut metrics = [Metrics::nan(); LANES];
+    for (lane, (config, slot)) in configs.iter().zip(metrics.iter_mut()).enumerate() {
+        let span = lane * steps..(lane + 1) * steps;
+        let mut own: Vec<&mut [f64]> = rows
+            .iter_mut()
+            .map(|r| r.get_mut(span.clone()).unwrap_or_default())
+            .collect();
+        match T::run_group(
+            job,
+            reference,
+            core::slice::from_ref(config),
+            fields,
+            &mut own,
+            cancel,
+        ) {
+            Ok(m) => *slot = m.first().copied().unwrap_or_else(Metrics::nan),
+            Err(GroupStop::Diverged { by, .. }) => {
+                let from = guard::first_divergence(config, &job.inputs, by);
+                for row in &mut own {
+                    row.iter_mut().skip(from).for_each(|x| *x = f64::NAN);
+                }
+            }
+            Err(GroupStop::Cancelled) => return Err(GroupStop::Cancelled),
+        }
+    }
+    Ok(metrics)
 }
 
 /// A number type the controllers of a batch can run in.

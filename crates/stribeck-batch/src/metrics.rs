@@ -80,6 +80,21 @@ pub const METRIC_NAMES: [&str; 9] = [
 ];
 
 impl Metrics {
+    /// Every field NaN: a motor that diverged ([`crate::OnDivergence::Nan`]).
+    pub const fn nan() -> Self {
+        Self {
+            final_omega: f64::NAN,
+            final_theta: f64::NAN,
+            peak_omega: f64::NAN,
+            omega_at: f64::NAN,
+            rtob_rms: f64::NAN,
+            rtob_peak: f64::NAN,
+            peak_current: f64::NAN,
+            overshoot: f64::NAN,
+            settling_time: f64::NAN,
+        }
+    }
+
     /// The fields in the order of [`METRIC_NAMES`].
     pub fn values(&self) -> [f64; 9] {
         [

@@ -81,6 +81,7 @@ fn every_motor_matches_its_single_run_on_any_thread_count() {
                 settling_band: 0.02,
             },
             threads,
+            on_divergence: stribeck_batch::OnDivergence::Stop,
         };
         let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
         let recording = Recording {
@@ -134,6 +135,7 @@ fn a_motor_that_cannot_be_built_is_named() {
         inputs: Inputs::default(),
         metrics: MetricOptions::default(),
         threads: 2,
+        on_divergence: stribeck_batch::OnDivergence::Stop,
     };
     let err = simulate(
         &job,
@@ -167,6 +169,7 @@ fn inputs_and_recordings_of_the_wrong_size_are_refused() {
         },
         metrics: MetricOptions::default(),
         threads: 1,
+        on_divergence: stribeck_batch::OnDivergence::Stop,
     };
     let configure = |_| build(&motor, &controller);
     assert!(matches!(

@@ -52,6 +52,7 @@ fn job(motors: usize, steps: usize, inputs: Inputs<'_>, threads: usize) -> Job<'
         inputs,
         metrics: MetricOptions::default(),
         threads,
+        on_divergence: stribeck_batch::OnDivergence::Stop,
     }
 }
 
@@ -160,5 +161,103 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
                 other => panic!("{other:?}"),
             }
         }
+    }
+}
+
+#[test]
+fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged() {
+    // Motors 0..40, unstable 23 and 37 (as above): in NaN mode the batch runs
+    // to its end, those two have NaN metrics and NaN samples from their first
+    // out-of-range one on, and every other motor is bit for bit what a batch
+    // of stable motors gives it (through the kernel and the scalar loop).
+    let inputs = Inputs {
+        omega_ref: Signal::Constant(1.0),
+        ..Inputs::default()
+    };
+    let (motors, steps) = (40, 3000);
+    for lag in [false, true] {
+        let mut kp = vec![0.01; motors];
+        kp[23] = 1e3;
+        kp[37] = 1e3;
+        let all_stable = vec![0.01; motors];
+        let (mut mixed_overrides, mut stable_overrides) = (Overrides::new(), Overrides::new());
+        mixed_overrides
+            .push("velocity_pid.kp", &kp, motors)
+            .unwrap();
+        stable_overrides
+            .push("velocity_pid.kp", &all_stable, motors)
+            .unwrap();
+        let stable = table1_velocity(&stable_overrides, lag);
+        let mixed = table1_velocity(&mixed_overrides, lag);
+        let first = oracle(&mixed(23).unwrap(), &inputs, steps).unwrap();
+        let fields = vec![stribeck_batch::Field::Omega];
+        let run = |build: &(dyn Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync),
+                   mode| {
+            let mut row = vec![0.0; motors * steps];
+            let recording = stribeck_batch::Recording {
+                fields: fields.clone(),
+                rows: vec![row.as_mut_slice()],
+            };
+            let job = Job {
+                on_divergence: mode,
+                ..job(motors, steps, inputs, 2)
+            };
+            let outcome = simulate_with(&job, build, Some(recording), &Cancel::new()).unwrap();
+            (outcome.metrics, row)
+        };
+        let (clean, clean_row) = run(&stable, stribeck_batch::OnDivergence::Nan);
+        let (metrics, row) = run(&mixed, stribeck_batch::OnDivergence::Nan);
+        for m in 0..motors {
+            let own = &row[m * steps..(m + 1) * steps];
+            if m == 23 || m == 37 {
+                assert!(metrics[m].values().iter().all(|x| x.is_nan()), "motor {m}");
+                assert!(own[first..].iter().all(|x| x.is_nan()), "motor {m}");
+                assert!(own[..first].iter().all(|x| x.is_finite()), "motor {m}");
+            } else {
+                let bits = |v: [f64; 9]| v.map(f64::to_bits);
+                assert_eq!(
+                    bits(metrics[m].values()),
+                    bits(clean[m].values()),
+                    "motor {m}"
+                );
+                let clean_own = &clean_row[m * steps..(m + 1) * steps];
+                assert!(own
+                    .iter()
+                    .zip(clean_own)
+                    .all(|(a, b)| a.to_bits() == b.to_bits()));
+            }
+        }
+        // The default still stops the batch.
+        let job = job(motors, steps, inputs, 1);
+        assert!(matches!(
+            simulate_with(&job, &mixed, None, &Cancel::new()),
+            Err(BatchError::Diverged { motor: 23, .. })
+        ));
+    }
+}
+
+/// Table I in a velocity loop without a current limit, with `overrides`, and
+/// a current lag of 0.1 ms or an ideal current source.
+fn table1_velocity<'a>(
+    overrides: &'a Overrides<'a>,
+    lag: bool,
+) -> impl Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync + 'a {
+    move |m| {
+        let mut motor = presets::table1_motor();
+        if lag {
+            motor.electrical = Electrical::CurrentLag {
+                time_constant: 1e-4,
+            };
+        }
+        let mut controller = ControllerParams {
+            current_limit: f64::INFINITY,
+            ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
+        };
+        overrides.apply(m, &mut motor, &mut controller);
+        Ok(ClosedLoopConfig {
+            motor: MotorConfig::new(motor, TS, 10)?,
+            sensor: SensorConfig::new(&SensorParams::default(), TS)?,
+            controller: ControllerConfig::<f64>::new(&controller, TS)?,
+        })
     }
 }

@@ -302,6 +302,7 @@ fn check(seed: u64) -> (usize, usize) {
             inputs,
             metrics: options,
             threads,
+            on_divergence: stribeck_batch::OnDivergence::Stop,
         };
         // metrics alone (the record-free kernel) and with every field recorded
         let alone = simulate(&job, configure, None).unwrap();
@@ -435,6 +436,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
         inputs,
         metrics: options,
         threads: 2,
+        on_divergence: stribeck_batch::OnDivergence::Stop,
     };
     simulate(&job, |m| build(&params[m]), Some(recording)).unwrap();
     let z = fields.iter().position(|f| *f == Field::Z).unwrap();

@@ -10,7 +10,8 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_batch::{
-    BatchError, Field, Job, Lane, MetricOptions, Overrides, Recording, FIELDS, METRIC_NAMES,
+    BatchError, Field, Job, Lane, MetricOptions, OnDivergence, Overrides, Recording, FIELDS,
+    METRIC_NAMES,
 };
 use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
 
@@ -80,7 +81,7 @@ fn run<T: Precision + Lane>(
 /// resolved parameter names to one float64 value per motor; `out` maps signal
 /// names to `(motors, steps)` float64 arrays that receive the traces.
 #[pyfunction]
-#[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64"))]
+#[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64", on_divergence = "raise"))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
@@ -98,8 +99,14 @@ pub fn simulate_batch<'py>(
     settling_band: f64,
     threads: usize,
     precision: &str,
+    on_divergence: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parsed = parse(config)?;
+    let on_divergence = OnDivergence::parse(on_divergence).ok_or_else(|| {
+        PyValueError::new_err(format!(
+            "on_divergence = {on_divergence:?} is not known: must be 'raise' or 'nan'"
+        ))
+    })?;
     let inputs = RunInputs::read(
         [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise],
         steps,
@@ -173,6 +180,7 @@ pub fn simulate_batch<'py>(
             settling_band,
         },
         threads,
+        on_divergence,
     };
     let (outcome, seconds) = match precision {
         "f64" => run::<f64>(py, &parsed, &overrides, &job, recording)?,
