@@ -14,7 +14,8 @@ the exact total over the sequence divided by its length. It includes what a
 C caller pays beyond ``ControllerConfig::step``: the call, the config's ready
 check and the copy of the output.
 
-Prints one line per workload and precision:
+Prints one line per workload and precision (``WORKLOADS="a b"`` in the
+environment picks some of them):
 
     RESULT target=<triple> precision=<f32|q> workload=<name> instructions_per_step=<n>
 """
@@ -22,6 +23,7 @@ Prints one line per workload and precision:
 from __future__ import annotations
 
 import math
+import os
 import struct
 import sys
 from typing import Dict, List, Tuple
@@ -216,7 +218,11 @@ def measure(t: Target, precision: str, params: bytes) -> float:
 def main() -> None:
     elf_path, triple = sys.argv[1], sys.argv[2]
     t = Target(elf_path, triple)
+    # WORKLOADS="velocity_pi_dob_rtob full_pid" picks some (default: all).
+    wanted = os.environ.get("WORKLOADS", "").split()
     for name, w in workloads().items():
+        if wanted and name not in wanted:
+            continue
         params = pack_params(w)
         assert len(params) == PARAMS_SIZE, len(params)
         for precision in ("f32", "q24"):

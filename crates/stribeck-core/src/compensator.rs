@@ -38,6 +38,7 @@ use crate::pid::{PidConfig, PidNames, PidParams, PidState};
 use crate::rtob::RtobConfig;
 use crate::scalar::Scalar;
 use crate::scaling::Scaling;
+use crate::step_path::StepPath;
 
 /// Which loop the controller closes.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -130,18 +131,18 @@ pub struct ControllerParams {
 /// The controller built for a control period; one config can drive many states.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig<T: Scalar> {
-    mode: ControlMode,
-    compensation: Compensation,
-    velocity_pid: PidConfig<T>,
-    position_pid: PidConfig<T>,
-    dob: DobConfig<T>,
-    rtob: RtobConfig<T>,
-    rtob_shares_dob_filter: bool,
+    pub(crate) mode: ControlMode,
+    pub(crate) compensation: Compensation,
+    pub(crate) velocity_pid: PidConfig<T>,
+    pub(crate) position_pid: PidConfig<T>,
+    pub(crate) dob: DobConfig<T>,
+    pub(crate) rtob: RtobConfig<T>,
+    pub(crate) rtob_shares_dob_filter: bool,
     /// `compensation == DobRtob`, tested on its own before the other
     /// compensations' jump table (the paper's case, one compare).
-    compensates_all_but_external: bool,
-    inv_torque_constant: T,
-    friction_from_reference: bool,
+    pub(crate) compensates_all_but_external: bool,
+    pub(crate) inv_torque_constant: T,
+    pub(crate) friction_from_reference: bool,
     low_speed: LowSpeed,
     demand: Option<DemandRule<T>>,
     lugre: Option<LugreObserverConfig<T>>,
@@ -149,10 +150,12 @@ pub struct ControllerConfig<T: Scalar> {
     /// Any of the low-speed extensions is on: the step takes
     /// [`Self::step_extended`], the paper's step stays as it was.
     extended: bool,
+    /// The step this config runs ([`crate::step_path`]).
+    pub(crate) path: StepPath,
     /// The model's own `Tc` and `B`, SI (reported while nothing adapts).
     model_friction: AdaptedFriction,
-    current_limit: T,
-    speed_limit: T,
+    pub(crate) current_limit: T,
+    pub(crate) speed_limit: T,
     scaling: Scaling,
     /// Reciprocals of the bases.
     per_unit: Scaling,
@@ -188,6 +191,10 @@ impl<T: Scalar> ControllerState<T> {
 }
 
 /// Measurements and references of one control period.
+///
+/// `repr(C)`: the C ABI (`stribeck-ffi`) steps on its own input struct of
+/// the same four fields in place, without a copy.
+#[repr(C)]
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
 pub struct ControllerInput<T> {
     /// Measured speed, rad/s.
@@ -325,7 +332,8 @@ impl<T: Scalar> ControllerConfig<T> {
             coulomb: [fm.positive.coulomb, fm.negative.coulomb],
             viscous: [fm.positive.viscous, fm.negative.viscous],
         };
-        Ok(Self {
+        let mut config = Self {
+            path: StepPath::Extended,
             mode: params.mode,
             compensation: params.compensation,
             velocity_pid: PidConfig::new_scaled(
@@ -377,7 +385,9 @@ impl<T: Scalar> ControllerConfig<T> {
                 current: 1.0 / s.current,
                 torque: 1.0 / s.torque,
             },
-        })
+        };
+        config.path = StepPath::of(&config);
+        Ok(config)
     }
 
     /// The units the signals are in.
@@ -441,127 +451,7 @@ impl<T: Scalar> ControllerConfig<T> {
     /// observer.
     #[inline]
     pub fn observe(&self, state: &mut ControllerState<T>, omega: T) -> Estimates<T> {
-        let previous = state.current;
-        let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
-        let friction = self.rtob.friction.torque(omega);
-        let tau_ext_hat = if self.rtob_shares_dob_filter {
-            self.dob.smooth(&mut state.rtob, friction) - tau_dis_hat
-        } else {
-            self.rtob
-                .step_with_friction(&mut state.rtob, previous, omega, friction)
-        };
-        Estimates {
-            tau_dis_hat,
-            tau_ext_hat,
-            friction,
-        }
-    }
-
-    /// One control period: see the module docs for the equations.
-    #[inline]
-    pub fn step(
-        &self,
-        state: &mut ControllerState<T>,
-        input: &ControllerInput<T>,
-    ) -> ControllerOutput<T> {
-        // A NaN holds the command, huge inputs are saturated: crate::sanitise.
-        let saturated;
-        let input = if crate::sanitise::ordinary(self.mode, input) {
-            input
-        } else {
-            match self.unusual(state, input) {
-                Ok(within) => {
-                    saturated = within;
-                    &saturated
-                }
-                Err(held) => return held,
-            }
-        };
-        if self.extended {
-            return self.step_extended(state, input);
-        }
-        let omega = input.omega;
-        let Estimates {
-            tau_dis_hat,
-            tau_ext_hat,
-            friction: friction_measured,
-        } = self.observe(state, omega);
-        let omega_ref = self.speed_command(state, input);
-        let torque = if self.compensates_all_but_external {
-            tau_dis_hat + tau_ext_hat
-        } else {
-            match self.compensation {
-                Compensation::None => T::ZERO,
-                Compensation::Model if self.friction_from_reference => {
-                    self.rtob.friction.torque(omega_ref)
-                }
-                Compensation::Model => friction_measured,
-                Compensation::Dob => tau_dis_hat,
-                // Lugre always takes the extended step.
-                Compensation::DobRtob | Compensation::Lugre => tau_dis_hat + tau_ext_hat,
-            }
-        };
-        self.command(state, omega, omega_ref, torque, tau_dis_hat, tau_ext_hat)
-    }
-
-    /// The speed the velocity loop follows: the position loop's output plus
-    /// `omega_ref` in position mode, else `omega_ref`.
-    #[inline(always)]
-    fn speed_command(&self, state: &mut ControllerState<T>, input: &ControllerInput<T>) -> T {
-        match self.mode {
-            ControlMode::Position => {
-                self.position_pid
-                    .step(
-                        &mut state.position_pid,
-                        input.theta_ref,
-                        input.theta,
-                        input.omega_ref,
-                        self.speed_limit,
-                    )
-                    .total
-            }
-            _ => input.omega_ref,
-        }
-    }
-
-    /// The command from the compensation torque: torque mode or the velocity PID.
-    #[inline(always)]
-    fn command(
-        &self,
-        state: &mut ControllerState<T>,
-        omega: T,
-        omega_ref: T,
-        torque: T,
-        tau_dis_hat: T,
-        tau_ext_hat: T,
-    ) -> ControllerOutput<T> {
-        let compensation = T::settle(torque.mul_acc(self.inv_torque_constant));
-        let limit = self.current_limit;
-        let mut out = ControllerOutput {
-            compensation,
-            tau_dis_hat,
-            tau_ext_hat,
-            omega_ref,
-            ..ControllerOutput::default()
-        };
-        out.current = match self.mode {
-            ControlMode::None => compensation.clamp_symmetric(limit),
-            ControlMode::Velocity | ControlMode::Position => {
-                let pid = self.velocity_pid.step(
-                    &mut state.velocity_pid,
-                    omega_ref,
-                    omega,
-                    compensation,
-                    limit,
-                );
-                out.p = pid.p;
-                out.i = pid.i;
-                out.d = pid.d;
-                pid.total
-            }
-        };
-        state.current = out.current;
-        out
+        self.observe_shaped(state, omega, &self.shape())
     }
 
     /// The step with the low-speed extensions: the rule of
@@ -572,7 +462,7 @@ impl<T: Scalar> ControllerConfig<T> {
     /// compensations the RTOB keeps the model at the measured speed.
     // Out of line, so the paper's step above keeps its own register allocation.
     #[inline(never)]
-    fn step_extended(
+    pub(crate) fn step_extended(
         &self,
         state: &mut ControllerState<T>,
         input: &ControllerInput<T>,
@@ -583,7 +473,7 @@ impl<T: Scalar> ControllerConfig<T> {
             Some(a) => a.directions(&mut state.adaptation, model),
             None => model.directions(),
         };
-        let omega_ref = self.speed_command(state, input);
+        let omega_ref = self.speed_command(state, input, self.mode);
         let previous = state.current;
         let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
         let at = |speed: T| {
@@ -619,7 +509,14 @@ impl<T: Scalar> ControllerConfig<T> {
         if let Some(a) = &self.adaptation {
             a.update(&mut state.adaptation, &self.dob, model, omega, tau_dis_hat);
         }
-        let out = self.command(state, omega, omega_ref, torque, tau_dis_hat, tau_ext_hat);
+        let out = self.command(
+            state,
+            &self.shape(),
+            omega,
+            omega_ref,
+            torque,
+            [tau_dis_hat, tau_ext_hat],
+        );
         state.demand = T::settle(out.p.acc() + out.i.acc() + out.d.acc());
         out
     }

@@ -144,8 +144,16 @@ impl<T: Scalar> DobConfig<T> {
     /// (the last term only for `"bilinear"`, the one method with `b_prev != 0`).
     #[inline(always)]
     pub fn smooth(&self, state: &mut DobState<T>, x: T) -> T {
+        self.smooth_shaped(state, x, self.uses_previous_input)
+    }
+
+    /// [`Self::smooth`] with `previous` in place of `uses_previous_input`: a
+    /// step path chosen when the controller is built passes a constant
+    /// (`false` only where `uses_previous_input` is false).
+    #[inline(always)]
+    pub(crate) fn smooth_shaped(&self, state: &mut DobState<T>, x: T, previous: bool) -> T {
         let mut sum = self.a.mul_acc(state.y) + self.b_now.mul_acc(x);
-        if self.uses_previous_input {
+        if previous {
             sum = sum + self.b_prev.mul_acc(state.u);
         }
         let y = T::settle(sum);
@@ -158,10 +166,23 @@ impl<T: Scalar> DobConfig<T> {
     /// returns `y[k] - c*omega[k]`.
     #[inline(always)]
     pub(crate) fn filter(&self, state: &mut DobState<T>, current: T, omega: T, friction: T) -> T {
+        self.filter_shaped(state, current, omega, friction, self.uses_previous_input)
+    }
+
+    /// [`Self::filter`] with `previous` as in [`Self::smooth_shaped`].
+    #[inline(always)]
+    fn filter_shaped(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        friction: T,
+        previous: bool,
+    ) -> T {
         let velocity_term = self.pseudo_gain * omega;
         let u =
             T::settle(self.torque_constant.mul_acc(current) + velocity_term.acc() - friction.acc());
-        self.smooth(state, u) - velocity_term
+        self.smooth_shaped(state, u, previous) - velocity_term
     }
 
     /// `tau_dis_hat[k]` (N*m) from the current `i[k-1]` (A) commanded over the
@@ -169,6 +190,18 @@ impl<T: Scalar> DobConfig<T> {
     #[inline(always)]
     pub fn step(&self, state: &mut DobState<T>, current: T, omega: T) -> T {
         self.filter(state, current, omega, T::ZERO)
+    }
+
+    /// [`Self::step`] with `previous` as in [`Self::smooth_shaped`].
+    #[inline(always)]
+    pub(crate) fn step_shaped(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        previous: bool,
+    ) -> T {
+        self.filter_shaped(state, current, omega, T::ZERO, previous)
     }
 
     /// The observer over logged arrays: `current[k]` is the command applied

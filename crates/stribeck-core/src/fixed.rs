@@ -30,9 +30,10 @@
 use core::fmt;
 use core::ops::{Add, Mul, Neg, Sub};
 
-use crate::scalar::Scalar;
+use crate::scalar::{unlikely, Scalar};
 
-/// A Q(31-F).F fixed-point number.
+/// A Q(31-F).F fixed-point number (`repr(transparent)`: an `i32` in C).
+#[repr(transparent)]
 #[derive(Clone, Copy, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
 pub struct Fixed<const F: u32>(pub i32);
 
@@ -95,11 +96,6 @@ fn limit_towards(positive: bool) -> i32 {
         i32::MIN
     }
 }
-
-/// Marks the path that calls it as rarely taken (the stable form of
-/// `core::hint::cold_path`, which needs Rust 1.95).
-#[cold]
-fn unlikely() {}
 
 /// `round(a * b * 2^-F)` by the module's rule, not saturated: at most `2^(62-F)` in magnitude.
 #[inline(always)]
@@ -282,6 +278,13 @@ impl<const F: u32> Scalar for Fixed<F> {
         // |limit| fits in i32, so the clamped sum does: no saturation step.
         let limit = limit.0 as i64;
         Self(sum.0.max(-limit).min(limit) as i32)
+    }
+
+    #[inline(always)]
+    fn acc_within(sum: FixedAcc<F>, limit: Self) -> bool {
+        // -limit <= sum <= limit as one unsigned compare of sum + limit.
+        let limit = limit.0 as i64;
+        (sum.0.wrapping_add(limit) as u64) <= (2 * limit) as u64
     }
 
     #[inline(always)]

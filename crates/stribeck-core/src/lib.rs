@@ -22,6 +22,7 @@ pub mod sanitise;
 pub mod scalar;
 pub mod scaling;
 pub mod sensor;
+mod step_path;
 
 pub use adaptation::{AdaptationParams, AdaptedFriction};
 pub use closed_loop::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Signal, StepInput};

@@ -176,11 +176,41 @@ impl<T: Scalar> PidConfig<T> {
         offset: T,
         limit: T,
     ) -> PidOutput<T> {
+        self.step_shaped(
+            state,
+            setpoint,
+            measurement,
+            offset,
+            limit,
+            self.has_derivative,
+        )
+    }
+
+    /// Whether the derivative is computed ([`Self::step`] skips it when
+    /// neither `tau_d` nor `Kd` is set).
+    pub fn has_derivative(&self) -> bool {
+        self.has_derivative
+    }
+
+    /// [`Self::step`] with `derivative` in place of [`Self::has_derivative`]:
+    /// a step path chosen when the controller is built passes a constant, so
+    /// the test compiles away. `derivative = false` is only correct where
+    /// `has_derivative()` is false.
+    #[inline(always)]
+    pub(crate) fn step_shaped(
+        &self,
+        state: &mut PidState<T>,
+        setpoint: T,
+        measurement: T,
+        offset: T,
+        limit: T,
+        derivative: bool,
+    ) -> PidOutput<T> {
         let error = setpoint - measurement;
         let p = self.kp * error;
         // Without a derivative, alpha = beta = 0 and the formula gives 0 (in
         // floats +0 from a reset state), so skipping it changes no result.
-        let d = if self.has_derivative {
+        let d = if derivative {
             let previous = if state.primed {
                 state.measurement
             } else {
@@ -204,20 +234,46 @@ impl<T: Scalar> PidConfig<T> {
         // anti-windup test sees the true excess.
         let sum = |i: T| p.acc() + i.acc() + d.acc() + offset.acc();
         let unsaturated = sum(candidate);
-        let total = T::clamp_acc(unsaturated, limit);
-        let winding_up = (unsaturated > total.acc() && error > T::ZERO)
-            || (unsaturated < total.acc() && error < T::ZERO);
-        let (i, total) = if winding_up {
-            let i = T::integral_value(state.integral);
-            (i, T::clamp_acc(sum(i), limit))
-        } else {
+        let (i, total) = if T::acc_within(unsaturated, limit) {
+            // Not limited, so nothing winds up: clamp_acc would return the
+            // settled sum.
             state.integral = integral;
-            (candidate, total)
+            (candidate, T::settle(unsaturated))
+        } else {
+            crate::scalar::unlikely();
+            self.limited(state, integral, candidate, error, unsaturated, limit, sum)
         };
         state.derivative = d;
         state.measurement = measurement;
         state.primed = true;
         PidOutput { p, i, d, total }
+    }
+
+    /// The output and integral of a step whose output `unsaturated` is
+    /// beyond `limit` (or NaN): limited, and the integrator held when the
+    /// error pushes further into the limit (clamping anti-windup).
+    #[inline(always)]
+    #[allow(clippy::too_many_arguments)]
+    fn limited(
+        &self,
+        state: &mut PidState<T>,
+        integral: T::Integral,
+        candidate: T,
+        error: T,
+        unsaturated: T::Acc,
+        limit: T,
+        sum: impl Fn(T) -> T::Acc,
+    ) -> (T, T) {
+        let total = T::clamp_acc(unsaturated, limit);
+        let winding_up = (unsaturated > total.acc() && error > T::ZERO)
+            || (unsaturated < total.acc() && error < T::ZERO);
+        if winding_up {
+            let i = T::integral_value(state.integral);
+            (i, T::clamp_acc(sum(i), limit))
+        } else {
+            state.integral = integral;
+            (candidate, total)
+        }
     }
 }
 

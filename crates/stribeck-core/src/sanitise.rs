@@ -52,9 +52,11 @@ impl<T: Scalar> ControllerConfig<T> {
     pub(crate) fn unusual(
         &self,
         state: &ControllerState<T>,
-        input: &ControllerInput<T>,
+        input: ControllerInput<T>,
     ) -> Result<ControllerInput<T>, ControllerOutput<T>> {
-        if has_nan(self.mode(), input) {
+        // By value: a reference would make the caller keep its input in
+        // memory on the common path too.
+        if has_nan(self.mode(), &input) {
             return Err(self.hold(state));
         }
         Ok(ControllerInput {

@@ -128,6 +128,15 @@ pub trait Scalar:
         self.clamp_to(-limit, limit)
     }
 
+    /// Whether the accumulated sum is within `[-limit, limit]` (requires
+    /// `limit >= 0`; false for NaN), i.e. whether [`Self::clamp_acc`] would
+    /// return it as [`Self::settle`] does.
+    #[inline(always)]
+    fn acc_within(sum: Self::Acc, limit: Self) -> bool {
+        let settled = Self::settle(sum);
+        settled >= -limit && settled <= limit
+    }
+
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
@@ -177,6 +186,11 @@ pub trait Scalar:
     }
 }
 
+/// Marks the path that calls it as rarely taken (the stable form of
+/// `core::hint::cold_path`, which needs Rust 1.95).
+#[cold]
+pub(crate) fn unlikely() {}
+
 /// The accumulator of a float type: the float itself, each operation exactly
 /// the plain one.
 macro_rules! float_accumulator {
@@ -217,6 +231,52 @@ macro_rules! float_accumulator {
         #[inline(always)]
         fn integral_from(value: Self) -> Self {
             value
+        }
+        // The limits are tests of a value in range and a branch to the rare
+        // clamp: on the FPv4 of a Cortex-M4F, which has no min/max
+        // instruction, a select costs a compare, a flag transfer, an IT and
+        // a move, while an |x| test costs one compare and a branch. The
+        // results are those of the selects, NaN included (it passes
+        // through both).
+        #[inline(always)]
+        fn clamp_symmetric(self, limit: Self) -> Self {
+            if Self::from_bits(self.to_bits() & (!0 >> 1)) > limit {
+                unlikely();
+                let above = if self < -limit { -limit } else { self };
+                if above > limit {
+                    limit
+                } else {
+                    above
+                }
+            } else {
+                self
+            }
+        }
+        #[inline(always)]
+        fn clamp_acc(sum: Self, limit: Self) -> Self {
+            // Selects: the friction model's ramp is limited most of the time.
+            let above = if sum < -limit { -limit } else { sum };
+            if above > limit {
+                limit
+            } else {
+                above
+            }
+        }
+        #[inline(always)]
+        fn clamp_to(self, lo: Self, hi: Self) -> Self {
+            if self < lo {
+                unlikely();
+                lo
+            } else if self > hi {
+                unlikely();
+                hi
+            } else {
+                self
+            }
+        }
+        #[inline(always)]
+        fn acc_within(sum: Self, limit: Self) -> bool {
+            Self::from_bits(sum.to_bits() & (!0 >> 1)) <= limit
         }
         #[inline(always)]
         fn is_ordinary(self) -> bool {

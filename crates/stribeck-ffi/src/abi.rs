@@ -7,12 +7,14 @@
 use core::ffi::c_char;
 
 use stribeck_core::{
-    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput,
-    ControllerParams, DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams,
-    PidParams, Scaling, Q24,
+    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
+    DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams, PidParams, Scaling,
+    Q24,
 };
 
-use crate::storage::{StribeckConfigF32, StribeckConfigQ24, StribeckStateF32, StribeckStateQ24};
+use crate::storage::{
+    input_f32, input_q24, StribeckConfigF32, StribeckConfigQ24, StribeckStateF32, StribeckStateQ24,
+};
 
 /// Success.
 pub const STRIBECK_OK: i32 = 0;
@@ -507,24 +509,19 @@ pub extern "C" fn stribeck_step_f32(
         };
         return;
     };
-    let i = ControllerInput {
-        omega: input.omega,
-        theta: input.theta,
-        omega_ref: input.omega_ref,
-        theta_ref: input.theta_ref,
-    };
-    let o = c.step(state.get_mut(), &i);
-    *output = StribeckOutputF32 {
-        current: o.current,
-        p: o.p,
-        i: o.i,
-        d: o.d,
-        compensation: o.compensation,
-        tau_dis_hat: o.tau_dis_hat,
-        tau_ext_hat: o.tau_ext_hat,
-        omega_ref: o.omega_ref,
-        held: o.held as u8,
-    };
+    c.step_with(state.get_mut(), input_f32(input), |o| {
+        *output = StribeckOutputF32 {
+            current: o.current,
+            p: o.p,
+            i: o.i,
+            d: o.d,
+            compensation: o.compensation,
+            tau_dis_hat: o.tau_dis_hat,
+            tau_ext_hat: o.tau_ext_hat,
+            omega_ref: o.omega_ref,
+            held: o.held as u8,
+        }
+    });
 }
 
 /// One control period of the Q7.24 controller (raw bits, per unit).
@@ -542,23 +539,17 @@ pub extern "C" fn stribeck_step_q24(
         };
         return;
     };
-    let q = Q24::from_bits;
-    let i = ControllerInput {
-        omega: q(input.omega),
-        theta: q(input.theta),
-        omega_ref: q(input.omega_ref),
-        theta_ref: q(input.theta_ref),
-    };
-    let o = c.step(state.get_mut(), &i);
-    *output = StribeckOutputQ24 {
-        current: o.current.to_bits(),
-        p: o.p.to_bits(),
-        i: o.i.to_bits(),
-        d: o.d.to_bits(),
-        compensation: o.compensation.to_bits(),
-        tau_dis_hat: o.tau_dis_hat.to_bits(),
-        tau_ext_hat: o.tau_ext_hat.to_bits(),
-        omega_ref: o.omega_ref.to_bits(),
-        held: o.held as u8,
-    };
+    c.step_with(state.get_mut(), input_q24(input), |o| {
+        *output = StribeckOutputQ24 {
+            current: o.current.to_bits(),
+            p: o.p.to_bits(),
+            i: o.i.to_bits(),
+            d: o.d.to_bits(),
+            compensation: o.compensation.to_bits(),
+            tau_dis_hat: o.tau_dis_hat.to_bits(),
+            tau_ext_hat: o.tau_ext_hat.to_bits(),
+            omega_ref: o.omega_ref.to_bits(),
+            held: o.held as u8,
+        }
+    });
 }

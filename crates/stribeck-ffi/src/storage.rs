@@ -6,9 +6,11 @@
 //! `ready` word: a step on a block that no successful init wrote does
 //! nothing but report it, instead of reading garbage.
 
-use core::mem::{align_of, size_of};
+use core::mem::{align_of, offset_of, size_of};
 
-use stribeck_core::{ControllerConfig, ControllerState, Q24};
+use stribeck_core::{ControllerConfig, ControllerInput, ControllerState, Q24};
+
+use crate::abi::{StribeckInputF32, StribeckInputQ24};
 
 /// Size of a config block in 64-bit words (room for fields still to come).
 pub const STRIBECK_CONFIG_WORDS: usize = 1024;
@@ -16,7 +18,9 @@ pub const STRIBECK_CONFIG_WORDS: usize = 1024;
 pub const STRIBECK_STATE_WORDS: usize = 48;
 
 /// The `ready` word of a config that an init call wrote.
-const READY: u32 = 0x5354_5249; // "STRI"
+// "SSSS": a byte repeated is a Thumb-2 immediate, so the check is one
+// compare (no constant to build) on every step.
+const READY: u32 = 0x5353_5353;
 
 /// An f32 controller config: write it with `stribeck_config_f32_init` only.
 #[repr(C)]
@@ -116,3 +120,31 @@ macro_rules! storage {
 
 storage!(StribeckConfigF32, StribeckStateF32, f32);
 storage!(StribeckConfigQ24, StribeckStateQ24, Q24);
+
+// The C inputs are read in place as the core's input (repr(C), the same four
+// fields in the same order; Q24 is a repr(transparent) i32): no copy, so the
+// step can hand them on without a frame of its own.
+macro_rules! input_view {
+    ($name:ident, $c:ty, $t:ty) => {
+        const _: () = assert!(
+            size_of::<$c>() == size_of::<ControllerInput<$t>>()
+                && align_of::<$c>() == align_of::<ControllerInput<$t>>()
+                && offset_of!($c, omega) == offset_of!(ControllerInput<$t>, omega)
+                && offset_of!($c, theta) == offset_of!(ControllerInput<$t>, theta)
+                && offset_of!($c, omega_ref) == offset_of!(ControllerInput<$t>, omega_ref)
+                && offset_of!($c, theta_ref) == offset_of!(ControllerInput<$t>, theta_ref)
+                && size_of::<$t>() == 4,
+            "the C input and the core's input differ in layout"
+        );
+
+        /// The C input as the core's input.
+        pub(crate) fn $name(input: &$c) -> &ControllerInput<$t> {
+            // SAFETY: the same layout (asserted above), and every bit
+            // pattern is a valid f32 / i32.
+            unsafe { &*(input as *const $c).cast::<ControllerInput<$t>>() }
+        }
+    };
+}
+
+input_view!(input_f32, StribeckInputF32, f32);
+input_view!(input_q24, StribeckInputQ24, Q24);
