@@ -10,7 +10,9 @@
  * are static: nothing is allocated.
  *
  * Built by .ci/run against the host staticlib with gcc, and for the
- * Cortex-M4F with arm-none-eabi-gcc (file access over semihosting).
+ * Cortex-M4F with arm-none-eabi-gcc, run under QEMU with file access over
+ * semihosting (examples/run-qemu.sh, with examples/qemu/vectors.c). Plain
+ * C11 and newlib: no %zu (Debian's newlib lacks the C99 formats).
  */
 #include <math.h>
 #include <stdio.h>
@@ -155,7 +157,7 @@ static int next_row(FILE *f, int hex, unsigned long out[5]) {
 }
 
 static void refuse(const char *what, const StribeckError *e) {
-    printf("%s config refused (code %d): %s = %g must be %s\n", what, e->code, e->parameter, e->value,
+    printf("%s config refused (code %d): %s = %g must be %s\n", what, (int)e->code, e->parameter, e->value,
            e->allowed);
     exit(1);
 }
@@ -175,7 +177,7 @@ static int32_t q24_speed(double omega, const StribeckScaling *s) {
 static const char *COLUMNS[5] = {"current", "i", "d", "tau_dis_hat", "tau_ext_hat"};
 
 static int mismatch(const char *what, size_t k, int c, unsigned long got, unsigned long want) {
-    printf("%s: step %zu, %s: got %08lx, golden %08lx\n", what, k, COLUMNS[c], got, want);
+    printf("%s: step %lu, %s: got %08lx, golden %08lx\n", what, (unsigned long)k, COLUMNS[c], got, want);
     return 1;
 }
 
@@ -205,7 +207,7 @@ static int replay(const char *dir) {
         StribeckOutputF32 out;
         stribeck_step_f32(&config_f32, &state_f32, &in, &out);
         if (!next_row(ff, 1, want)) {
-            printf("f32.txt ends at step %zu\n", k);
+            printf("f32.txt ends at step %lu\n", (unsigned long)k);
             return 1;
         }
         unsigned long got[5] = {f32_bits(out.current), f32_bits(out.i), f32_bits(out.d),
@@ -218,7 +220,7 @@ static int replay(const char *dir) {
         StribeckOutputQ24 qout;
         stribeck_step_q24(&config_q24, &state_q24, &qin, &qout);
         if (!next_row(fq, 0, want)) {
-            printf("q24.txt ends at step %zu\n", k);
+            printf("q24.txt ends at step %lu\n", (unsigned long)k);
             return 1;
         }
         int32_t q[5] = {qout.current, qout.i, qout.d, qout.tau_dis_hat, qout.tau_ext_hat};
@@ -230,10 +232,11 @@ static int replay(const char *dir) {
     fclose(ff);
     fclose(fq);
     if (bad || n != 3000) {
-        printf("golden vectors through the C ABI: FAILED (%zu rows)\n", n);
+        printf("golden vectors through the C ABI: FAILED (%lu rows)\n", (unsigned long)n);
         return 1;
     }
-    printf("golden vectors through the C ABI (%s): f32 and Q7.24 bit-exact over %zu steps\n", dir, n);
+    printf("golden vectors through the C ABI (%s): f32 and Q7.24 bit-exact over %lu steps\n", dir,
+           (unsigned long)n);
     return 0;
 }
 
