@@ -51,7 +51,7 @@ pub struct ObserverParams {
 
 /// The observer built for a control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DobConfig<T> {
+pub struct DobConfig<T: Scalar> {
     /// Pole of the low-pass.
     pub a: T,
     /// Weight of `u[k]`.
@@ -64,6 +64,9 @@ pub struct DobConfig<T> {
     pub pseudo_gain: T,
     /// Whether `b_prev` is non-zero.
     pub uses_previous_input: bool,
+    /// `a` and `b_now` for [`Scalar::filter_pair`] (both in (-1, 1) by
+    /// construction, see [`crate::lowpass`]).
+    pair: [T::UnitGain; 2],
 }
 
 /// The observer's memory.
@@ -115,9 +118,11 @@ impl<T: Scalar> DobConfig<T> {
             Method::Zoh => (b1, 0.0, jn * libm::expm1(g * ts) / ts),
             Method::Bilinear | Method::BackwardDiff => (b0, b1, jn * g),
         };
+        let (a, b_now) = (T::from_f64(a), T::from_f64(b_now));
         Ok(Self {
-            a: T::from_f64(a),
-            b_now: T::from_f64(b_now),
+            a,
+            b_now,
+            pair: [T::unit_gain(a), T::unit_gain(b_now)],
             b_prev: T::from_f64(b_prev),
             uses_previous_input: b_prev != 0.0,
             torque_constant: coefficient(
@@ -152,11 +157,15 @@ impl<T: Scalar> DobConfig<T> {
     /// (`false` only where `uses_previous_input` is false).
     #[inline(always)]
     pub(crate) fn smooth_shaped(&self, state: &mut DobState<T>, x: T, previous: bool) -> T {
-        let mut sum = self.a.mul_acc(state.y) + self.b_now.mul_acc(x);
-        if previous {
-            sum = sum + self.b_prev.mul_acc(state.u);
-        }
-        let y = T::settle(sum);
+        let y = if previous {
+            T::settle(
+                self.a.mul_acc(state.y) + self.b_now.mul_acc(x) + self.b_prev.mul_acc(state.u),
+            )
+        } else {
+            // The same sum of two products, saturated once.
+            let [a, b_now] = self.pair;
+            T::filter_pair(a, state.y, b_now, x)
+        };
         state.y = y;
         state.u = x;
         y

@@ -77,8 +77,12 @@ impl<const F: u32> Fixed<F> {
 /// `wide` limited to the `i32` range.
 #[inline(always)]
 fn saturate(wide: i64) -> i32 {
+    // The high word against the sign of the low one, both as i32: written
+    // as `narrow as i64 == wide`, the optimiser would go on with `wide` for
+    // `narrow as i64` and multiply it as an i64 (UMULL and two MLA on
+    // Cortex-M, where SMULL takes two i32).
     let narrow = wide as i32;
-    if narrow as i64 == wide {
+    if (wide >> 32) as i32 == narrow >> 31 {
         narrow
     } else {
         limit_towards(wide >= 0)
@@ -176,10 +180,16 @@ impl<const F: u32> Sub for FixedAcc<F> {
     }
 }
 
+// Arm's DSP extension (Cortex-M4/M7) saturates an i32 sum in one instruction
+// (QADD/QSUB), which `saturating_add` compiles to; elsewhere the add and a
+// branch to the cold limit are cheaper than a select. Same results.
 impl<const F: u32> Add for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn add(self, rhs: Self) -> Self {
+        if cfg!(target_arch = "arm") {
+            return Self(self.0.saturating_add(rhs.0));
+        }
         // An i32 sum can only leave the range on the side of `rhs`'s sign.
         match self.0.checked_add(rhs.0) {
             Some(sum) => Self(sum),
@@ -192,6 +202,9 @@ impl<const F: u32> Sub for Fixed<F> {
     type Output = Self;
     #[inline(always)]
     fn sub(self, rhs: Self) -> Self {
+        if cfg!(target_arch = "arm") {
+            return Self(self.0.saturating_sub(rhs.0));
+        }
         match self.0.checked_sub(rhs.0) {
             Some(difference) => Self(difference),
             None => Self(limit_towards(rhs.0 < 0)),
@@ -221,6 +234,32 @@ impl<const F: u32> Neg for Fixed<F> {
 impl<const F: u32> fmt::Debug for Fixed<F> {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         write!(f, "Q{}.{}({})", 31 - F, F, self.to_f64())
+    }
+}
+
+/// A coefficient `c` with `|c| < 1` as `whole + fraction * 2^-32`
+/// (`whole` in -1..=1, `|fraction * 2^-32| <= 1/2`), for
+/// [`Scalar::filter_pair`].
+///
+/// `round(c*x)` by the module's rule is `whole*x + round(fraction*x*2^-32)`,
+/// exactly: `c*2^F = whole*2^F + f` with `f = fraction*2^(F-32)` an integer,
+/// and `whole*x` an integer. The second term is Arm's `SMMULR` (the rounded
+/// high word of an `i32 x i32` product) and fits an `i32`, and so does the
+/// sum (`|c*x| < 2^31`), so a pair of such products is two `SMMULR`, two
+/// adds and one saturating add (`QADD`), with the bits of the `i64` sum and
+/// its one saturation.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub struct FixedUnitGain {
+    whole: i32,
+    fraction: i32,
+}
+
+impl FixedUnitGain {
+    /// `round(c*x)` (fits an `i32`, see the type).
+    #[inline(always)]
+    fn product(self, x: i32) -> i32 {
+        let high = ((self.fraction as i64 * x as i64 + (1i64 << 31)) >> 32) as i32;
+        self.whole.wrapping_mul(x).wrapping_add(high)
     }
 }
 
@@ -275,9 +314,11 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn clamp_acc(sum: FixedAcc<F>, limit: Self) -> Self {
-        // |limit| fits in i32, so the clamped sum does: no saturation step.
-        let limit = limit.0 as i64;
-        Self(sum.0.max(-limit).min(limit) as i32)
+        // Saturated to i32 first, then clamped in i32: the same value, as
+        // |limit| fits in i32 (-limit > i32::MIN). Clamped as an i64, the
+        // result would stay an i64 for the optimiser, and a product of it
+        // would become a 64-bit multiply.
+        Self::settle(sum).clamp_symmetric(limit)
     }
 
     #[inline(always)]
@@ -289,8 +330,8 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn clamp_acc_to(sum: FixedAcc<F>, lo: Self, hi: Self) -> Self {
-        // lo and hi fit in i32, so the clamped sum does: no saturation step.
-        Self(sum.0.max(lo.0 as i64).min(hi.0 as i64) as i32)
+        // As in clamp_acc: lo and hi are i32, so saturating first changes nothing.
+        Self::settle(sum).clamp_to(lo, hi)
     }
 
     const SIGNAL_LIMIT: f64 = Self::MAX;
@@ -350,6 +391,26 @@ impl<const F: u32> Scalar for Fixed<F> {
         // Negating a limit >= 0 cannot overflow; a negative limit (outside
         // the contract) wraps at worst, it never panics.
         Self(self.0.max(limit.0.wrapping_neg()).min(limit.0))
+    }
+
+    type UnitGain = FixedUnitGain;
+
+    fn unit_gain(value: Self) -> FixedUnitGain {
+        let () = Self::VALID;
+        let one = 1i64 << F;
+        let bits = (value.0 as i64).clamp(1 - one, one - 1);
+        // Round half up: whole in -1..=1 and f in [-2^(F-1), 2^(F-1)).
+        let whole = (bits + (one >> 1)) >> F;
+        let f = bits - (whole << F);
+        FixedUnitGain {
+            whole: whole as i32,
+            fraction: (f << (32 - F)) as i32,
+        }
+    }
+
+    #[inline(always)]
+    fn filter_pair(a: FixedUnitGain, x: Self, b: FixedUnitGain, y: Self) -> Self {
+        Self(a.product(x.0).saturating_add(b.product(y.0)))
     }
 
     type IndexScale = FixedIndexScale;
@@ -490,6 +551,39 @@ mod tests {
             assert_eq!((qa - qx).0, saturated(a as i128 - x as i128));
             assert_eq!((-qa).0, saturated(-(a as i128)));
             assert_eq!(qa.clamp_symmetric(limit).0, a.clamp(-limit.0, limit.0));
+        }
+    }
+
+    #[test]
+    fn filter_pairs_are_the_accumulated_sum_bit_for_bit() {
+        let mut previous = 0;
+        for (n, next) in samples().enumerate() {
+            // a coefficient of |c| < 1 from every sample pair, edges included
+            let c = Q24::from_bits(next.clamp(-(1 << 24) + 1, (1 << 24) - 1));
+            let d = Q24::from_bits((previous >> 7) ^ n as i32);
+            let d = Q24::from_bits(d.0.clamp(-(1 << 24) + 1, (1 << 24) - 1));
+            let (x, y) = (Q24::from_bits(previous), Q24::from_bits(next));
+            let want = Q24::settle(c.mul_acc(x) + d.mul_acc(y));
+            let got = Q24::filter_pair(Q24::unit_gain(c), x, Q24::unit_gain(d), y);
+            assert_eq!(got, want, "{c:?}*{x:?} + {d:?}*{y:?}");
+            previous = next;
+        }
+        // the extremes: |c| just below 1 against i32::MIN and MAX
+        let top = Q24::from_bits((1 << 24) - 1);
+        for c in [
+            top,
+            -top,
+            Q24::from_bits(1 << 23),
+            Q24::from_bits(-(1 << 23)),
+        ] {
+            for x in [i32::MIN, i32::MAX, -1, 1] {
+                let x = Q24::from_bits(x);
+                let g = Q24::unit_gain(c);
+                assert_eq!(
+                    Q24::filter_pair(g, x, g, x),
+                    Q24::settle(c.mul_acc(x) + c.mul_acc(x))
+                );
+            }
         }
     }
 

@@ -149,6 +149,19 @@ pub trait Scalar:
         }
     }
 
+    /// A coefficient of magnitude below 1 (a low-pass pole or weight),
+    /// prepared when a config is built so that products with it are cheap
+    /// (floats: `Self`; fixed point: a whole part in -1..=1 and a 32-bit
+    /// fraction, see [`crate::fixed`]).
+    type UnitGain: Copy + Debug + PartialEq + Send + Sync;
+
+    /// `value` (`|value| < 1`; fixed point limits it to that) as a [`Self::UnitGain`].
+    fn unit_gain(value: Self) -> Self::UnitGain;
+
+    /// `settle(a.mul_acc(x) + b.mul_acc(y))` with `a` and `b` the values
+    /// [`Self::unit_gain`] was given, bit for bit.
+    fn filter_pair(a: Self::UnitGain, x: Self, b: Self::UnitGain, y: Self) -> Self;
+
     /// A factor from a value to a position in a table (see
     /// [`crate::interpolant::Table`]), chosen when a config is built.
     type IndexScale: Copy + Debug + PartialEq + Send + Sync;
@@ -296,6 +309,15 @@ macro_rules! float_accumulator {
             } else {
                 limit
             }
+        }
+        type UnitGain = Self;
+        #[inline(always)]
+        fn unit_gain(value: Self) -> Self {
+            value
+        }
+        #[inline(always)]
+        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
+            a * x + b * y
         }
         type IndexScale = Self;
         fn index_scale(scale: f64) -> Self {
