@@ -255,6 +255,12 @@ pub struct FixedUnitGain {
 }
 
 impl FixedUnitGain {
+    /// The coefficient as Q7.24 bits again (exact: `fraction` has `F` bits).
+    #[inline(always)]
+    fn value<const F: u32>(self) -> Fixed<F> {
+        Fixed((self.whole << F).wrapping_add(self.fraction >> (32 - F)))
+    }
+
     /// `round(c*x)` (fits an `i32`, see the type).
     #[inline(always)]
     fn product(self, x: i32) -> i32 {
@@ -314,11 +320,15 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn clamp_acc(sum: FixedAcc<F>, limit: Self) -> Self {
-        // Saturated to i32 first, then clamped in i32: the same value, as
-        // |limit| fits in i32 (-limit > i32::MIN). Clamped as an i64, the
-        // result would stay an i64 for the optimiser, and a product of it
-        // would become a 64-bit multiply.
-        Self::settle(sum).clamp_symmetric(limit)
+        // On Arm: saturated to i32 first, then clamped in i32, the same
+        // value as |limit| fits in i32 (-limit > i32::MIN). Clamped as an
+        // i64, the result would stay an i64 for the optimiser, and a product
+        // of it would become a 64-bit multiply (UMULL and two MLA).
+        if cfg!(target_arch = "arm") {
+            return Self::settle(sum).clamp_symmetric(limit);
+        }
+        let limit = limit.0 as i64;
+        Self(sum.0.max(-limit).min(limit) as i32)
     }
 
     #[inline(always)]
@@ -331,7 +341,10 @@ impl<const F: u32> Scalar for Fixed<F> {
     #[inline(always)]
     fn clamp_acc_to(sum: FixedAcc<F>, lo: Self, hi: Self) -> Self {
         // As in clamp_acc: lo and hi are i32, so saturating first changes nothing.
-        Self::settle(sum).clamp_to(lo, hi)
+        if cfg!(target_arch = "arm") {
+            return Self::settle(sum).clamp_to(lo, hi);
+        }
+        Self(sum.0.max(lo.0 as i64).min(hi.0 as i64) as i32)
     }
 
     const SIGNAL_LIMIT: f64 = Self::MAX;
@@ -410,7 +423,13 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn filter_pair(a: FixedUnitGain, x: Self, b: FixedUnitGain, y: Self) -> Self {
-        Self(a.product(x.0).saturating_add(b.product(y.0)))
+        if cfg!(target_arch = "arm") {
+            Self(a.product(x.0).saturating_add(b.product(y.0)))
+        } else {
+            // x86-64 has no SMMULR or QADD: the i64 sum is cheaper there
+            // (the same bits).
+            Self::settle(a.value().mul_acc(x) + b.value().mul_acc(y))
+        }
     }
 
     type IndexScale = FixedIndexScale;
@@ -564,8 +583,12 @@ mod tests {
             let d = Q24::from_bits(d.0.clamp(-(1 << 24) + 1, (1 << 24) - 1));
             let (x, y) = (Q24::from_bits(previous), Q24::from_bits(next));
             let want = Q24::settle(c.mul_acc(x) + d.mul_acc(y));
-            let got = Q24::filter_pair(Q24::unit_gain(c), x, Q24::unit_gain(d), y);
-            assert_eq!(got, want, "{c:?}*{x:?} + {d:?}*{y:?}");
+            let (gc, gd) = (Q24::unit_gain(c), Q24::unit_gain(d));
+            assert_eq!(Q24::filter_pair(gc, x, gd, y), want);
+            // the Arm form on any host, and the gains read back exactly
+            let arm = Q24::from_bits(gc.product(x.0).saturating_add(gd.product(y.0)));
+            assert_eq!(arm, want, "{c:?}*{x:?} + {d:?}*{y:?}");
+            assert_eq!((gc.value::<24>(), gd.value::<24>()), (c, d));
             previous = next;
         }
         // the extremes: |c| just below 1 against i32::MIN and MAX
@@ -580,7 +603,7 @@ mod tests {
                 let x = Q24::from_bits(x);
                 let g = Q24::unit_gain(c);
                 assert_eq!(
-                    Q24::filter_pair(g, x, g, x),
+                    Q24::from_bits(g.product(x.0).saturating_add(g.product(x.0))),
                     Q24::settle(c.mul_acc(x) + c.mul_acc(x))
                 );
             }
