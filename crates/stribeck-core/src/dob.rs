@@ -51,7 +51,7 @@ pub struct ObserverParams {
 
 /// The observer built for a control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DobConfig<T> {
+pub struct DobConfig<T: Scalar> {
     /// Pole of the low-pass.
     pub a: T,
     /// Weight of `u[k]`.
@@ -64,6 +64,9 @@ pub struct DobConfig<T> {
     pub pseudo_gain: T,
     /// Whether `b_prev` is non-zero.
     pub uses_previous_input: bool,
+    /// `a` and `b_now` for [`Scalar::filter_pair`] (both in (-1, 1) by
+    /// construction, see [`crate::lowpass`]).
+    pair: [T::UnitGain; 2],
 }
 
 /// The observer's memory.
@@ -115,9 +118,11 @@ impl<T: Scalar> DobConfig<T> {
             Method::Zoh => (b1, 0.0, jn * libm::expm1(g * ts) / ts),
             Method::Bilinear | Method::BackwardDiff => (b0, b1, jn * g),
         };
+        let (a, b_now) = (T::from_f64(a), T::from_f64(b_now));
         Ok(Self {
-            a: T::from_f64(a),
-            b_now: T::from_f64(b_now),
+            a,
+            b_now,
+            pair: [T::unit_gain(a), T::unit_gain(b_now)],
             b_prev: T::from_f64(b_prev),
             uses_previous_input: b_prev != 0.0,
             torque_constant: coefficient(
@@ -144,11 +149,23 @@ impl<T: Scalar> DobConfig<T> {
     /// (the last term only for `"bilinear"`, the one method with `b_prev != 0`).
     #[inline(always)]
     pub fn smooth(&self, state: &mut DobState<T>, x: T) -> T {
-        let mut sum = self.a.mul_acc(state.y) + self.b_now.mul_acc(x);
-        if self.uses_previous_input {
-            sum = sum + self.b_prev.mul_acc(state.u);
-        }
-        let y = T::settle(sum);
+        self.smooth_shaped(state, x, self.uses_previous_input)
+    }
+
+    /// [`Self::smooth`] with `previous` in place of `uses_previous_input`: a
+    /// step path chosen when the controller is built passes a constant
+    /// (`false` only where `uses_previous_input` is false).
+    #[inline(always)]
+    pub(crate) fn smooth_shaped(&self, state: &mut DobState<T>, x: T, previous: bool) -> T {
+        let y = if previous {
+            T::settle(
+                self.a.mul_acc(state.y) + self.b_now.mul_acc(x) + self.b_prev.mul_acc(state.u),
+            )
+        } else {
+            // The same sum of two products, saturated once.
+            let [a, b_now] = self.pair;
+            T::filter_pair(a, state.y, b_now, x)
+        };
         state.y = y;
         state.u = x;
         y
@@ -158,10 +175,23 @@ impl<T: Scalar> DobConfig<T> {
     /// returns `y[k] - c*omega[k]`.
     #[inline(always)]
     pub(crate) fn filter(&self, state: &mut DobState<T>, current: T, omega: T, friction: T) -> T {
+        self.filter_shaped(state, current, omega, friction, self.uses_previous_input)
+    }
+
+    /// [`Self::filter`] with `previous` as in [`Self::smooth_shaped`].
+    #[inline(always)]
+    fn filter_shaped(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        friction: T,
+        previous: bool,
+    ) -> T {
         let velocity_term = self.pseudo_gain * omega;
         let u =
             T::settle(self.torque_constant.mul_acc(current) + velocity_term.acc() - friction.acc());
-        self.smooth(state, u) - velocity_term
+        self.smooth_shaped(state, u, previous) - velocity_term
     }
 
     /// `tau_dis_hat[k]` (N*m) from the current `i[k-1]` (A) commanded over the
@@ -169,6 +199,18 @@ impl<T: Scalar> DobConfig<T> {
     #[inline(always)]
     pub fn step(&self, state: &mut DobState<T>, current: T, omega: T) -> T {
         self.filter(state, current, omega, T::ZERO)
+    }
+
+    /// [`Self::step`] with `previous` as in [`Self::smooth_shaped`].
+    #[inline(always)]
+    pub(crate) fn step_shaped(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        previous: bool,
+    ) -> T {
+        self.filter_shaped(state, current, omega, T::ZERO, previous)
     }
 
     /// The observer over logged arrays: `current[k]` is the command applied

@@ -128,6 +128,15 @@ pub trait Scalar:
         self.clamp_to(-limit, limit)
     }
 
+    /// Whether the accumulated sum is within `[-limit, limit]` (requires
+    /// `limit >= 0`; false for NaN), i.e. whether [`Self::clamp_acc`] would
+    /// return it as [`Self::settle`] does.
+    #[inline(always)]
+    fn acc_within(sum: Self::Acc, limit: Self) -> bool {
+        let settled = Self::settle(sum);
+        settled >= -limit && settled <= limit
+    }
+
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
@@ -139,6 +148,19 @@ pub trait Scalar:
             above
         }
     }
+
+    /// A coefficient of magnitude below 1 (a low-pass pole or weight),
+    /// prepared when a config is built so that products with it are cheap
+    /// (floats: `Self`; fixed point: a whole part in -1..=1 and a 32-bit
+    /// fraction, see [`crate::fixed`]).
+    type UnitGain: Copy + Debug + PartialEq + Send + Sync;
+
+    /// `value` (`|value| < 1`; fixed point limits it to that) as a [`Self::UnitGain`].
+    fn unit_gain(value: Self) -> Self::UnitGain;
+
+    /// `settle(a.mul_acc(x) + b.mul_acc(y))` with `a` and `b` the values
+    /// [`Self::unit_gain`] was given, bit for bit.
+    fn filter_pair(a: Self::UnitGain, x: Self, b: Self::UnitGain, y: Self) -> Self;
 
     /// A factor from a value to a position in a table (see
     /// [`crate::interpolant::Table`]), chosen when a config is built.
@@ -176,6 +198,11 @@ pub trait Scalar:
         }
     }
 }
+
+/// Marks the path that calls it as rarely taken (the stable form of
+/// `core::hint::cold_path`, which needs Rust 1.95).
+#[cold]
+pub(crate) fn unlikely() {}
 
 /// The accumulator of a float type: the float itself, each operation exactly
 /// the plain one.
@@ -218,6 +245,52 @@ macro_rules! float_accumulator {
         fn integral_from(value: Self) -> Self {
             value
         }
+        // The limits are tests of a value in range and a branch to the rare
+        // clamp: on the FPv4 of a Cortex-M4F, which has no min/max
+        // instruction, a select costs a compare, a flag transfer, an IT and
+        // a move, while an |x| test costs one compare and a branch. The
+        // results are those of the selects, NaN included (it passes
+        // through both).
+        #[inline(always)]
+        fn clamp_symmetric(self, limit: Self) -> Self {
+            if Self::from_bits(self.to_bits() & (!0 >> 1)) > limit {
+                unlikely();
+                let above = if self < -limit { -limit } else { self };
+                if above > limit {
+                    limit
+                } else {
+                    above
+                }
+            } else {
+                self
+            }
+        }
+        #[inline(always)]
+        fn clamp_acc(sum: Self, limit: Self) -> Self {
+            // Selects: the friction model's ramp is limited most of the time.
+            let above = if sum < -limit { -limit } else { sum };
+            if above > limit {
+                limit
+            } else {
+                above
+            }
+        }
+        #[inline(always)]
+        fn clamp_to(self, lo: Self, hi: Self) -> Self {
+            if self < lo {
+                unlikely();
+                lo
+            } else if self > hi {
+                unlikely();
+                hi
+            } else {
+                self
+            }
+        }
+        #[inline(always)]
+        fn acc_within(sum: Self, limit: Self) -> bool {
+            Self::from_bits(sum.to_bits() & (!0 >> 1)) <= limit
+        }
         #[inline(always)]
         fn is_ordinary(self) -> bool {
             // |x| by clearing the sign bit (core has no `abs` at this MSRV);
@@ -236,6 +309,15 @@ macro_rules! float_accumulator {
             } else {
                 limit
             }
+        }
+        type UnitGain = Self;
+        #[inline(always)]
+        fn unit_gain(value: Self) -> Self {
+            value
+        }
+        #[inline(always)]
+        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
+            a * x + b * y
         }
         type IndexScale = Self;
         fn index_scale(scale: f64) -> Self {
