@@ -28,7 +28,7 @@ fuzz_target!(|data: &[u8]| {
             2 => name.truncate(r.byte() as usize % (name.len() + 1)),
             _ => name = (0..r.byte() % 40).map(|_| r.byte()).collect(),
         }
-        let len = if r.byte() % 8 == 0 {
+        let len = if r.byte() & 7 == 0 {
             r.byte() as usize % 4
         } else {
             motors

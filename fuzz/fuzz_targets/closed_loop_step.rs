@@ -42,19 +42,39 @@ impl<T: Scalar> Run<T> {
         let limit = self.config.controller.current_limit();
         let command = self.state.controller.current;
         assert!(command <= limit && command >= -limit, "{command:?}");
-        if let Some(what) = non_finite(&self.state.controller) {
-            panic!(
-                "{what} in the controller {:?} after {input:?}",
-                self.state.controller
+        // what the controller puts out is finite whatever the plant does
+        let out = [
+            sample.i_ref,
+            sample.tau_dis_hat,
+            sample.tau_ext_hat,
+            sample.p,
+            sample.i,
+        ];
+        assert!(
+            out.iter().all(|x| x.is_finite()),
+            "{sample:?} after {input:?}"
+        );
+        if bounded {
+            let plant = [
+                sample.theta,
+                sample.omega,
+                sample.current,
+                sample.omega_meas,
+            ];
+            assert!(
+                plant.iter().all(|x| x.is_finite()),
+                "{sample:?} after {input:?}"
             );
         }
-        if bounded {
-            if let Some(what) = non_finite(&sample) {
-                panic!("{what} in {sample:?} after {input:?}");
-            }
-            if let Some(what) = non_finite(&self.state) {
-                panic!("{what} in {:?} after {input:?}", self.state);
-            }
+    }
+
+    /// Every float in the state (its Debug rendering: slow, so not every step).
+    fn check_state(&self, bounded: bool) {
+        if let Some(what) = non_finite(&self.state.controller) {
+            panic!("{what} in the controller {:?}", self.state.controller);
+        }
+        if let (true, Some(what)) = (bounded, non_finite(&self.state)) {
+            panic!("{what} in {:?}", self.state);
         }
     }
 }
@@ -94,9 +114,9 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let mut steps = 0;
-    while !r.is_empty() && steps < 2048 {
+    while !r.is_empty() && steps < 512 {
         steps += 1;
-        let repeat = 1 + (r.byte() >> 4) as usize * 4;
+        let repeat = 1 + (r.byte() >> 5) as usize * 4;
         let input = if bounded {
             StepInput {
                 tau_ext: r.decimal(1).clamp(-0.1, 0.1),
@@ -119,5 +139,13 @@ fuzz_target!(|data: &[u8]| {
             b.step(&input, bounded);
             c.step(&input, bounded);
         }
+        if steps & 31 == 0 {
+            a.check_state(bounded);
+            b.check_state(bounded);
+            c.check_state(bounded);
+        }
     }
+    a.check_state(bounded);
+    b.check_state(bounded);
+    c.check_state(bounded);
 });

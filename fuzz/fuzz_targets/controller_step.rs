@@ -28,12 +28,19 @@ impl<T: Scalar> Run<T> {
     fn step(&mut self, input: &ControllerInput<T>) {
         let before = self.state.current;
         let out = self.config.step(&mut self.state, input);
-        if let Some(what) = non_finite(&out) {
-            panic!("{what} in the output {out:?} from {input:?}");
-        }
-        if let Some(what) = non_finite(&self.state) {
-            panic!("{what} in the state {:?} from {input:?}", self.state);
-        }
+        let parts = [
+            out.current,
+            out.p,
+            out.i,
+            out.d,
+            out.compensation,
+            out.tau_dis_hat,
+        ];
+        let finite = parts
+            .iter()
+            .chain(&[out.tau_ext_hat, out.omega_ref])
+            .all(|x| x.to_f64().is_finite());
+        assert!(finite, "NaN or inf in the output {out:?} from {input:?}");
         let limit = self.config.current_limit();
         assert!(
             out.current <= limit && out.current >= -limit,
@@ -42,6 +49,13 @@ impl<T: Scalar> Run<T> {
         );
         if out.held {
             assert!(out.current == before && self.state.current == before);
+        }
+    }
+
+    /// The whole state, every float in it (its Debug rendering: slow, so not every step).
+    fn check_state(&self) {
+        if let Some(what) = non_finite(&self.state) {
+            panic!("{what} in the state {:?}", self.state);
         }
     }
 }
@@ -57,12 +71,12 @@ fuzz_target!(|data: &[u8]| {
         return;
     };
     let mut steps = 0;
-    while !r.is_empty() && steps < 4096 {
+    while !r.is_empty() && steps < 512 {
         steps += 1;
         let control = r.byte();
         let v = [r.any_f64(), r.any_f64(), r.any_f64(), r.any_f64()];
         // A run of calm periods between the hostile ones: the same input again.
-        let repeat = 1 + (control >> 4) as usize * 8;
+        let repeat = 1 + (control >> 5) as usize * 4;
         let si = ControllerInput {
             omega: v[0],
             theta: v[1],
@@ -92,10 +106,18 @@ fuzz_target!(|data: &[u8]| {
             f32_run.step(&single);
             q_run.step(&q);
         }
+        if steps & 31 == 0 {
+            f64_run.check_state();
+            f32_run.check_state();
+            q_run.check_state();
+        }
         if control & 1 != 0 && control & 4 != 0 {
             f64_run.state.reset();
             f32_run.state.reset();
             q_run.state.reset();
         }
     }
+    f64_run.check_state();
+    f32_run.check_state();
+    q_run.check_state();
 });

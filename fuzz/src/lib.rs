@@ -218,7 +218,7 @@ impl<'a> Reader<'a> {
             presets::table1_controller(mode, compensation)
         };
         p.low_speed = self.low_speed();
-        p.friction_from_reference = self.byte() % 4 == 0;
+        p.friction_from_reference = self.byte() & 3 == 0;
         p.observer.method = self.method();
         p.observer.cutoff *= self.factor().min(5.0);
         p.reaction_cutoff = p.observer.cutoff * self.pick(&[1.0, 1.0, 0.25, 2.0]);
@@ -241,7 +241,7 @@ impl<'a> Reader<'a> {
         }
         p.friction_model.positive.coulomb *= self.factor();
         p.zero_speed_band *= self.factor();
-        if self.byte() % 4 == 0 {
+        if self.byte() & 3 == 0 {
             p.adaptation = Some(AdaptationParams {
                 memory: 0.5 * self.factor(),
                 band: 0.1,

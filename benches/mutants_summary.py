@@ -1,0 +1,62 @@
+#!/usr/bin/env python3
+"""Summary of benches/mutants.sh: per file and in all, with the equivalent mutants left out.
+
+A mutant is named without its line and column (``src/pid.rs: replace < with <= in ...``),
+so benches/mutants_equivalent.txt keeps matching when lines move.
+"""
+
+from __future__ import annotations
+
+import re
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def name(line: str) -> str:
+    return re.sub(r"^(\S+?\.rs):\d+:\d+:", r"\1:", line.strip())
+
+
+def equivalent() -> dict[str, str]:
+    known = {}
+    path = ROOT / "benches" / "mutants_equivalent.txt"
+    for line in path.read_text().splitlines() if path.exists() else []:
+        if line.strip() and not line.startswith("#"):
+            mutant, _, reason = line.partition(" -- ")
+            known[name(mutant)] = reason.strip()
+    return known
+
+
+def main(files: list[str]) -> int:
+    known = equivalent()
+    total = {"caught": 0, "missed": 0, "timeout": 0, "unviable": 0, "equivalent": 0}
+    for f in files:
+        out = ROOT / "target" / "mutants" / f / "mutants.out"
+        counts = {}
+        for kind in ("caught", "missed", "timeout", "unviable"):
+            path = out / f"{kind}.txt"
+            counts[kind] = [name(x) for x in path.read_text().splitlines()] if path.exists() else []
+        same = [m for m in counts["missed"] if m in known]
+        row = {k: len(v) for k, v in counts.items()}
+        row["equivalent"] = len(same)
+        for k in total:
+            total[k] += row[k]
+        viable = row["caught"] + row["missed"] + row["timeout"] - row["equivalent"]
+        score = 100.0 * row["caught"] / viable if viable else float("nan")
+        print(f"{f:12s} caught {row['caught']:3d}  missed {row['missed']:3d} "
+              f"(equivalent {row['equivalent']:2d})  timeout {row['timeout']:2d}  "
+              f"unviable {row['unviable']:3d}  score {score:5.1f} %")
+        for m in counts["missed"]:
+            if m not in known:
+                print(f"    missed: {m}")
+    viable = total["caught"] + total["missed"] + total["timeout"] - total["equivalent"]
+    score = 100.0 * total["caught"] / viable if viable else float("nan")
+    print(f"{'all':12s} caught {total['caught']:3d}  missed {total['missed']:3d} "
+          f"(equivalent {total['equivalent']:2d})  timeout {total['timeout']:2d}  "
+          f"unviable {total['unviable']:3d}  score {score:5.1f} %")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main(sys.argv[1:] or "dob lowpass pid friction compensator rtob fixed scalar".split()))
