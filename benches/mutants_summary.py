@@ -1,13 +1,13 @@
 #!/usr/bin/env python3
 """Summary of benches/mutants.sh: per file and in all, with the equivalent mutants left out.
 
-A mutant is named without its line and column (``src/pid.rs: replace < with <= in ...``),
-so benches/mutants_equivalent.txt keeps matching when lines move.
+A mutant is named as cargo-mutants names it, with its line and column (two mutants of
+one line can differ only there), so benches/mutants_equivalent.txt names a version of
+the code: re-judge its entries when the files change.
 """
 
 from __future__ import annotations
 
-import re
 import sys
 from pathlib import Path
 
@@ -15,7 +15,7 @@ ROOT = Path(__file__).resolve().parent.parent
 
 
 def name(line: str) -> str:
-    return re.sub(r"^(\S+?\.rs):\d+:\d+:", r"\1:", line.strip())
+    return line.strip()
 
 
 def equivalent() -> dict[str, str]:

@@ -5,6 +5,7 @@
 
 use stribeck_core::friction::{FrictionRole, STRIBECK_TABLE};
 use stribeck_core::lowpass::{coefficients, MIN_CUTOFF_TIMES_PERIOD};
+use stribeck_core::presets::table1_controller;
 use stribeck_core::*;
 
 /// The table of `lowpass.rs`'s docs, for `x = g ts`.
@@ -235,4 +236,27 @@ fn stribeck_models_in_scaled_and_fixed_point_units() {
         let e = model_error::<f32>(exponent, &odd);
         assert!(e <= 1e-8, "f32 delta={exponent}: {e}");
     }
+}
+
+#[test]
+fn reset_returns_every_state_to_rest() {
+    let p = table1_controller(ControlMode::Position, Compensation::DobRtob);
+    let c = ControllerConfig::<f64>::new(&p, 1e-4).unwrap();
+    let mut s = ControllerState::default();
+    for k in 0..50 {
+        let x = ControllerInput {
+            omega: k as f64,
+            theta: 0.1,
+            omega_ref: 5.0,
+            theta_ref: 1.0,
+        };
+        c.step(&mut s, &x);
+    }
+    let (mut pid, mut dob) = (s.velocity_pid, s.dob);
+    assert!(pid != PidState::default() && dob != DobState::default());
+    pid.reset();
+    dob.reset();
+    s.reset();
+    assert_eq!((pid, dob), (PidState::default(), DobState::default()));
+    assert_eq!(s, ControllerState::default());
 }
