@@ -19,6 +19,7 @@ from __future__ import annotations
 import argparse
 import json
 import os
+import resource
 import subprocess
 import sys
 import time
@@ -37,6 +38,11 @@ def build() -> Path:
         env=env,
     )
     return ROOT / "target" / "release" / "examples" / "soak"
+
+
+def children_cpu() -> float:
+    usage = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return usage.ru_utime + usage.ru_stime
 
 
 def run(binary: Path, workload: str, steps: int, seed: int) -> dict:
@@ -64,25 +70,29 @@ def main() -> int:
     results = {}
     for workload, steps in (("controller", args.controller_steps), ("loop", args.loop_steps)):
         jobs = [(binary, workload, int(steps), args.seed)] * 2
+        cpu = children_cpu()
         if args.parallel:
             with ThreadPoolExecutor(2) as pool:
                 first, rerun = pool.map(lambda job: run(*job), jobs)
         else:
             first, rerun = (run(*job) for job in jobs)
+        # CPU time, not wall time, per step: a shared machine stretches the latter
+        cpu = (children_cpu() - cpu) / 2
         results[workload] = {
             "steps": first["steps"],
             "violations": [first["violations"], rerun["violations"]],
             "hash": first["hash"],
             "bit_identical_rerun": first["hash"] == rerun["hash"],
             "seconds": [first["seconds"], rerun["seconds"]],
-            "ns_per_step": 1e9 * first["seconds"] / max(first["steps"], 1),
+            "cpu_seconds_per_run": cpu,
+            "cpu_ns_per_step": 1e9 * cpu / max(first["steps"], 1),
         }
         r = results[workload]
         print(
             f"{workload:10s} {r['steps']:.3g} steps: violations {r['violations']}, "
             f"hash {r['hash']} ({'identical' if r['bit_identical_rerun'] else 'DIFFERENT'} "
-            f"on rerun), {r['seconds'][0]:.1f} s + {r['seconds'][1]:.1f} s "
-            f"({r['ns_per_step']:.1f} ns/step)"
+            f"on rerun), {r['seconds'][0]:.1f} s + {r['seconds'][1]:.1f} s wall, "
+            f"{r['cpu_seconds_per_run']:.1f} s CPU a run ({r['cpu_ns_per_step']:.1f} ns/step)"
         )
     ok = all(r["bit_identical_rerun"] and r["violations"] == [0, 0] for r in results.values())
     summary = {"ok": ok, "seed": args.seed, "wall_seconds": time.perf_counter() - start, **results}
