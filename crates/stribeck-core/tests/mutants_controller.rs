@@ -230,6 +230,10 @@ fn torque_mode_with_a_reaction_cutoff_of_its_own() {
             p.observer.method = method;
             p.reaction_cutoff = reaction;
             assert_f64_exact(p);
+            // what lane-parallel kernels read to decide whether they mirror the step
+            let c = ControllerConfig::<f64>::new(&p, TS).unwrap();
+            assert_eq!(c.rtob_shares_dob_filter(), reaction == p.observer.cutoff);
+            assert!(!c.friction_from_reference() && !c.is_extended());
         }
     }
 }
