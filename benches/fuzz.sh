@@ -31,5 +31,12 @@ for t in $targets; do
         summary+=("$t: $execs executions in $seconds s, no crash")
     fi
 done
+# The Python side: load_log and the CLI over mutated real logs (needs ../shared/data).
+if python3 benches/fuzz_io.py --examples "${FUZZ_IO_EXAMPLES:-2000}"; then
+    summary+=("fuzz_io: ${FUZZ_IO_EXAMPLES:-2000} examples per property, no failure")
+else
+    summary+=("fuzz_io: FAILED (see its output above)")
+    status=1
+fi
 printf '%s\n' "${summary[@]}"
 exit "$status"
