@@ -260,3 +260,34 @@ fn reset_returns_every_state_to_rest() {
     assert_eq!((pid, dob), (PidState::default(), DobState::default()));
     assert_eq!(s, ControllerState::default());
 }
+
+/// The LuGre law of the plant, written out from its docs (Canudas de Wit et
+/// al. 1995): `dz/dt = w - s0 |w| z / g(w)`, `F = s0 z + s1 dz/dt + B w`.
+#[test]
+fn lugre_bristle_rate_and_torque_are_the_1995_law() {
+    let bristles = Lugre {
+        bristle_stiffness: 65.0,
+        bristle_damping: 0.0769,
+    };
+    let p = FrictionParams {
+        lugre: Some(bristles),
+        ..stribeck(2.0)
+    };
+    for w in SPEEDS.into_iter().chain([0.0]) {
+        for z in [-3e-4, -1e-5, 0.0, 2e-6, 1e-4] {
+            let rate = w - 65.0 * w.abs() * z / magnitude(&p, w);
+            let torque = 65.0 * z + 0.0769 * rate + p.direction(w).viscous * w;
+            let close = |a: f64, b: f64| (a - b).abs() <= 1e-12 * b.abs().max(1e-9);
+            let got = bristles.bristle_rate(&p, w, z);
+            assert!(close(got, rate), "dz/dt at w {w}, z {z}: {got} vs {rate}");
+            let got = bristles.torque(&p, w, z);
+            assert!(close(got, torque), "F at w {w}, z {z}: {got} vs {torque}");
+        }
+    }
+    // In steady sliding the bristles give the static curve back.
+    for w in SPEEDS {
+        let z = magnitude(&p, w) * w.signum() / 65.0;
+        assert!(bristles.bristle_rate(&p, w, z).abs() <= 1e-12 * w.abs());
+        assert!((bristles.torque(&p, w, z) - law(&p, w)).abs() <= 1e-12 * law(&p, w).abs());
+    }
+}
