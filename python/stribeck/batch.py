@@ -18,7 +18,7 @@ import os
 import sys
 import time
 from dataclasses import dataclass
-from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple
+from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
@@ -292,7 +292,7 @@ def simulate_batch(
     precision: Precision = "f64",
     threads: Optional[int] = None,
     progress: bool = False,
-    on_divergence: str = "raise",
+    on_divergence: Literal["raise", "nan"] = "raise",
 ) -> BatchResult:
     """Simulate many motors, each with its own parameters, in one call.
 

@@ -17,7 +17,7 @@ import os
 import sys
 import time
 from pathlib import Path
-from typing import Any, Dict, List, Optional, Sequence
+from typing import Any, Dict, List, Optional, Sequence, cast
 
 from . import __version__
 from ._cli_args import CliError, Parser, fail, integer, number, one_line
@@ -142,7 +142,7 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
                       torque_unit="N" if args.linear else "N·m", ax=fig.subplots(), label="steady states")
     else:
         raise CliError("give --position and --drive, or --speed and --torque")
-    report = json.loads(json.dumps(report))
+    report = cast(Dict[str, Any], json.loads(json.dumps(report)))
     out.mkdir(parents=True, exist_ok=True)  # only now: a failed run leaves no empty folder behind
     (out / "fit.json").write_text(json.dumps(report, indent=2) + "\n")
     fig.savefig(out / "fit.png", dpi=110)

@@ -14,7 +14,7 @@ import math
 import sys
 from dataclasses import replace
 from pathlib import Path
-from typing import Any, Dict, List, Optional
+from typing import Any, Dict, List, Optional, cast
 
 import numpy as np
 
@@ -297,7 +297,7 @@ def paper(out: Path) -> Dict[str, Any]:
     for name in ("ideal", "noisy", "hardware_realistic"):
         del report["friction_sweep"][name]["sweep"]
     report["figures"] = figures
-    report = json.loads(json.dumps(report))  # what report.json holds, exactly
+    report = cast(Dict[str, Any], json.loads(json.dumps(report)))  # what report.json holds, exactly
     (out / "report.json").write_text(json.dumps(report, indent=2) + "\n")
     (out / "report.md").write_text(_markdown(report))
     return report

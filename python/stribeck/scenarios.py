@@ -126,9 +126,9 @@ def sine(
     frequency = _time("frequency", frequency, positive=True)
     if frequency >= 0.5 / config.ts:
         raise ValueError(f"frequency = {frequency} is out of range: must be below Nyquist ({0.5 / config.ts} Hz)")
-    return _finite("offset", offset) + _finite("amplitude", amplitude) * np.sin(
+    return np.asarray(_finite("offset", offset) + _finite("amplitude", amplitude) * np.sin(
         2 * math.pi * frequency * t + _finite("phase", phase)
-    )
+    ), dtype=np.float64)
 
 
 def presliding_steps(

@@ -23,7 +23,7 @@ def default_speeds() -> np.ndarray:
     coarse = np.arange(100.0, 1501.0, 100.0)
     fine = np.array([1.0, 2.0, 5.0, 10.0, 20.0, 50.0])
     rpm = np.concatenate([fine, coarse])
-    return np.concatenate([-rpm[::-1], rpm]) * RPM
+    return np.asarray(np.concatenate([-rpm[::-1], rpm]) * RPM, dtype=np.float64)
 
 
 @dataclass(frozen=True, eq=False)
