@@ -39,7 +39,7 @@
 //! an inertia error enters `tau_dis_hat` and biases the fit.
 
 use crate::dob::{DobConfig, DobState};
-use crate::error::{coefficient, positive, ConfigError};
+use crate::error::{coefficient, positive, ConfigError, COEFFICIENT_RANGE};
 use crate::friction::{split_gain, DirectionModel, FrictionModel, FrictionParams};
 use crate::scalar::Scalar;
 use crate::scaling::Scaling;
@@ -150,13 +150,7 @@ impl<T: Scalar> AdaptationConfig<T> {
             ));
         }
         let (w, t) = (scaling.omega, scaling.torque);
-        let named = |name, value| {
-            coefficient::<T>(
-                name,
-                value,
-                "within the number type's range in the controller's units",
-            )
-        };
+        let named = |name, value| coefficient::<T>(name, value, COEFFICIENT_RANGE);
         let x_gain = split_gain::<T>(w / (speed - band)).ok_or(ConfigError::new(
             "adaptation.speed",
             speed,

@@ -31,7 +31,7 @@
 //! Not checked in the step: that `omega` and `i` are finite and within the
 //! ranges the number type can hold.
 
-use crate::error::{coefficient, positive, ConfigError};
+use crate::error::{coefficient, positive, ConfigError, COEFFICIENT_RANGE};
 use crate::lowpass::{coefficients, Method};
 use crate::scalar::Scalar;
 use crate::scaling::Scaling;
@@ -128,7 +128,7 @@ impl<T: Scalar> DobConfig<T> {
             torque_constant: coefficient(
                 "observer.nominal_torque_constant",
                 ktn * scaling.current / scaling.torque,
-                "within the number type's range in the controller's units",
+                COEFFICIENT_RANGE,
             )?,
             pseudo_gain: coefficient(
                 cutoff_name,

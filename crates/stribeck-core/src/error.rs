@@ -109,14 +109,22 @@ pub(crate) fn limit(
     }
 }
 
-/// Converts a finite coefficient to `T`, refusing one beyond `T`'s range
-/// (fixed point with ill-chosen units); `allowed` explains the range.
+/// The range of a config's coefficients, in words (see [`coefficient`]).
+pub(crate) const COEFFICIENT_RANGE: &str =
+    "within +-2^256 (f64), +-2^32 (f32) or +-128 (Q7.24) in the controller's units";
+
+/// Converts a finite coefficient to `T`, refusing one beyond
+/// `T::SIGNAL_LIMIT`: any coefficient below it times any (saturated) signal,
+/// summed a few times, stays finite, so a gain of 1e300 fails here with its
+/// range instead of turning a step's term into `inf`. In fixed point the
+/// limit is the whole range (ill-chosen units fail here); `allowed`
+/// explains the range.
 pub(crate) fn coefficient<T: crate::Scalar>(
     parameter: &'static str,
     value: f64,
     allowed: &'static str,
 ) -> Result<T, ConfigError> {
-    if value.is_finite() && libm::fabs(value) <= T::MAX {
+    if value.is_finite() && libm::fabs(value) <= T::SIGNAL_LIMIT {
         Ok(T::from_f64(value))
     } else {
         Err(ConfigError::new(parameter, value, allowed))

@@ -14,7 +14,7 @@
 //! the Stribeck bump by a piecewise-linear interpolant built when the config
 //! is built; [`FrictionModel::stribeck_error`] reports its largest error.
 
-use crate::error::{coefficient, non_negative, positive, ConfigError};
+use crate::error::{coefficient, non_negative, positive, ConfigError, COEFFICIENT_RANGE};
 use crate::interpolant::Table;
 use crate::scalar::Scalar;
 use crate::scaling::Scaling;
@@ -369,11 +369,7 @@ impl<T: Scalar> FrictionModel<T> {
                 params.positive.viscous.max(params.negative.viscous) * w / t,
             ),
         ] {
-            coefficient::<T>(
-                name,
-                value,
-                "within the number type's range in the controller's units",
-            )?;
+            coefficient::<T>(name, value, COEFFICIENT_RANGE)?;
         }
         let dir = |d: &DirectionFriction| DirectionModel {
             coulomb: T::from_f64(d.coulomb / t),

@@ -20,7 +20,7 @@
 //! Not checked in the step: finiteness of its inputs (the controller
 //! saturates them first).
 
-use crate::error::{coefficient, limit, non_negative, ConfigError};
+use crate::error::{coefficient, limit, non_negative, ConfigError, COEFFICIENT_RANGE};
 use crate::scalar::Scalar;
 
 /// PID gains in SI units of the loop they close.
@@ -149,7 +149,7 @@ impl<T: Scalar> PidConfig<T> {
             "> 0 (inf for no limit)",
         )?;
         let gain = input_unit / output_unit;
-        let fits = "within the number type's range in the controller's units";
+        let fits = COEFFICIENT_RANGE;
         // Saturated at the signal limit, so that an integrator without a
         // limit of its own cannot run to infinity in floats.
         let integral_limit = T::from_f64((limit / output_unit).min(T::SIGNAL_LIMIT));

@@ -242,3 +242,53 @@ fn nan_is_only_looked_at_where_the_mode_reads_it() {
         assert!(finite_state(&state));
     }
 }
+
+/// Every gain is bounded by the number type's signal limit at config time
+/// (issue 11: a velocity kp of 1e300 used to be accepted, and a saturated
+/// input times it gave `p = inf`); just inside the bound, the most hostile
+/// inputs still give finite outputs.
+fn gains_at_the_bound<T: Scalar>() {
+    let limit = T::SIGNAL_LIMIT;
+    let base = table1_controller(ControlMode::Velocity, Compensation::DobRtob);
+    let set = |which: &str, scale: f64| {
+        let mut p = base;
+        match which {
+            "kp" => p.velocity_pid.kp = scale * limit,
+            "ki" => p.velocity_pid.ki = scale * limit / TS,
+            _ => {
+                p.velocity_pid.kd = scale * limit * TS;
+                p.velocity_pid.derivative_filter = 0.0;
+            }
+        }
+        p
+    };
+    for which in ["kp", "ki", "kd"] {
+        let err = ControllerConfig::<T>::new(&set(which, 1.01), TS).unwrap_err();
+        assert_eq!(err.parameter, format!("velocity_pid.{which}"), "{err}");
+        assert!(
+            err.allowed.contains("2^256") && err.allowed.contains("2^32"),
+            "{err}"
+        );
+        let c = ControllerConfig::<T>::new(&set(which, 0.99), TS).unwrap();
+        let mut state = ControllerState::default();
+        for (k, x) in HOSTILE
+            .iter()
+            .chain(&[1.0, -1.0, 0.0])
+            .cycle()
+            .take(60)
+            .enumerate()
+        {
+            let out = c.step(&mut state, &c.input_from_si(*x, 0.0, -*x, 0.0));
+            let terms = [out.current, out.p, out.i, out.d, out.compensation];
+            let finite = terms.iter().all(|t| t.to_f64().is_finite());
+            assert!(finite, "{which} step {k} input {x}: {out:?}");
+            assert!(finite_state(&state), "{which} step {k}: {state:?}");
+        }
+    }
+}
+
+#[test]
+fn gains_beyond_the_signal_limit_fail_at_config_time() {
+    gains_at_the_bound::<f32>();
+    gains_at_the_bound::<f64>();
+}
