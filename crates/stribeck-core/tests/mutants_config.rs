@@ -1,0 +1,140 @@
+//! What a config's switches do, held against properties rather than the code:
+//! every name parses to its own variant (the Python API passes strings), a
+//! rule that cannot hold is refused, and each low-speed extension alone
+//! changes the command (so the step that runs it is the one taken). Mutation
+//! testing found these untested (issue 11).
+#![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)] // test code may panic
+
+use core::f64::consts::TAU;
+
+use stribeck_core::presets::{table1_controller, TS};
+use stribeck_core::*;
+
+#[test]
+fn every_name_parses_to_its_own_variant_and_nothing_else_does() {
+    let modes = [
+        ("none", ControlMode::None),
+        ("velocity", ControlMode::Velocity),
+        ("position", ControlMode::Position),
+    ];
+    for (name, mode) in modes {
+        assert_eq!(ControlMode::parse(name), Some(mode), "{name}");
+    }
+    let compensations = [
+        ("none", Compensation::None),
+        ("model", Compensation::Model),
+        ("dob", Compensation::Dob),
+        ("dob_rtob", Compensation::DobRtob),
+        ("lugre", Compensation::Lugre),
+    ];
+    for (name, compensation) in compensations {
+        assert_eq!(Compensation::parse(name), Some(compensation), "{name}");
+    }
+    for rule in [LowSpeed::Ramp, LowSpeed::Reference, LowSpeed::Demand] {
+        assert_eq!(LowSpeed::parse(rule.name()), Some(rule));
+    }
+    let methods = [
+        ("zoh", Method::Zoh),
+        ("exact", Method::Zoh),
+        ("bilinear", Method::Bilinear),
+        ("tustin", Method::Bilinear),
+        ("backward_diff", Method::BackwardDiff),
+    ];
+    for (name, method) in methods {
+        assert_eq!(Method::parse(name), Some(method), "{name}");
+    }
+    for bad in ["", "Velocity", "dob-rtob", "ZOH", "position "] {
+        assert_eq!(ControlMode::parse(bad), None, "{bad:?}");
+        assert_eq!(Compensation::parse(bad), None, "{bad:?}");
+        assert_eq!(LowSpeed::parse(bad), None, "{bad:?}");
+        assert_eq!(Method::parse(bad), None, "{bad:?}");
+    }
+}
+
+#[test]
+fn the_demand_rule_needs_a_loop_whose_demand_it_follows() {
+    let mut p = table1_controller(ControlMode::None, Compensation::DobRtob);
+    p.low_speed = LowSpeed::Demand;
+    let err = ControllerConfig::<f64>::new(&p, TS).unwrap_err();
+    assert_eq!(err.parameter, "low_speed");
+    assert_eq!(err.value_name, Some("demand"));
+    p.mode = ControlMode::Velocity;
+    assert!(ControllerConfig::<f64>::new(&p, TS).is_ok());
+}
+
+/// Currents over a slow reversal (0.5 rad/s at 0.2 Hz: the speeds the
+/// low-speed rules are for), the measured speed lagging the reference.
+fn currents(p: &ControllerParams) -> Vec<f64> {
+    let c = ControllerConfig::<f64>::new(p, TS).unwrap();
+    let mut state = ControllerState::default();
+    (0..20_000)
+        .map(|k| {
+            let t = k as f64 * TS;
+            let omega_ref = 0.5 * (TAU * 0.2 * t).sin();
+            let omega = 0.5 * (TAU * 0.2 * (t - 0.05)).sin();
+            let input = c.input_from_si(omega, 0.0, omega_ref, 0.0);
+            c.step(&mut state, &input).current
+        })
+        .collect()
+}
+
+/// Stribeck friction, so the rules have a curve to differ on.
+fn base() -> ControllerParams {
+    let mut p = table1_controller(ControlMode::Velocity, Compensation::DobRtob);
+    for d in [
+        &mut p.friction_model.positive,
+        &mut p.friction_model.negative,
+    ] {
+        d.breakaway = 1.5 * d.coulomb;
+    }
+    p
+}
+
+#[test]
+fn each_low_speed_extension_alone_changes_the_command() {
+    let plain = base();
+    assert!(!ControllerConfig::<f64>::new(&plain, TS)
+        .unwrap()
+        .is_extended());
+    let reference = ControllerParams {
+        low_speed: LowSpeed::Reference,
+        ..plain
+    };
+    let adapted = ControllerParams {
+        adaptation: Some(AdaptationParams {
+            memory: 0.5,
+            band: 0.1,
+            speed: 10.0,
+        }),
+        ..plain
+    };
+    let mut lugre = ControllerParams {
+        compensation: Compensation::Lugre,
+        ..plain
+    };
+    lugre.friction_model.lugre = Some(Lugre {
+        bristle_stiffness: 65.0,
+        bristle_damping: 0.077,
+    });
+    let without = currents(&plain);
+    for (name, p) in [
+        ("reference", reference),
+        ("adaptation", adapted),
+        ("lugre", lugre),
+    ] {
+        assert!(
+            ControllerConfig::<f64>::new(&p, TS).unwrap().is_extended(),
+            "{name}"
+        );
+        let with = currents(&p);
+        let change = with
+            .iter()
+            .zip(&without)
+            .map(|(a, b)| (a - b).abs())
+            .fold(0.0, f64::max);
+        assert!(
+            change > 1e-4,
+            "{name}: the command moved by {change} A at most"
+        );
+    }
+}
