@@ -4,12 +4,17 @@
 #
 #   bash benches/mutants.sh                      # dob lowpass pid friction compensator rtob fixed scalar
 #   FILES="lowpass pid" bash benches/mutants.sh  # some of them
-#   FAST=1 bash benches/mutants.sh               # the quicker tests only (a lower bound of the score):
-#       unit tests, the oracle tests (mutants_*), golden, free_inertia and fidelity
-#       without its 50-second robustness sweep; about half the time per mutant
+#   FAST=1 bash benches/mutants.sh               # the first pass only: a lower bound of the score
 #
-# Results in target/mutants/<file>/mutants.out; the summary counts caught,
-# missed, timeouts and unviable mutants per file, and the score
+# Two passes per file. The first builds every mutant unoptimised (profile
+# `mutants`, about 3.5 s a rebuild) and runs the whole suite but its one slow
+# sweep (12 s unoptimised). The survivors of the first pass then meet the whole
+# suite built at opt-level 1 (profile `mutants-full`), where that sweep takes
+# under 3 s. A mutant counts as caught if either pass fails a test, which is
+# what the whole suite would do to it.
+#
+# Results in target/mutants/<file>/{quick,full}/mutants.out; the summary counts
+# caught, missed, timeouts and unviable mutants per file, and the score
 # caught / (caught + missed + timeouts - equivalent), where the equivalent
 # mutants are those listed, with a reason each, in benches/mutants_equivalent.txt.
 set -euo pipefail
@@ -21,19 +26,23 @@ command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked \
 command -v cargo-nextest >/dev/null || cargo install cargo-nextest --locked \
     || { echo "FATAL: cannot install cargo-nextest" >&2; exit 1; }
 
-filter=()
-if [[ -n "${FAST:-}" ]]; then
-    filter=(--lib --test mutants_parts --test mutants_controller --test golden --test free_inertia
-        --test fidelity -E 'not test(float_controllers_stay_finite_for_every_finite_or_infinite_input)')
-fi
-# Built once, then copied into each scratch tree: a mutant rebuilds the core only.
-CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}" cargo nextest run -p stribeck-core --no-run >/dev/null
+# One build directory for every mutant (jobs run one at a time), so each
+# mutant recompiles the core incrementally instead of copying target/.
+export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/mutants-build}"
+export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
+common=(-p stribeck-core -j 1 --no-shuffle --copy-target=false --baseline=skip
+    --timeout "${MUTANT_TIMEOUT:-120}")
+slow='test(float_controllers_stay_finite_for_every_finite_or_infinite_input)'
 for f in $files; do
     out="target/mutants/$f"
-    mkdir -p "$out"
+    rm -rf "$out" && mkdir -p "$out/quick" "$out/full"
     printf '\n== cargo mutants: crates/stribeck-core/src/%s.rs\n' "$f"
-    CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}" cargo mutants -p stribeck-core \
-        --file "crates/stribeck-core/src/$f.rs" -j 1 --no-shuffle --copy-target=true \
-        --baseline=skip --timeout "${MUTANT_TIMEOUT:-240}" -o "$out" -- "${filter[@]}" || true
+    cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants \
+        -o "$out/quick" -- -E "not $slow" || true
+    [[ -n "${FAST:-}" ]] && continue
+    # --iterate skips what the first pass caught or found unviable.
+    cp -r "$out/quick/mutants.out" "$out/full/"
+    cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants-full \
+        --iterate -o "$out/full" || true
 done
 python3 benches/mutants_summary.py $files

@@ -18,6 +18,10 @@ def name(line: str) -> str:
     return line.strip()
 
 
+def lines(path: Path) -> list[str]:
+    return [name(x) for x in path.read_text().splitlines()] if path.exists() else []
+
+
 def equivalent() -> dict[str, str]:
     known = {}
     path = ROOT / "benches" / "mutants_equivalent.txt"
@@ -32,11 +36,15 @@ def main(files: list[str]) -> int:
     known = equivalent()
     total = {"caught": 0, "missed": 0, "timeout": 0, "unviable": 0, "equivalent": 0}
     for f in files:
-        out = ROOT / "target" / "mutants" / f / "mutants.out"
-        counts = {}
-        for kind in ("caught", "missed", "timeout", "unviable"):
-            path = out / f"{kind}.txt"
-            counts[kind] = [name(x) for x in path.read_text().splitlines()] if path.exists() else []
+        out = ROOT / "target" / "mutants" / f
+        counts = {kind: lines(out / "quick" / "mutants.out" / f"{kind}.txt")
+                  for kind in ("caught", "unviable")}
+        # The second pass (absent after FAST=1) re-tests the first pass's survivors.
+        second = out / "full" / "mutants.out"
+        survivors = second if (second / "missed.txt").exists() else out / "quick" / "mutants.out"
+        counts["caught"] += lines(second / "caught.txt") if survivors == second else []
+        for kind in ("missed", "timeout"):
+            counts[kind] = lines(survivors / f"{kind}.txt")
         same = [m for m in counts["missed"] if m in known]
         row = {k: len(v) for k, v in counts.items()}
         row["equivalent"] = len(same)
