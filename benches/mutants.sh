@@ -7,8 +7,8 @@
 #   FAST=1 bash benches/mutants.sh               # the first pass only: a lower bound of the score
 #
 # Two passes per file. The first builds every mutant unoptimised (profile
-# `mutants`, about 3.5 s a rebuild) and runs the whole suite but its one slow
-# sweep (12 s unoptimised). The survivors of the first pass then meet the whole
+# `mutants`, about 3.5 s a rebuild) and runs the whole suite but its slow
+# parts (the input sweep, 12 s unoptimised, and the LuGre plant's, 7 s). The survivors of the first pass then meet the whole
 # suite built at opt-level 1 (profile `mutants-full`), where that sweep takes
 # under 3 s. A mutant counts as caught if either pass fails a test, which is
 # what the whole suite would do to it.
@@ -32,13 +32,13 @@ export CARGO_TARGET_DIR="${CARGO_TARGET_DIR:-$PWD/target/mutants-build}"
 export CARGO_BUILD_JOBS="${CARGO_BUILD_JOBS:-2}"
 common=(-p stribeck-core -j 1 --no-shuffle --copy-target=false --baseline=skip
     --timeout "${MUTANT_TIMEOUT:-120}")
-slow='test(float_controllers_stay_finite_for_every_finite_or_infinite_input)'
+slow='test(float_controllers_stay_finite_for_every_finite_or_infinite_input) | binary(lugre)'
 for f in $files; do
     out="target/mutants/$f"
     rm -rf "$out" && mkdir -p "$out/quick" "$out/full"
     printf '\n== cargo mutants: crates/stribeck-core/src/%s.rs\n' "$f"
     cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants \
-        -o "$out/quick" -- -E "not $slow" || true
+        -o "$out/quick" -- -E "not ($slow)" || true
     [[ -n "${FAST:-}" ]] && continue
     # --iterate skips what the first pass caught or found unviable.
     cp -r "$out/quick/mutants.out" "$out/full/"
