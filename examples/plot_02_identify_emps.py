@@ -60,7 +60,7 @@ else:
     half = len(r.t) // 2
     kt = cfg.motor.torque_constant
     fit = identify.inverse_dynamics(r.t[:half], r.theta_meas[:half], r.i_ref[:half], gain=kt, delay=0.5,
-                                    cutoff=100.0)
+                                    cutoff_hz=100.0)
     check = fit.validate(r.t[half:], r.theta_meas[half:], r.i_ref[half:])
     unit = "N·m"
     print(f"true: J = {cfg.motor.inertia:.4g}, B = {true.viscous:.4g}, Tc = {true.coulomb:.4g}, offset = 0")

@@ -225,8 +225,8 @@ def test_inverse_dynamics_recovers_drawn_parameters(inertia, b, tc):
 def test_inverse_dynamics_refusals():
     t = np.arange(1000) * 1e-3
     q = np.sin(t)
-    with pytest.raises(ValueError, match=r"cutoff = 600(\.0)? is out of range: must be finite and > 0 and below Nyq"):
-        identify.inverse_dynamics(t, q, q, cutoff=600.0)
+    with pytest.raises(ValueError, match=r"cutoff_hz = 600(\.0)? is out of range: must be finite and > 0 and below Nyq"):
+        identify.inverse_dynamics(t, q, q, cutoff_hz=600.0)
     with pytest.raises(ValueError, match=r"gain = 0 is out of range"):
         identify.inverse_dynamics(t, q, q, gain=0)
     with pytest.raises(ValueError, match=r"decimation = 0 is out of range"):

@@ -120,7 +120,7 @@ def test_an_exactly_dependent_column_is_regrouped_and_the_rest_match_lstsq(n, se
 def test_hsm150_single_run_warns_and_reports_no_meaningless_error():
     log = io.load_log(HSM / "idf_pos_0.065_1.mat", {"position": "data:2", "drive": "data:4"}, time="data:0")
     with pytest.warns(identify.IdentifiabilityWarning, match="coulomb"):
-        fit = identify.inverse_dynamics(log, cutoff=20.0)
+        fit = identify.inverse_dynamics(log, cutoff_hz=20.0)
     assert math.isnan(fit["coulomb"]) and math.isnan(fit["offset"])
     assert 0.02 < fit["coulomb + offset"] < 0.06  # the forward level, N*m
     assert np.isfinite(fit.stderr[:2]).all()
@@ -169,23 +169,23 @@ def test_two_runs_in_opposite_directions_pool_to_the_truth_and_each_alone_cannot
 def test_pooled_runs_match_an_independent_stacked_fit_and_cross_validate():
     rs = [run(0.0, duration=3.0), run(10.0, duration=3.0, tau_ext=-5e-4), run(-10.0, duration=3.0)]
     runs = [(r.t, r.theta, KT * r.i_ref) for r in rs]
-    fit = identify.inverse_dynamics(runs, cutoff=50.0)
+    fit = identify.inverse_dynamics(runs, cutoff_hz=50.0)
     oracle = independent_pooled_fit(runs, 50.0, TABLE1.ts)
     np.testing.assert_allclose(fit.values, oracle, rtol=2e-3)
     assert all(e < 0.05 for e in fit.cross_validation)
     assert fit.cross_validation[0] == pytest.approx(
-        identify.inverse_dynamics(runs[1:], cutoff=50.0).validate(*runs[0]), rel=1e-9)
-    per = identify.inverse_dynamics(runs, cutoff=50.0, offset="per_run")
+        identify.inverse_dynamics(runs[1:], cutoff_hz=50.0).validate(*runs[0]), rel=1e-9)
+    per = identify.inverse_dynamics(runs, cutoff_hz=50.0, offset="per_run")
     oracle = independent_pooled_fit(runs, 50.0, TABLE1.ts, per_run=True)
     np.testing.assert_allclose(per.values, oracle, rtol=2e-3, atol=2e-5)
     assert per["offset_1"] - per["offset_0"] == pytest.approx(5e-4, rel=0.05)
     assert all(e < 0.05 for e in per.cross_validation)
     assert per.cross_validation[1] == pytest.approx(
-        identify.inverse_dynamics([runs[0], runs[2]], cutoff=50.0, offset="per_run").validate(*runs[1]), rel=1e-9)
+        identify.inverse_dynamics([runs[0], runs[2]], cutoff_hz=50.0, offset="per_run").validate(*runs[1]), rel=1e-9)
     # a list of logs is the same as a list of tuples
     logs = [io.Log(t=r.t, signals={"position": r.theta, "drive": r.i_ref}, scalars={"gain": KT}, path=Path(f"r{k}"))
             for k, r in enumerate(rs)]
-    np.testing.assert_array_equal(identify.inverse_dynamics(logs, cutoff=50.0).values, fit.values)
+    np.testing.assert_array_equal(identify.inverse_dynamics(logs, cutoff_hz=50.0).values, fit.values)
 
 
 def test_velocity_instead_of_position_gives_the_same_fit():
@@ -208,8 +208,19 @@ def test_pooled_refusals():
         identify.inverse_dynamics([{"t": r.t, "position": r.theta}])
     with pytest.raises(ValueError, match=r"position is constant \(every sample = 0\): the log does not move"):
         identify.inverse_dynamics(r.t, np.zeros_like(r.t), r.i_ref)
-    with pytest.raises(ValueError, match="cutoff = 'best' is not known"):
-        identify.inverse_dynamics(r.t, r.theta, r.i_ref, cutoff="best")
+    with pytest.raises(ValueError, match="cutoff_hz = 'best' is not known"):
+        identify.inverse_dynamics(r.t, r.theta, r.i_ref, cutoff_hz="best")
+
+
+def test_the_old_cutoff_name_still_works_with_a_deprecation_warning():
+    r = run(0.0, duration=3.0)
+    new = identify.inverse_dynamics(r.t, r.theta, r.i_ref, gain=KT, cutoff_hz=50.0, sensitivity=False)
+    assert new.cutoff == 50.0  # the result keeps its field, in Hz
+    with pytest.warns(DeprecationWarning, match=r"cutoff=\.\.\.\) is deprecated: .* in Hz, is cutoff_hz"):
+        old = identify.inverse_dynamics(r.t, r.theta, r.i_ref, gain=KT, cutoff=50.0, sensitivity=False)
+    np.testing.assert_array_equal(old.values, new.values)
+    with pytest.raises(TypeError, match="both cutoff_hz and its deprecated name cutoff"):
+        identify.inverse_dynamics(r.t, r.theta, r.i_ref, cutoff_hz=50.0, cutoff=50.0)
 
 
 def hsm150_logs():
@@ -223,7 +234,7 @@ def test_hsm150_all_twelve_runs_give_the_authors_inertia_and_a_coulomb_level_per
     assert len(logs) == 12
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # both directions together: everything is determined
-        fit = identify.inverse_dynamics(logs, cutoff=20.0)
+        fit = identify.inverse_dynamics(logs, cutoff_hz=20.0)
     assert rel(fit["inertia"], 1.2153e-4) < 0.03  # the author's J0 (PROVENANCE.md)
     for name in ("coulomb_positive", "coulomb_negative"):
         value, sd = fit.levels[name]
@@ -276,7 +287,7 @@ def test_rack_and_pinion_gives_a_positive_coulomb_level_and_the_mass_of_an_indep
     ])
     force = log["force"] - log["force"][:10].mean()  # the load cell's zero, at rest (the author's step)
     with pytest.warns(identify.IdentifiabilityWarning, match="forward"):
-        fit = identify.inverse_dynamics(log.t, velocity=log["velocity"], drive=force, cutoff=30.0)
+        fit = identify.inverse_dynamics(log.t, velocity=log["velocity"], drive=force, cutoff_hz=30.0)
     assert fit.directions == (1,) and fit["coulomb + offset"] > 0
     assert fit.combinations[0].stderr < 0.5 * fit["coulomb + offset"]
     # independent: a 2nd-order Butterworth in ba form, forwards and backwards; first differences;
@@ -373,7 +384,7 @@ def quantised_run(seed=1):
 
 def test_auto_cutoff_avoids_the_quantisation_noise_that_biases_the_inertia():
     r = quantised_run()
-    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff="auto")
+    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff_hz="auto")
     choice = fit.cutoff_choice
     assert fit.cutoff == choice.cutoff == choice.candidates[np.nanargmin(choice.errors)]
     assert choice.candidates[0] == pytest.approx(50.0) and choice.candidates[-1] == pytest.approx(1000.0)
@@ -381,26 +392,26 @@ def test_auto_cutoff_avoids_the_quantisation_noise_that_biases_the_inertia():
     assert rel(fit["inertia"], J) < 0.01 and rel(fit["viscous"], B) < 0.01 and rel(fit["coulomb"], TC) < 0.01
     # at the top of the grid the differentiated quantisation noise pulls the inertia far down
     top = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5,
-                                    cutoff=choice.candidates[-1], sensitivity=False)
+                                    cutoff_hz=choice.candidates[-1], sensitivity=False)
     assert top["inertia"] < 0.5 * J
     assert choice.errors[-1] > 2 * choice.errors.min()
 
 
 def test_sensitivity_refits_at_a_factor_of_four_either_way():
     r = quantised_run()
-    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff=100.0)
+    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff_hz=100.0)
     s = fit.sensitivity
     np.testing.assert_allclose(s.cutoffs, [25.0, 50.0, 100.0, 200.0, 400.0])
     np.testing.assert_array_equal(s.values[2], fit.values)
-    other = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff=400.0,
+    other = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff_hz=400.0,
                                       sensitivity=False)
     np.testing.assert_allclose(s.values[4], other.values, rtol=1e-12)
     assert s.spread["inertia"] == pytest.approx(np.max(np.abs(s.values[:, 0] / fit["inertia"] - 1)), rel=1e-12)
     assert s.quantities["coulomb_positive"][4] == pytest.approx(other.levels["coulomb_positive"][0], rel=1e-12)
     # near Nyquist the multiples that do not fit are left out
-    near = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff=2000.0)
+    near = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff_hz=2000.0)
     np.testing.assert_allclose(near.sensitivity.cutoffs, [500.0, 1000.0, 2000.0, 4000.0])
-    assert identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, cutoff=100.0,
+    assert identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, cutoff_hz=100.0,
                                      sensitivity=False).sensitivity is None
 
 
@@ -408,7 +419,7 @@ def test_identification_figure_shows_residuals_and_the_sensitivity():
     from stribeck import plot
 
     r = quantised_run()
-    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff=100.0)
+    fit = identify.inverse_dynamics(r.t, r.theta_meas, r.i_ref, gain=KT, delay=0.5, min_speed=0.5, cutoff_hz=100.0)
     fig, artists = plot.identification(fit)
     top, middle, bottom = fig.axes
     np.testing.assert_array_equal(middle.lines[0].get_ydata(), fit.residuals)
@@ -429,7 +440,7 @@ def test_identification_figure_shows_residuals_and_the_sensitivity():
 @pytest.mark.skipif(not HSM.is_dir(), reason="../shared/data is not beside the clone")
 def test_auto_cutoff_on_hsm150_from_the_command_line(tmp_path):
     logs = hsm150_logs()
-    fit = identify.inverse_dynamics(logs, cutoff="auto")
+    fit = identify.inverse_dynamics(logs, cutoff_hz="auto")
     assert fit.cutoff_choice.folds == 12
     assert 5.0 <= fit.cutoff <= 25.0 and rel(fit["inertia"], 1.2153e-4) < 0.06
     cli.main(["identify", str(HSM / "idf_*.mat"), "--time", "data:0", "--position", "data:2", "--drive", "data:4",
@@ -558,7 +569,7 @@ def test_rack_from_the_command_line_fails_with_a_message_or_fits_the_velocity(tm
               "--out", str(tmp_path)]
     with pytest.raises(SystemExit, match="stribeck: error: a3MR.csv: no steady state found in 1 log"):
         cli.main([*common, "--speed", "Analog 1", "--torque", "Analog 2"])
-    with pytest.raises(SystemExit, match=r"stribeck: error: a3MR\.csv: cutoff = 5000(\.0)? is out of range"):
+    with pytest.raises(SystemExit, match=r"stribeck: error: a3MR\.csv: --cutoff 5000(\.0)? is out of range"):
         cli.main([*common, "--velocity", "Analog 1", "--drive", "Analog 2", "--cutoff", "5000"])
     # the servo's own torque trace (% of rated, by the look of it) against its speed: the inertia in those units
     with pytest.warns(identify.IdentifiabilityWarning):
@@ -582,7 +593,7 @@ def test_rack_two_files_from_the_command_line_through_a_json_list(tmp_path):
     report = json.loads((tmp_path / "out" / "fit.json").read_text())["inverse_dynamics"]
     log = io.load_log([io.File(**{**e, "path": Path(e["path"])}) for e in spec])
     with pytest.warns(identify.IdentifiabilityWarning):
-        fit = identify.inverse_dynamics(log.t, velocity=log["v"], drive=log["f"], cutoff=30.0)
+        fit = identify.inverse_dynamics(log.t, velocity=log["v"], drive=log["f"], cutoff_hz=30.0)
     assert report["inertia"] == fit["inertia"] and 24 < fit["inertia"] < 27
     # without the load cell's zero taken off, the constant carries it: coulomb + offset = level + zero
     assert report["combinations"]["coulomb + offset"]["value"] == pytest.approx(

@@ -108,9 +108,14 @@ def identify_log(args: argparse.Namespace) -> Dict[str, Any]:
             kp, kv = (float(first[k]) if v is None else v for k, v in gains.items())
             loop = dict(method="iv", reference=[g["reference"] for g in logs], controller=identify.CascadeController(
                 kp=kp, kv=kv, ts=first.ts, limit=args.limit))
-        fit = identify.inverse_dynamics(logs, gain=gain, cutoff=_cutoff(args.cutoff), decimation=args.decimation,
-                                        asymmetric=args.asymmetric, delay=args.delay, min_speed=args.min_speed,
-                                        offset=args.offset, **loop)
+        try:
+            fit = identify.inverse_dynamics(logs, gain=gain, cutoff_hz=_cutoff(args.cutoff),
+                                            decimation=args.decimation, asymmetric=args.asymmetric,
+                                            delay=args.delay, min_speed=args.min_speed, offset=args.offset, **loop)
+        except ValueError as e:  # the API's name for what the command line calls --cutoff
+            if str(e).startswith("cutoff_hz = "):
+                raise ValueError("--cutoff " + str(e)[len("cutoff_hz = "):]) from e
+            raise
         report["inverse_dynamics"] = _fit_report(fit)
         if other is not None:
             report["inverse_dynamics"]["validation_relative_error"] = fit.validate(other)

@@ -365,8 +365,9 @@ class _MatTable:
     def __init__(self, path: Path) -> None:
         try:
             import scipy.io
-        except ImportError as e:  # pragma: no cover - scipy is in the analysis and test extras
-            raise ImportError("reading .mat logs needs scipy: pip install 'stribeck[analysis]'") from e
+        except ImportError as e:  # pragma: no cover - scipy is a dependency of stribeck
+            raise ImportError("reading .mat logs needs scipy, a dependency of stribeck missing here: "
+                              "pip install 'scipy>=1.10,<2'") from e
         try:
             self.data = {k: v for k, v in scipy.io.loadmat(str(path)).items() if not k.startswith("__")}
         except NotImplementedError as e:

@@ -25,8 +25,9 @@ def _control() -> Any:
     """The python-control module (untyped), with a clear error when it is missing."""
     try:
         import control
-    except ImportError as e:  # pragma: no cover - control is in the analysis and test extras
-        raise ImportError("stribeck.analysis needs python-control: pip install 'stribeck[analysis]'") from e
+    except ImportError as e:  # pragma: no cover - python-control is a dependency of stribeck
+        raise ImportError("stribeck.analysis needs python-control, a dependency of stribeck missing here: "
+                          "pip install 'control>=0.10.1,<0.11'") from e
     return control
 
 

@@ -255,6 +255,17 @@ def _warn(solution: Solution) -> None:
                       f"> {CONDITION_LIMIT:g}): standard errors are large", IdentifiabilityWarning, stacklevel=3)
 
 
+def _renamed_cutoff(cutoff_hz: Union[None, float, str], cutoff: Union[None, float, str]) -> Union[None, float, str]:
+    """``cutoff_hz``, or the old name ``cutoff`` with a DeprecationWarning (the unit is in the new name)."""
+    if cutoff is None:
+        return cutoff_hz
+    if cutoff_hz is not None:
+        raise TypeError("inverse_dynamics() got both cutoff_hz and its deprecated name cutoff: pass cutoff_hz only")
+    warnings.warn("inverse_dynamics(cutoff=...) is deprecated: the same value, in Hz, is cutoff_hz=...",
+                  DeprecationWarning, stacklevel=3)
+    return cutoff
+
+
 def inverse_dynamics(
     t: Any,
     position: Any = None,
@@ -262,7 +273,7 @@ def inverse_dynamics(
     *,
     velocity: Any = None,
     gain: Optional[float] = None,
-    cutoff: Union[None, float, str] = None,
+    cutoff_hz: Union[None, float, str] = None,
     decimation: Optional[int] = None,
     order: int = 4,
     asymmetric: bool = False,
@@ -273,6 +284,7 @@ def inverse_dynamics(
     reference: Any = None,
     controller: Any = None,
     sensitivity: bool = True,
+    cutoff: Union[None, float, str] = None,
 ) -> InverseDynamicsFit:
     """Identify inertia, viscous and Coulomb friction and an offset from one or several motion logs.
 
@@ -314,8 +326,8 @@ def inverse_dynamics(
     gain : float or None
         N*m (N) per drive unit, > 0 (``Kt`` for a current, ``1`` for a
         torque); ``None``: a log's ``gain`` scalar, else 1.
-    cutoff : float, "auto" or None
-        Low-pass cutoff, Hz, below Nyquist; ``None``: a twentieth of the
+    cutoff_hz : float, "auto" or None
+        Low-pass cutoff, Hz (not rad/s like the observers' cutoffs), below Nyquist; ``None``: a twentieth of the
         (slowest) sample rate (50 Hz at 1 kHz); ``"auto"``: chosen by
         cross-validation (:func:`stribeck.identify.choose_cutoff`).
     decimation : int or None
@@ -348,24 +360,29 @@ def inverse_dynamics(
     sensitivity : bool
         Repeat the fit at 1/4, 1/2, 2 and 4 times the cutoff
         (:attr:`InverseDynamicsFit.sensitivity`).
+    cutoff : float, "auto" or None
+        Deprecated name of ``cutoff_hz`` (a ``DeprecationWarning``).
 
     Returns
     -------
     InverseDynamicsFit
     """
+    cutoff = _renamed_cutoff(cutoff_hz, cutoff)
     runs = as_runs(t, position, drive, velocity, gain)
     check_excited(runs)
     _check_options(cutoff, decimation, order, asymmetric, delay, min_speed, offset, method)
     rate = min(1.0 / r.ts for r in runs)
     if isinstance(cutoff, str):
         if cutoff != "auto":
-            raise ValueError(f"cutoff = {cutoff!r} is not known: must be a number of Hz, 'auto' or None")
+            raise ValueError(f"cutoff_hz = {cutoff!r} is not known: must be a number of Hz, 'auto' or None")
         choice = choose_cutoff(runs, order=order, asymmetric=bool(asymmetric), delay=float(delay),
                                min_speed=float(min_speed), offset=offset)
         cutoff = choice.cutoff
     else:
         choice = None
-    cutoff = 0.05 * rate if cutoff is None else _positive("cutoff", cutoff)
+    nyquist = 0.5 * rate
+    cutoff = 0.05 * rate if cutoff is None else _positive(
+        "cutoff_hz", cutoff, upper=nyquist, text=f" and below Nyquist ({nyquist:g} Hz)")
     opt = Options(float(cutoff), None if decimation is None else int(decimation), order, bool(asymmetric),
                    float(delay), float(min_speed), offset)
     names = opt.names(len(runs))
