@@ -157,8 +157,9 @@ pub struct ControllerConfig<T: Scalar> {
     pub(crate) current_limit: T,
     pub(crate) speed_limit: T,
     scaling: Scaling,
-    /// Reciprocals of the bases.
-    per_unit: Scaling,
+    /// Controller units per rad/s and per rad (the inputs' conversion; the
+    /// outputs convert with `scaling` itself).
+    units_per_si: [f64; 2],
 }
 
 /// The controller's memory.
@@ -379,12 +380,7 @@ impl<T: Scalar> ControllerConfig<T> {
                     .min(T::SIGNAL_LIMIT),
             ),
             scaling,
-            per_unit: Scaling {
-                omega: 1.0 / s.omega,
-                theta: 1.0 / s.theta,
-                current: 1.0 / s.current,
-                torque: 1.0 / s.torque,
-            },
+            units_per_si: [1.0 / s.omega, 1.0 / s.theta],
         };
         config.path = StepPath::of(&config);
         Ok(config)
@@ -405,12 +401,12 @@ impl<T: Scalar> ControllerConfig<T> {
         omega_ref: f64,
         theta_ref: f64,
     ) -> ControllerInput<T> {
-        let u = &self.per_unit;
+        let [per_omega, per_theta] = self.units_per_si;
         ControllerInput {
-            omega: T::from_f64(omega * u.omega),
-            theta: T::from_f64(theta * u.theta),
-            omega_ref: T::from_f64(omega_ref * u.omega),
-            theta_ref: T::from_f64(theta_ref * u.theta),
+            omega: T::from_f64(omega * per_omega),
+            theta: T::from_f64(theta * per_theta),
+            omega_ref: T::from_f64(omega_ref * per_omega),
+            theta_ref: T::from_f64(theta_ref * per_theta),
         }
     }
 

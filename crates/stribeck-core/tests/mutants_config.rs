@@ -116,11 +116,21 @@ fn each_low_speed_extension_alone_changes_the_command() {
         bristle_stiffness: 65.0,
         bristle_damping: 0.077,
     });
+    let lugre_at_reference = ControllerParams {
+        low_speed: LowSpeed::Reference,
+        ..lugre
+    };
     let without = currents(&plain);
-    for (name, p) in [
-        ("reference", reference),
-        ("adaptation", adapted),
-        ("lugre", lugre),
+    for (name, p, other) in [
+        ("reference", reference, &without),
+        ("adaptation", adapted, &without),
+        ("lugre", lugre, &without),
+        // the observer driven by the reference speed, not the measured one
+        (
+            "lugre at the reference speed",
+            lugre_at_reference,
+            &currents(&lugre),
+        ),
     ] {
         assert!(
             ControllerConfig::<f64>::new(&p, TS).unwrap().is_extended(),
@@ -129,7 +139,7 @@ fn each_low_speed_extension_alone_changes_the_command() {
         let with = currents(&p);
         let change = with
             .iter()
-            .zip(&without)
+            .zip(other)
             .map(|(a, b)| (a - b).abs())
             .fold(0.0, f64::max);
         assert!(
@@ -137,4 +147,60 @@ fn each_low_speed_extension_alone_changes_the_command() {
             "{name}: the command moved by {change} A at most"
         );
     }
+}
+
+#[test]
+fn the_demand_kept_for_the_next_period_is_p_plus_i_plus_d() {
+    let mut p = base();
+    p.low_speed = LowSpeed::Demand;
+    p.velocity_pid.kd = 2e-4; // a derivative term the size of the others
+    let c = ControllerConfig::<f64>::new(&p, TS).unwrap();
+    let mut state = ControllerState::default();
+    let mut derivative_seen = false;
+    for k in 0..2000 {
+        let t = k as f64 * TS;
+        let input = c.input_from_si((TAU * 3.0 * t).sin(), 0.0, 0.2, 0.0);
+        let out = c.step(&mut state, &input);
+        assert_eq!(state.demand, out.p + out.i + out.d, "step {k}");
+        derivative_seen |= out.d.abs() > 0.1 * (out.p + out.i).abs();
+    }
+    assert!(derivative_seen);
+}
+
+#[test]
+fn observe_block_and_the_accessors_agree_with_the_step() {
+    let mut p = base();
+    p.reaction_cutoff = 0.5 * p.observer.cutoff;
+    let c = ControllerConfig::<f64>::new(&p, TS).unwrap();
+    assert_eq!(c.mode(), ControlMode::Velocity);
+    assert_eq!(c.compensation(), Compensation::DobRtob);
+    assert!(!c.rtob_shares_dob_filter());
+    let inputs: Vec<_> = (0..500)
+        .map(|k| c.input_from_si(0.3 * (k as f64 * 0.01).sin(), 0.0, 0.25, 0.0))
+        .collect();
+    let (mut stepped, mut observed) = (ControllerState::default(), ControllerState::default());
+    let mut outputs = vec![ControllerOutput::default(); inputs.len()];
+    let mut blocked = ControllerState::default();
+    c.block(&mut blocked, &inputs, &mut outputs);
+    for (input, from_block) in inputs.iter().zip(&outputs) {
+        let out = c.step(&mut stepped, input);
+        assert_eq!(out, *from_block);
+        // observe() is the step's observer half: the same estimates from the same state
+        let estimates = c.observe(&mut observed, input.omega);
+        assert_eq!(
+            (estimates.tau_dis_hat, estimates.tau_ext_hat),
+            (out.tau_dis_hat, out.tau_ext_hat)
+        );
+        observed = stepped;
+    }
+    assert_eq!(blocked, stepped);
+    let torque = ControllerConfig::<f64>::new(
+        &table1_controller(ControlMode::Position, Compensation::Model),
+        TS,
+    )
+    .unwrap();
+    assert_eq!(
+        (torque.mode(), torque.compensation()),
+        (ControlMode::Position, Compensation::Model)
+    );
 }
