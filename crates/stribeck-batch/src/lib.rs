@@ -22,9 +22,9 @@
 //!   a lane whose plant step needs the plant's substep logic (a zero crossing,
 //!   a breakaway, anything but sliding one way or staying stuck) takes that
 //!   step through `MotorConfig::step` itself. Metrics are accumulated in the
-//!   lanes too. Measured on the benchmark scenario (`benches/batch.py`,
-//!   config builds included): 7.7 ns per motor-step on one core, against
-//!   42.7 for the scalar loop.
+//!   lanes too. It is several times faster per motor-step than the scalar
+//!   loop; the README's table of measured figures gives the numbers and
+//!   `benches/batch.py` reproduces them.
 //! - otherwise (other plants, sensors or modes; `f32` and Q7.24 controllers;
 //!   a CPU without AVX2) through the scalar group loop, which steps the
 //!   motors of the group in lock-step with the core's `step`.
