@@ -175,6 +175,18 @@ fn observe_block_and_the_accessors_agree_with_the_step() {
     assert_eq!(c.mode(), ControlMode::Velocity);
     assert_eq!(c.compensation(), Compensation::DobRtob);
     assert!(!c.rtob_shares_dob_filter());
+    assert_eq!(c.low_speed(), LowSpeed::Ramp);
+    assert_eq!(
+        c.inv_torque_constant(),
+        1.0 / p.observer.nominal_torque_constant
+    );
+    assert_eq!(c.current_limit(), p.current_limit);
+    let reference = ControllerParams {
+        low_speed: LowSpeed::Reference,
+        ..p
+    };
+    let c_ref = ControllerConfig::<f64>::new(&reference, TS).unwrap();
+    assert_eq!(c_ref.low_speed(), LowSpeed::Reference);
     let inputs: Vec<_> = (0..500)
         .map(|k| c.input_from_si(0.3 * (k as f64 * 0.01).sin(), 0.0, 0.25, 0.0))
         .collect();
