@@ -19,6 +19,7 @@ __all__ = [
     "validate",
     "lowpass_coefficients",
     "lugre_table1_friction",
+    "table1_differences",
     "coarse_gains",
     "Controller",
 ]
@@ -81,6 +82,9 @@ def lowpass_coefficients(cutoff: float, ts: float, method: str = "zoh") -> Tuple
 
 def lugre_table1_friction() -> Dict[str, float]:
     """The Rust twin of presets.lugre_table1()'s friction, by Friction field name."""
+
+def table1_differences(config: Any) -> List[str]:
+    """Where ``config`` differs from the core's Table I preset (one line per part); empty when equal."""
 
 def validate(config: Any) -> None:
     """Raise ValueError if any parameter of `config` is out of range."""

@@ -14,6 +14,7 @@ mod batch;
 mod config;
 mod controller;
 mod interrupt;
+mod presets;
 
 use config::{parse, Parsed, Precision};
 use interrupt::interruptible;
@@ -348,27 +349,6 @@ fn lowpass_coefficients(cutoff: f64, ts: f64, method: &str) -> PyResult<(f64, f6
     stribeck_core::lowpass::coefficients("cutoff", cutoff, ts, method).map_err(config::value_error)
 }
 
-/// The Rust twin of `presets.lugre_table1()`'s friction (for the test that
-/// the two agree), in the names of `stribeck.Friction`.
-#[pyfunction]
-fn lugre_table1_friction(py: Python<'_>) -> PyResult<Bound<'_, PyDict>> {
-    let f = stribeck_core::presets::lugre_table1_friction();
-    let out = PyDict::new(py);
-    out.set_item("coulomb", f.positive.coulomb)?;
-    out.set_item("static", f.positive.breakaway)?;
-    out.set_item("viscous", f.positive.viscous)?;
-    out.set_item("coulomb_negative", f.negative.coulomb)?;
-    out.set_item("static_negative", f.negative.breakaway)?;
-    out.set_item("viscous_negative", f.negative.viscous)?;
-    out.set_item("stribeck_velocity", f.stribeck_velocity)?;
-    out.set_item("stribeck_exponent", f.stribeck_exponent)?;
-    if let Some(l) = f.lugre {
-        out.set_item("bristle_stiffness", l.bristle_stiffness)?;
-        out.set_item("bristle_damping", l.bristle_damping)?;
-    }
-    Ok(out)
-}
-
 /// Checks a config without running anything (raises `ValueError` if it is out of range).
 #[pyfunction]
 fn validate(config: &Bound<'_, PyAny>) -> PyResult<()> {
@@ -426,7 +406,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(validate, m)?)?;
     m.add_function(wrap_pyfunction!(lowpass_coefficients, m)?)?;
     m.add_function(wrap_pyfunction!(coarse_gains, m)?)?;
-    m.add_function(wrap_pyfunction!(lugre_table1_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(presets::lugre_table1_friction, m)?)?;
+    m.add_function(wrap_pyfunction!(presets::table1_differences, m)?)?;
     m.add_class::<controller::NativeController>()?;
     Ok(())
 }
