@@ -291,3 +291,23 @@ fn lugre_bristle_rate_and_torque_are_the_1995_law() {
         assert!((bristles.torque(&p, w, z) - law(&p, w)).abs() <= 1e-12 * law(&p, w).abs());
     }
 }
+
+#[test]
+fn a_stribeck_bump_in_either_direction_is_seen_and_none_is_not() {
+    let flat = FrictionParams::coulomb_viscous(0.004, 2e-5);
+    assert!(!flat.has_stribeck(), "Ts = Tc both ways");
+    for positive in [true, false] {
+        let mut p = flat;
+        let d = if positive {
+            &mut p.positive
+        } else {
+            &mut p.negative
+        };
+        d.breakaway = 1.2 * d.coulomb;
+        assert!(
+            p.has_stribeck(),
+            "Ts > Tc in the {} direction only",
+            if positive { "positive" } else { "negative" }
+        );
+    }
+}
