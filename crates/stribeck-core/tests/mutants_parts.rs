@@ -311,3 +311,16 @@ fn a_stribeck_bump_in_either_direction_is_seen_and_none_is_not() {
         );
     }
 }
+
+#[test]
+fn an_integrator_gain_keeps_every_fraction_bit_its_mantissa_holds() {
+    use stribeck_core::fixed::FixedGain;
+    // A mantissa of exactly i32::MAX fits: the gain keeps all 24 extra bits.
+    let edge = i32::MAX as f64 / 2f64.powi(48);
+    let g = FixedGain::<24>::from_f64(edge);
+    assert_eq!((g.mantissa, g.shift), (i32::MAX, 24));
+    assert_eq!(g.to_f64(), edge);
+    // One LSB of the mantissa more does not fit: one extra bit fewer.
+    let over = FixedGain::<24>::from_f64((i32::MAX as f64 + 1.0) / 2f64.powi(48));
+    assert_eq!((over.mantissa, over.shift), (1 << 30, 23));
+}
