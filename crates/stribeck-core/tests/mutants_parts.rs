@@ -324,3 +324,9 @@ fn an_integrator_gain_keeps_every_fraction_bit_its_mantissa_holds() {
     let over = FixedGain::<24>::from_f64((i32::MAX as f64 + 1.0) / 2f64.powi(48));
     assert_eq!((over.mantissa, over.shift), (1 << 30, 23));
 }
+
+#[test]
+fn a_fixed_point_value_prints_its_format_and_value() {
+    assert_eq!(format!("{:?}", Q24::from_f64(-0.75)), "Q7.24(-0.75)");
+    assert_eq!(format!("{:?}", Fixed::<16>::from_f64(2.5)), "Q15.16(2.5)");
+}
