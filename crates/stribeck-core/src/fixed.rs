@@ -159,6 +159,19 @@ impl<const F: u32> FixedGain<F> {
     }
 }
 
+/// `x >> shift` (arithmetic) for a `shift` below 32 (a gain's, at most
+/// `F`), as two 32-bit words: a variable 64-bit shift would also handle
+/// shifts of 32 to 63 (on Cortex-M: a test and two conditional shifts
+/// more). A larger shift, outside the contract, is taken mod 32.
+#[inline(always)]
+fn shift_right(x: i64, shift: u32) -> i64 {
+    let s = shift & 31;
+    let (low, high) = (x as u32, (x >> 32) as i32);
+    // `high << (32 - s)` in two steps, so that s = 0 shifts in nothing.
+    let low = (low >> s) | (((high as u32) << 1) << (31 - s));
+    (((high >> s) as i64) << 32) | low as i64
+}
+
 /// `2^n` for `n < 64`.
 fn pow2(n: u32) -> f64 {
     (1u64 << n.min(63)) as f64
@@ -380,11 +393,20 @@ impl<const F: u32> Scalar for Fixed<F> {
         hi: Self,
     ) -> FixedIntegral<F> {
         // |mantissa*error| <= 2^62 and |integral| <= 2^(31+F) within the
-        // limits, so the sum is exact; wrapping (and a masked shift) only
-        // keep a hand-made out-of-contract state from a panic path.
-        let increment = (gain.mantissa as i64 * error.0 as i64).wrapping_shr(gain.shift);
+        // limits, so the sum is exact; wrapping only keeps a hand-made
+        // out-of-contract state from a panic path.
+        let increment = shift_right(gain.mantissa as i64 * error.0 as i64, gain.shift);
         let sum = integral.0.wrapping_add(increment);
-        FixedIntegral(sum.max((lo.0 as i64) << F).min((hi.0 as i64) << F))
+        // Within the limits when the high word is strictly between theirs
+        // (`x << F >> 32` is `x >> (32 - F)`): two 32-bit compares, with
+        // no 64-bit limits to build; near a limit, the exact clamp.
+        let high = (sum >> 32) as i32;
+        if high > lo.0 >> (32 - F) && high < hi.0 >> (32 - F) {
+            FixedIntegral(sum)
+        } else {
+            unlikely();
+            FixedIntegral(sum.max((lo.0 as i64) << F).min((hi.0 as i64) << F))
+        }
     }
 
     #[inline(always)]
@@ -606,6 +628,51 @@ mod tests {
                     Q24::from_bits(g.product(x.0).saturating_add(g.product(x.0))),
                     Q24::settle(c.mul_acc(x) + c.mul_acc(x))
                 );
+            }
+        }
+    }
+
+    #[test]
+    fn the_two_word_shift_is_the_64_bit_one() {
+        for (n, x) in samples().enumerate() {
+            let wide = (x as i64) << 31 ^ (n as i64 * 0x9E37_79B9);
+            for s in 0..32 {
+                assert_eq!(shift_right(wide, s), wide >> s, "{wide} >> {s}");
+                assert_eq!(shift_right(x as i64, s), (x as i64) >> s);
+            }
+        }
+    }
+
+    #[test]
+    fn integration_clamps_exactly_at_and_near_the_limits() {
+        // The exact rule: sum, then max(lo << F), min(hi << F).
+        let exact = |i: i64, g: FixedGain<24>, e: i32, lo: i32, hi: i32| {
+            (i + ((g.mantissa as i64 * e as i64) >> g.shift))
+                .max((lo as i64) << 24)
+                .min((hi as i64) << 24)
+        };
+        let gains = [
+            FixedGain::<24>::from_f64(1e-4),
+            FixedGain::from_f64(0.37),
+            FixedGain::from_f64(90.0),
+        ];
+        for (n, e) in samples().enumerate() {
+            let limit = [1, 255, 256, 1 << 23, i32::MAX][n % 5];
+            for g in gains {
+                for start in [-limit, -limit + 1, 0, limit - 1, limit] {
+                    for offset in [-(1i64 << 33), -1, 0, 1, 1 << 33] {
+                        let i = (((start as i64) << 24) + offset)
+                            .clamp(-(limit as i64) << 24, (limit as i64) << 24);
+                        let got = Q24::integrate(
+                            FixedIntegral(i),
+                            g,
+                            Q24::from_bits(e),
+                            Q24::from_bits(-limit),
+                            Q24::from_bits(limit),
+                        );
+                        assert_eq!(got.0, exact(i, g, e, -limit, limit), "{i} {g:?} {e}");
+                    }
+                }
             }
         }
     }

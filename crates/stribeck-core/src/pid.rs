@@ -68,7 +68,12 @@ pub struct PidNames {
 }
 
 /// A PID built for a control period.
+// Aligned as the config's f64 fields are, the compiler lays the velocity
+// PID out next to the observer, not after the friction model's table: on
+// Cortex-M4F a float load reaches 1020 bytes from its base, so the step
+// then needs no address computed for each coefficient.
 #[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(align(8))]
 pub struct PidConfig<T: Scalar> {
     /// `Kp`.
     pub kp: T,

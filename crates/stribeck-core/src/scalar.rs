@@ -328,8 +328,11 @@ macro_rules! float_accumulator {
         }
         #[inline(always)]
         fn table_position(self, scale: Self) -> (usize, Self) {
-            // max(0) also maps NaN to 0; `as` saturates.
-            let position = (self * scale).max(0.0);
+            // The compare also maps NaN to 0; `as` saturates. Not `max`:
+            // without VMAXNM (Cortex-M4F) that is a call to fmaxf, which
+            // makes every caller save registers for it.
+            let product = self * scale;
+            let position = if product > 0.0 { product } else { 0.0 };
             let index = position as usize;
             (index, position - index as Self)
         }

@@ -107,12 +107,19 @@ impl<T: Scalar> ControllerConfig<T> {
         }
     }
 
+    /// Whether this config takes the lean path (the paper's controller,
+    /// see the module docs): fixed when the config is built.
+    pub fn is_lean(&self) -> bool {
+        self.path == StepPath::Lean
+    }
+
     /// [`Self::step`] with its output handed to `sink`, for firmware: the
-    /// lean path is inlined into the caller and each path hands its output
-    /// to `sink` where it is formed (the C ABI writes its own struct once,
-    /// with no copy that the paths would share); the other paths are one
-    /// call out of line, so that the lean path's code alone sets the
-    /// caller's registers and stack.
+    /// lean path on an ordinary input is inlined into the caller and each
+    /// path hands its output to `sink` where it is formed (the C ABI writes
+    /// its own struct once, with no copy that the paths would share); the
+    /// other paths, and an input to saturate or hold, are one call out of
+    /// line, so that the lean path's code alone sets the caller's registers
+    /// and stack, and calls nothing (no registers to save for a call).
     #[inline(always)]
     pub fn step_with<R>(
         &self,
@@ -121,7 +128,11 @@ impl<T: Scalar> ControllerConfig<T> {
         sink: impl FnOnce(ControllerOutput<T>) -> R,
     ) -> R {
         match self.path {
-            StepPath::Lean => sink(self.step_shaped(state, input, &Shape::LEAN)),
+            // The general shape gives the same bits (tested), so the rare
+            // unusual input takes it out of line.
+            StepPath::Lean if ordinary(Shape::LEAN.mode, input) => {
+                sink(self.step_shaped(state, input, &Shape::LEAN))
+            }
             _ => self.step_out_of_line(state, input, sink),
         }
     }

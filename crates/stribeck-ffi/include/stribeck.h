@@ -66,10 +66,10 @@
 
 // An f32 controller config: write it with `stribeck_config_f32_init` only.
 typedef struct StribeckConfigF32 {
-  // Opaque.
-  uint64_t opaque[STRIBECK_CONFIG_WORDS];
   // Opaque: set by a successful init.
   uint32_t ready;
+  // Opaque.
+  uint64_t opaque[STRIBECK_CONFIG_WORDS];
 } StribeckConfigF32;
 
 // PID gains in SI units of the loop they close.
@@ -172,10 +172,10 @@ typedef struct StribeckError {
 
 // A Q7.24 controller config: write it with `stribeck_config_q24_init` only.
 typedef struct StribeckConfigQ24 {
-  // Opaque.
-  uint64_t opaque[STRIBECK_CONFIG_WORDS];
   // Opaque: set by a successful init.
   uint32_t ready;
+  // Opaque.
+  uint64_t opaque[STRIBECK_CONFIG_WORDS];
 } StribeckConfigQ24;
 
 // The units of the Q7.24 controller's signals (one unit of each, SI).

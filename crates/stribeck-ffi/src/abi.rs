@@ -7,9 +7,9 @@
 use core::ffi::c_char;
 
 use stribeck_core::{
-    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
-    DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams, PidParams, Scaling,
-    Q24,
+    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerOutput,
+    ControllerParams, DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams,
+    PidParams, Scaling, Q24,
 };
 
 use crate::storage::{
@@ -502,26 +502,46 @@ pub extern "C" fn stribeck_step_f32(
     input: &StribeckInputF32,
     output: &mut StribeckOutputF32,
 ) {
-    let Some(c) = config.get() else {
-        *output = StribeckOutputF32 {
-            held: NOT_READY,
-            ..StribeckOutputF32::default()
-        };
-        return;
-    };
-    c.step_with(state.get_mut(), input_f32(input), |o| {
-        *output = StribeckOutputF32 {
-            current: o.current,
-            p: o.p,
-            i: o.i,
-            d: o.d,
-            compensation: o.compensation,
-            tau_dis_hat: o.tau_dis_hat,
-            tau_ext_hat: o.tau_ext_hat,
-            omega_ref: o.omega_ref,
-            held: o.held as u8,
+    // The lean config (the common one) in line, every other case one call.
+    match config.lean() {
+        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| write_f32(output, o)),
+        None => step_f32_other(config, state, input, output),
+    }
+}
+
+/// [`stribeck_step_f32`] on a config that is not lean, or not ready.
+#[inline(never)]
+fn step_f32_other(
+    config: &StribeckConfigF32,
+    state: &mut StribeckStateF32,
+    input: &StribeckInputF32,
+    output: &mut StribeckOutputF32,
+) {
+    match config.other() {
+        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| write_f32(output, o)),
+        None => {
+            *output = StribeckOutputF32 {
+                held: NOT_READY,
+                ..StribeckOutputF32::default()
+            }
         }
-    });
+    }
+}
+
+/// A step's output as the C struct.
+#[inline(always)]
+fn write_f32(output: &mut StribeckOutputF32, o: ControllerOutput<f32>) {
+    *output = StribeckOutputF32 {
+        current: o.current,
+        p: o.p,
+        i: o.i,
+        d: o.d,
+        compensation: o.compensation,
+        tau_dis_hat: o.tau_dis_hat,
+        tau_ext_hat: o.tau_ext_hat,
+        omega_ref: o.omega_ref,
+        held: o.held as u8,
+    }
 }
 
 /// One control period of the Q7.24 controller (raw bits, per unit).
@@ -532,24 +552,44 @@ pub extern "C" fn stribeck_step_q24(
     input: &StribeckInputQ24,
     output: &mut StribeckOutputQ24,
 ) {
-    let Some(c) = config.get() else {
-        *output = StribeckOutputQ24 {
-            held: NOT_READY,
-            ..StribeckOutputQ24::default()
-        };
-        return;
-    };
-    c.step_with(state.get_mut(), input_q24(input), |o| {
-        *output = StribeckOutputQ24 {
-            current: o.current.to_bits(),
-            p: o.p.to_bits(),
-            i: o.i.to_bits(),
-            d: o.d.to_bits(),
-            compensation: o.compensation.to_bits(),
-            tau_dis_hat: o.tau_dis_hat.to_bits(),
-            tau_ext_hat: o.tau_ext_hat.to_bits(),
-            omega_ref: o.omega_ref.to_bits(),
-            held: o.held as u8,
+    // The lean config (the common one) in line, every other case one call.
+    match config.lean() {
+        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| write_q24(output, o)),
+        None => step_q24_other(config, state, input, output),
+    }
+}
+
+/// [`stribeck_step_q24`] on a config that is not lean, or not ready.
+#[inline(never)]
+fn step_q24_other(
+    config: &StribeckConfigQ24,
+    state: &mut StribeckStateQ24,
+    input: &StribeckInputQ24,
+    output: &mut StribeckOutputQ24,
+) {
+    match config.other() {
+        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| write_q24(output, o)),
+        None => {
+            *output = StribeckOutputQ24 {
+                held: NOT_READY,
+                ..StribeckOutputQ24::default()
+            }
         }
-    });
+    }
+}
+
+/// A step's output as the C struct.
+#[inline(always)]
+fn write_q24(output: &mut StribeckOutputQ24, o: ControllerOutput<Q24>) {
+    *output = StribeckOutputQ24 {
+        current: o.current.to_bits(),
+        p: o.p.to_bits(),
+        i: o.i.to_bits(),
+        d: o.d.to_bits(),
+        compensation: o.compensation.to_bits(),
+        tau_dis_hat: o.tau_dis_hat.to_bits(),
+        tau_ext_hat: o.tau_ext_hat.to_bits(),
+        omega_ref: o.omega_ref.to_bits(),
+        held: o.held as u8,
+    }
 }

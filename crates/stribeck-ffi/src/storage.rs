@@ -4,7 +4,9 @@
 //! opaque block of 64-bit words (8-byte aligned in C and Rust alike) with a
 //! compile-time proof that the Rust value fits in it. The config carries a
 //! `ready` word: a step on a block that no successful init wrote does
-//! nothing but report it, instead of reading garbage.
+//! nothing but report it, instead of reading garbage. The word also says
+//! whether the config takes the core's lean step, so that one compare
+//! picks it (the word comes first: a load without an offset to build).
 
 use core::mem::{align_of, offset_of, size_of};
 
@@ -21,23 +23,26 @@ pub const STRIBECK_STATE_WORDS: usize = 48;
 // "SSSS": a byte repeated is a Thumb-2 immediate, so the check is one
 // compare (no constant to build) on every step.
 const READY: u32 = 0x5353_5353;
+/// The `ready` word of a config that an init call wrote and that takes the
+/// lean step (`ControllerConfig::is_lean`): "LLLL", an immediate too.
+const READY_LEAN: u32 = 0x4c4c_4c4c;
 
 /// An f32 controller config: write it with `stribeck_config_f32_init` only.
 #[repr(C)]
 pub struct StribeckConfigF32 {
-    /// Opaque.
-    pub opaque: [u64; STRIBECK_CONFIG_WORDS],
     /// Opaque: set by a successful init.
     pub ready: u32,
+    /// Opaque.
+    pub opaque: [u64; STRIBECK_CONFIG_WORDS],
 }
 
 /// A Q7.24 controller config: write it with `stribeck_config_q24_init` only.
 #[repr(C)]
 pub struct StribeckConfigQ24 {
-    /// Opaque.
-    pub opaque: [u64; STRIBECK_CONFIG_WORDS],
     /// Opaque: set by a successful init.
     pub ready: u32,
+    /// Opaque.
+    pub opaque: [u64; STRIBECK_CONFIG_WORDS],
 }
 
 /// An f32 controller state: reset it with `stribeck_state_f32_reset`
@@ -71,15 +76,43 @@ macro_rules! storage {
         impl $config {
             /// The config an init call wrote, if one did.
             pub(crate) fn get(&self) -> Option<&ControllerConfig<$t>> {
-                // SAFETY: `ready` is READY only after `set` wrote a valid
-                // config into the block, which is large and aligned enough
-                // (asserted above); it is never written otherwise.
-                (self.ready == READY)
+                // SAFETY: `ready` is READY or READY_LEAN only after `set`
+                // wrote a valid config into the block, which is large and
+                // aligned enough (asserted above); it is never written
+                // otherwise.
+                (self.ready == READY || self.ready == READY_LEAN)
                     .then(|| unsafe { &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>() })
+            }
+
+            /// The config an init call wrote if it takes the lean step;
+            /// the step then compiles to that path alone.
+            #[inline(always)]
+            pub(crate) fn lean(&self) -> Option<&ControllerConfig<$t>> {
+                if self.ready != READY_LEAN {
+                    return None;
+                }
+                // SAFETY: as in `get`; and `set` writes READY_LEAN only for a
+                // config that `is_lean`, which nothing changes afterwards.
+                unsafe {
+                    let config = &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>();
+                    core::hint::assert_unchecked(config.is_lean());
+                    Some(config)
+                }
+            }
+
+            /// [`Self::get`] for a step that [`Self::lean`] refused.
+            #[inline(always)]
+            pub(crate) fn other(&self) -> Option<&ControllerConfig<$t>> {
+                let config = self.get()?;
+                // SAFETY: READY_LEAN, the only ready word of a lean config,
+                // took `lean`.
+                unsafe { core::hint::assert_unchecked(!config.is_lean()) };
+                Some(config)
             }
 
             /// Stores `config` and marks the block ready.
             pub(crate) fn set(&mut self, config: ControllerConfig<$t>) {
+                let config_is_lean = config.is_lean();
                 // SAFETY: the block is large and aligned enough (asserted
                 // above); `write` does not read or drop the old bytes.
                 unsafe {
@@ -88,7 +121,7 @@ macro_rules! storage {
                         .cast::<ControllerConfig<$t>>()
                         .write(config)
                 };
-                self.ready = READY;
+                self.ready = if config_is_lean { READY_LEAN } else { READY };
             }
         }
 
