@@ -346,9 +346,12 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn acc_within(sum: FixedAcc<F>, limit: Self) -> bool {
-        // -limit <= sum <= limit as one unsigned compare of sum + limit.
-        let limit = limit.0 as i64;
-        (sum.0.wrapping_add(limit) as u64) <= (2 * limit) as u64
+        // -limit <= sum <= limit as one unsigned compare of sum + limit,
+        // which is below 2^32 when within: its high word 0 and its low word
+        // at most 2*limit (< 2^32 for the contract's 0 <= limit < 2^31),
+        // two 32-bit compares and no 64-bit bound to build.
+        let shifted = sum.0.wrapping_add(limit.0 as i64);
+        (shifted >> 32) == 0 && (shifted as u32) <= (limit.0 as u32) << 1
     }
 
     #[inline(always)]
@@ -585,6 +588,11 @@ mod tests {
             assert_eq!(
                 Q24::clamp_acc(sum, limit).0 as i128,
                 exact.clamp(-(limit.0 as i128), limit.0 as i128)
+            );
+            assert_eq!(
+                Q24::acc_within(sum, limit),
+                exact.abs() <= limit.0 as i128,
+                "{exact} within {limit:?}"
             );
             // the operators agree with the oracle too
             assert_eq!((qa * qx).0, saturated(exact_rounded(a, x)));
