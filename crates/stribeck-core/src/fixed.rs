@@ -162,7 +162,8 @@ impl<const F: u32> FixedGain<F> {
 /// `x >> shift` (arithmetic) for a `shift` below 32 (a gain's, at most
 /// `F`), as two 32-bit words: a variable 64-bit shift would also handle
 /// shifts of 32 to 63 (on Cortex-M: a test and two conditional shifts
-/// more). A larger shift, outside the contract, is taken mod 32.
+/// more). A larger shift, outside the contract, is taken mod 32 (the
+/// 64-bit shift of x86-64 takes it mod 64: no panic either way).
 #[inline(always)]
 fn shift_right(x: i64, shift: u32) -> i64 {
     let s = shift & 31;
@@ -170,6 +171,38 @@ fn shift_right(x: i64, shift: u32) -> i64 {
     // `high << (32 - s)` in two steps, so that s = 0 shifts in nothing.
     let low = (low >> s) | (((high as u32) << 1) << (31 - s));
     (((high >> s) as i64) << 32) | low as i64
+}
+
+/// `sat(integral + product >> shift, lo, hi)` as Cortex-M computes it
+/// best (the same bits as the 64-bit form, tested on every host).
+#[inline(always)]
+fn integrate_in_words<const F: u32>(
+    integral: i64,
+    product: i64,
+    shift: u32,
+    lo: i32,
+    hi: i32,
+) -> i64 {
+    let sum = integral.wrapping_add(shift_right(product, shift));
+    // Within the limits `lo << F`, `hi << F` when the high word is strictly
+    // between theirs (`x >> (32 - F)`): two 32-bit compares, with no 64-bit
+    // limits to build; near a limit, the exact clamp.
+    let high = (sum >> 32) as i32;
+    if high > lo >> (32 - F) && high < hi >> (32 - F) {
+        sum
+    } else {
+        unlikely();
+        sum.max((lo as i64) << F).min((hi as i64) << F)
+    }
+}
+
+/// Whether `shifted = sum + limit` has `sum` in `[-limit, limit]`, as
+/// Cortex-M tests it best: within, `shifted` is below 2^32, its high word
+/// 0 and its low word at most `2*limit` (< 2^32 for `0 <= limit < 2^31`),
+/// two 32-bit compares with no 64-bit bound to build.
+#[inline(always)]
+fn within_in_words(shifted: i64, limit: i32) -> bool {
+    (shifted >> 32) == 0 && (shifted as u32) <= (limit as u32) << 1
 }
 
 /// `2^n` for `n < 64`.
@@ -346,12 +379,12 @@ impl<const F: u32> Scalar for Fixed<F> {
 
     #[inline(always)]
     fn acc_within(sum: FixedAcc<F>, limit: Self) -> bool {
-        // -limit <= sum <= limit as one unsigned compare of sum + limit,
-        // which is below 2^32 when within: its high word 0 and its low word
-        // at most 2*limit (< 2^32 for the contract's 0 <= limit < 2^31),
-        // two 32-bit compares and no 64-bit bound to build.
+        // -limit <= sum <= limit as one unsigned compare of sum + limit.
         let shifted = sum.0.wrapping_add(limit.0 as i64);
-        (shifted >> 32) == 0 && (shifted as u32) <= (limit.0 as u32) << 1
+        if !cfg!(target_arch = "arm") {
+            return (shifted as u64) <= (2 * limit.0 as i64) as u64;
+        }
+        within_in_words(shifted, limit.0)
     }
 
     #[inline(always)]
@@ -396,20 +429,17 @@ impl<const F: u32> Scalar for Fixed<F> {
         hi: Self,
     ) -> FixedIntegral<F> {
         // |mantissa*error| <= 2^62 and |integral| <= 2^(31+F) within the
-        // limits, so the sum is exact; wrapping only keeps a hand-made
-        // out-of-contract state from a panic path.
-        let increment = shift_right(gain.mantissa as i64 * error.0 as i64, gain.shift);
-        let sum = integral.0.wrapping_add(increment);
-        // Within the limits when the high word is strictly between theirs
-        // (`x << F >> 32` is `x >> (32 - F)`): two 32-bit compares, with
-        // no 64-bit limits to build; near a limit, the exact clamp.
-        let high = (sum >> 32) as i32;
-        if high > lo.0 >> (32 - F) && high < hi.0 >> (32 - F) {
-            FixedIntegral(sum)
-        } else {
-            unlikely();
-            FixedIntegral(sum.max((lo.0 as i64) << F).min((hi.0 as i64) << F))
+        // limits, so the sum is exact; wrapping (and a masked shift) only
+        // keep a hand-made out-of-contract state from a panic path.
+        let product = gain.mantissa as i64 * error.0 as i64;
+        if !cfg!(target_arch = "arm") {
+            // x86-64: a 64-bit shift, and two selects for the limits.
+            let sum = integral.0.wrapping_add(product.wrapping_shr(gain.shift));
+            return FixedIntegral(sum.max((lo.0 as i64) << F).min((hi.0 as i64) << F));
         }
+        FixedIntegral(integrate_in_words::<F>(
+            integral.0, product, gain.shift, lo.0, hi.0,
+        ))
     }
 
     #[inline(always)]
@@ -589,11 +619,14 @@ mod tests {
                 Q24::clamp_acc(sum, limit).0 as i128,
                 exact.clamp(-(limit.0 as i128), limit.0 as i128)
             );
+            let within = exact.abs() <= limit.0 as i128;
             assert_eq!(
                 Q24::acc_within(sum, limit),
-                exact.abs() <= limit.0 as i128,
+                within,
                 "{exact} within {limit:?}"
             );
+            let shifted = sum.0.wrapping_add(limit.0 as i64);
+            assert_eq!(within_in_words(shifted, limit.0), within, "{exact}");
             // the operators agree with the oracle too
             assert_eq!((qa * qx).0, saturated(exact_rounded(a, x)));
             assert_eq!((qa + qx).0, saturated(a as i128 + x as i128));
@@ -678,7 +711,12 @@ mod tests {
                             Q24::from_bits(-limit),
                             Q24::from_bits(limit),
                         );
-                        assert_eq!(got.0, exact(i, g, e, -limit, limit), "{i} {g:?} {e}");
+                        let want = exact(i, g, e, -limit, limit);
+                        assert_eq!(got.0, want, "{i} {g:?} {e}");
+                        // the Cortex-M form on any host
+                        let product = g.mantissa as i64 * e as i64;
+                        let words = integrate_in_words::<24>(i, product, g.shift, -limit, limit);
+                        assert_eq!(words, want);
                     }
                 }
             }

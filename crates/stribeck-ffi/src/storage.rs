@@ -91,22 +91,31 @@ macro_rules! storage {
                 if self.ready != READY_LEAN {
                     return None;
                 }
-                // SAFETY: as in `get`; and `set` writes READY_LEAN only for a
-                // config that `is_lean`, which nothing changes afterwards.
-                unsafe {
-                    let config = &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>();
-                    core::hint::assert_unchecked(config.is_lean());
-                    Some(config)
+                // SAFETY: as in `get`.
+                let config = unsafe { &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>() };
+                if !config.is_lean() {
+                    // SAFETY: `set` writes READY_LEAN only for a config that
+                    // `is_lean`, which nothing changes afterwards. (Told to
+                    // the optimiser so the step keeps the lean path alone.)
+                    unsafe { core::hint::unreachable_unchecked() }
                 }
+                Some(config)
             }
 
-            /// [`Self::get`] for a step that [`Self::lean`] refused.
+            /// The config an init call wrote if it does not take the lean
+            /// step (the step's other case).
             #[inline(always)]
             pub(crate) fn other(&self) -> Option<&ControllerConfig<$t>> {
-                let config = self.get()?;
-                // SAFETY: READY_LEAN, the only ready word of a lean config,
-                // took `lean`.
-                unsafe { core::hint::assert_unchecked(!config.is_lean()) };
+                if self.ready != READY {
+                    return None;
+                }
+                // SAFETY: as in `get`.
+                let config = unsafe { &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>() };
+                if config.is_lean() {
+                    // SAFETY: `set` writes READY only for a config that is
+                    // not lean, which nothing changes afterwards.
+                    unsafe { core::hint::unreachable_unchecked() }
+                }
                 Some(config)
             }
 

@@ -355,3 +355,94 @@ fn header_is_current() {
          run `STRIBECK_BLESS=1 cargo test -p stribeck-ffi header_is_current` and commit it"
     );
 }
+
+/// The lean step (the paper's PI, no derivative: one compare of the ready
+/// word picks it) against the core's step, every output bit and the state,
+/// through inputs that are saturated or held; a config with a derivative
+/// takes the other path.
+#[test]
+fn the_lean_step_is_the_core_step_through_unusual_inputs() {
+    let (p, rows) = golden();
+    let mut params = c_params(&p);
+    params.velocity_pid.kd = 0.0;
+    params.velocity_pid.derivative_filter = 0.0;
+    let general = StribeckParams {
+        velocity_pid: StribeckPid {
+            kd: 1e-4,
+            ..params.velocity_pid
+        },
+        ..params
+    };
+    let mut g = boxed_config_f32();
+    assert_eq!(
+        stribeck_config_f32_init(Some(&mut g), Some(&general), None),
+        STRIBECK_OK
+    );
+    assert!(g.lean().is_none() && g.get().is_some_and(|c| !c.is_lean()));
+
+    let core = crate::abi::controller_params(&params).unwrap();
+    let reference = ControllerConfig::<f32>::new(&core, params.ts).unwrap();
+    assert!(reference.is_lean());
+    let mut f = boxed_config_f32();
+    assert_eq!(
+        stribeck_config_f32_init(Some(&mut f), Some(&params), None),
+        STRIBECK_OK
+    );
+    assert!(f.lean().is_some() && f.other().is_none());
+    let mut state = StribeckStateF32 {
+        opaque: [0; STRIBECK_STATE_WORDS],
+    };
+    let mut ref_state = ControllerState::default();
+    let mut out = StribeckOutputF32::default();
+    for (k, &(omega, omega_ref)) in rows.iter().enumerate().take(1500) {
+        let special = [f32::NAN, f32::INFINITY, -f32::INFINITY, 3e38][k % 4];
+        let (omega, omega_ref) = match k % 31 {
+            7 => (special, omega_ref as f32),
+            19 => (omega as f32, special),
+            _ => (omega as f32, omega_ref as f32),
+        };
+        let input = StribeckInputF32 {
+            omega,
+            omega_ref,
+            ..Default::default()
+        };
+        stribeck_step_f32(&f, &mut state, &input, &mut out);
+        let want = reference.step(
+            &mut ref_state,
+            &stribeck_core::ControllerInput {
+                omega,
+                theta: 0.0,
+                omega_ref,
+                theta_ref: 0.0,
+            },
+        );
+        let got = [
+            out.current,
+            out.p,
+            out.i,
+            out.d,
+            out.compensation,
+            out.tau_dis_hat,
+            out.tau_ext_hat,
+            out.omega_ref,
+        ];
+        let want_all = [
+            want.current,
+            want.p,
+            want.i,
+            want.d,
+            want.compensation,
+            want.tau_dis_hat,
+            want.tau_ext_hat,
+            want.omega_ref,
+        ];
+        assert_eq!(
+            got.map(f32::to_bits),
+            want_all.map(f32::to_bits),
+            "step {k}"
+        );
+        assert_eq!(out.held, want.held as u8, "step {k}");
+        assert_eq!(*state.get_mut(), ref_state, "step {k}");
+    }
+    assert!(ref_state.current.is_finite());
+}
