@@ -75,6 +75,8 @@ macro_rules! storage {
 
         impl $config {
             /// The config an init call wrote, if one did.
+            // The f32 config has no scaling to report: only tests read it whole.
+            #[allow(dead_code)]
             pub(crate) fn get(&self) -> Option<&ControllerConfig<$t>> {
                 // SAFETY: `ready` is READY or READY_LEAN only after `set`
                 // wrote a valid config into the block, which is large and
