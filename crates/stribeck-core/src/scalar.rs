@@ -328,11 +328,21 @@ macro_rules! float_accumulator {
         }
         #[inline(always)]
         fn table_position(self, scale: Self) -> (usize, Self) {
-            // The compare also maps NaN to 0; `as` saturates. Not `max`:
-            // without VMAXNM (Cortex-M4F) that is a call to fmaxf, which
-            // makes every caller save registers for it.
+            // max(0) also maps NaN to 0, and so does the compare; `as`
+            // saturates. The compare on an Arm FPU: without VMAXNM
+            // (Cortex-M4F) `max` is a call to fmaxf, which makes every
+            // caller save registers for it; in soft float the compare is
+            // the call (about 25 instructions) and fmaxf is cheaper.
             let product = self * scale;
-            let position = if product > 0.0 { product } else { 0.0 };
+            let position = if cfg!(all(target_arch = "arm", target_abi = "eabihf")) {
+                if product > 0.0 {
+                    product
+                } else {
+                    0.0
+                }
+            } else {
+                product.max(0.0)
+            };
             let index = position as usize;
             (index, position - index as Self)
         }
