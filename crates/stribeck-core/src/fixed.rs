@@ -142,11 +142,9 @@ impl<const F: u32> FixedGain<F> {
         if value.is_nan() {
             return Self::default();
         }
-        let mut shift = F;
-        // Fewer extra bits until the rounded mantissa fits.
-        while shift > 0 && libm::fabs(libm::round(value * pow2(F + shift))) > i32::MAX as f64 {
-            shift -= 1;
-        }
+        // The most extra bits whose rounded mantissa fits (a bounded search).
+        let fits = |shift: u32| libm::fabs(libm::round(value * pow2(F + shift))) <= i32::MAX as f64;
+        let shift = (1..=F).rev().find(|&shift| fits(shift)).unwrap_or(0);
         Self {
             mantissa: libm::round(value * pow2(F + shift)) as i32,
             shift,
@@ -496,11 +494,10 @@ impl<const F: u32> Scalar for Fixed<F> {
         } else {
             0.0
         };
-        // As many fractional bits as keep the multiplier below 2^31.
-        let mut shift = 0;
-        while shift < 62 && scale * ((1u64 << (shift + 1)) as f64) < TOP {
-            shift += 1;
-        }
+        // As many fractional bits as keep the multiplier below 2^31, at most 62.
+        let shift = (0..62u32)
+            .find(|&shift| scale * ((1u64 << (shift + 1)) as f64) >= TOP)
+            .unwrap_or(62);
         let multiplier = libm::round(scale * (1u64 << shift) as f64).min(TOP - 1.0);
         FixedIndexScale {
             multiplier: multiplier as i64,

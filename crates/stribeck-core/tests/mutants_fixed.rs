@@ -100,3 +100,28 @@ fn a_unit_gain_outside_its_range_acts_as_the_nearest_inside_it() {
         }
     }
 }
+
+#[test]
+fn a_table_index_scale_keeps_31_bits_of_its_factor_within_the_format() {
+    let value = |scale: f64| Q24::index_scale_value(Q24::index_scale(scale));
+    // exact where the factor is a power of two or an integer below 2^31
+    for scale in [1.0, 0.5, 2f64.powi(-20), 84.0, (1u64 << 30) as f64] {
+        assert_eq!(value(scale), scale, "{scale}");
+    }
+    // otherwise within half an LSB of a 31-bit multiplier
+    for scale in [84.353_31, 0.1, 1e-6, 3.0e-9, 1234.567] {
+        let relative = (value(scale) / scale - 1.0).abs();
+        assert!(relative <= 2f64.powi(-30), "{scale}: {relative:e}");
+    }
+    // the multiplier stays below 2^31, and at most 62 fraction bits
+    assert_eq!(value(2f64.powi(40)), 2f64.powi(31) - 1.0);
+    assert_eq!(
+        value(2f64.powi(-63)),
+        2f64.powi(-62),
+        "round half away at 62 bits"
+    );
+    // what cannot be a factor is none
+    for bad in [0.0, -1.0, f64::INFINITY, f64::NEG_INFINITY, f64::NAN] {
+        assert_eq!(value(bad), 0.0, "{bad}");
+    }
+}
