@@ -5,6 +5,7 @@
 #   bash benches/mutants.sh                      # dob lowpass pid friction compensator rtob fixed scalar
 #   FILES="lowpass pid" bash benches/mutants.sh  # some of them
 #   FAST=1 bash benches/mutants.sh               # the first pass only: a lower bound of the score
+#   RECHECK=1 FILES=fixed bash benches/mutants.sh # after edits: only what has no outcome yet
 #
 # Two passes per file. The first builds every mutant unoptimised (profile
 # `mutants`, about 3.5 s a rebuild) and runs the whole suite but its slow
@@ -13,7 +14,12 @@
 # under 3 s. A mutant counts as caught if either pass fails a test, which is
 # what the whole suite would do to it.
 #
-# Results in target/mutants/<file>/{quick,full}/mutants.out; the summary counts
+# RECHECK=1 keeps the recorded outcomes of each mutant whose mutation and
+# neighbourhood are unchanged (benches/mutants_summary.py matches them) and
+# runs the whole suite, optimised, on the rest: the survivors, and the mutants
+# of lines edited since.
+#
+# Results in target/mutants/<file>/{quick,full,recheck}/mutants.out; the summary counts
 # caught, missed, timeouts and unviable mutants per file, and the score
 # caught / (caught + missed + timeouts - equivalent), where the equivalent
 # mutants are those listed, with a reason each, in benches/mutants_equivalent.txt.
@@ -35,6 +41,13 @@ common=(-p stribeck-core -j 1 --no-shuffle --copy-target=false --baseline=skip
 slow='test(float_controllers_stay_finite_for_every_finite_or_infinite_input) | binary(lugre)'
 for f in $files; do
     out="target/mutants/$f"
+    if [[ -n "${RECHECK:-}" ]]; then
+        rm -rf "$out/recheck" && python3 benches/mutants_summary.py --seed "$out/recheck" "$f"
+        printf '\n== cargo mutants, recheck: crates/stribeck-core/src/%s.rs\n' "$f"
+        cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants-full \
+            --iterate -o "$out/recheck" || true
+        continue
+    fi
     rm -rf "$out" && mkdir -p "$out/quick" "$out/full"
     printf '\n== cargo mutants: crates/stribeck-core/src/%s.rs\n' "$f"
     cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants \
