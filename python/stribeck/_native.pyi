@@ -13,6 +13,7 @@ _Signal = Union[float, npt.NDArray[np.float64]]
 __all__ = [
     "__version__",
     "build_profile",
+    "GROUP_SIZE",
     "simulate",
     "observe",
     "simulate_batch",
@@ -26,6 +27,8 @@ __all__ = [
 
 __version__: str
 build_profile: Literal["debug", "release"]
+GROUP_SIZE: int
+"""Motors per group of a batch worker (the lane-parallel kernel's width)."""
 
 def simulate(
     config: Any,

@@ -67,7 +67,7 @@ PARAMETERS = (
     + ("current_limit", "speed_limit")
 )
 
-_LANES = 16  # motors per group of a Rust worker (stribeck_batch::LANES)
+_GROUP_SIZE = _native.GROUP_SIZE  # motors per group of a Rust worker
 
 
 def _first(*values: Any) -> Any:
@@ -439,7 +439,7 @@ def simulate_batch(
     bar = None
     if progress:
         bar = _Progress(motors)
-        chunk = max(_LANES * (threads or os.cpu_count() or 1), -(-motors // 50))
+        chunk = max(_GROUP_SIZE * (threads or os.cpu_count() or 1), -(-motors // 50))
     columns: Dict[str, List[np.ndarray]] = {name: [] for name in METRICS}
     loop_seconds, used_threads = 0.0, 0
     for a in range(0, motors, chunk):

@@ -16,11 +16,7 @@ use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 use pulp::bytemuck;
 use pulp::x86::V3;
 
-/// `f64` lanes of a `ymm` register: the motors of a quad (`kernel::QUAD`).
-pub(crate) const QUAD: usize = 4;
-
-/// The lanes in memory: one `f64` per motor of a quad.
-pub(crate) type Lanes = [f64; QUAD];
+pub(crate) use crate::kernel::{RegisterValues, MOTORS_PER_REGISTER};
 
 type Raw = __m256d;
 
@@ -41,7 +37,7 @@ pub(crate) struct XM {
 /// Loads and constants (the token makes them).
 pub(crate) trait Load {
     /// The lanes of `a`.
-    fn load(self, a: &Lanes) -> X;
+    fn load(self, a: &RegisterValues) -> X;
     /// `v` in every lane.
     fn splat(self, v: f64) -> X;
     /// `b` in every lane.
@@ -50,7 +46,7 @@ pub(crate) trait Load {
 
 impl Load for V3 {
     #[inline(always)]
-    fn load(self, a: &Lanes) -> X {
+    fn load(self, a: &RegisterValues) -> X {
         X {
             k: self,
             v: bytemuck::cast(*a),
@@ -67,7 +63,7 @@ impl Load for V3 {
 
     #[inline(always)]
     fn flag(self, b: bool) -> XM {
-        let bits: [i64; QUAD] = [-i64::from(b); QUAD];
+        let bits: [i64; MOTORS_PER_REGISTER] = [-i64::from(b); MOTORS_PER_REGISTER];
         XM {
             k: self,
             v: bytemuck::cast(bits),
@@ -127,14 +123,16 @@ macro_rules! compare {
 impl X {
     /// The lanes back in memory.
     #[inline(always)]
-    pub(crate) fn get(self) -> Lanes {
+    pub(crate) fn get(self) -> RegisterValues {
         bytemuck::cast(self.v)
     }
 
     /// `|x|`: clears the sign bit, as `f64::abs` does.
     #[inline(always)]
     pub(crate) fn abs(self) -> X {
-        let magnitude = self.k.load(&[f64::from_bits(!(1u64 << 63)); QUAD]);
+        let magnitude = self
+            .k
+            .load(&[f64::from_bits(!(1u64 << 63)); MOTORS_PER_REGISTER]);
         let avx = self.k.avx;
         X {
             k: self.k,

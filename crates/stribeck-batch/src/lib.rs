@@ -6,7 +6,7 @@
 //! bit-identical to a single [`ClosedLoopConfig::run`] of its config, whatever
 //! the number of threads or how motors are grouped.
 //!
-//! Scheduling: motors are taken in groups of [`LANES`] (16) and the groups
+//! Scheduling: motors are taken in groups of [`GROUP_SIZE`] (16) and the groups
 //! are spread over a rayon pool built for the call with the number of threads
 //! asked for (the global pool is not used). A group of `f64` motors runs one
 //! of two ways:
@@ -55,7 +55,7 @@ pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
 
 /// Motors stepped in lock-step by one worker (the lanes of [`kernel`]).
-pub const LANES: usize = kernel::WIDTH;
+pub const GROUP_SIZE: usize = kernel::GROUP_SIZE;
 
 /// A recorded signal of [`Sample`].
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -246,7 +246,7 @@ pub enum BatchError<E> {
     },
 }
 
-/// Why a group of [`Lane::run_group`] stopped before its end.
+/// Why a group of [`GroupScalar::run_group`] stopped before its end.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub enum GroupStop {
     /// The [`Cancel`] flag was set.
@@ -286,7 +286,7 @@ pub fn simulate<T, E, B>(
     recording: Option<Recording<'_>>,
 ) -> Result<Outcome, BatchError<E>>
 where
-    T: Lane,
+    T: GroupScalar,
     E: Send,
     B: Fn(usize) -> Result<ClosedLoopConfig<T>, E> + Sync,
 {
@@ -302,7 +302,7 @@ pub fn simulate_with<T, E, B>(
     cancel: &Cancel,
 ) -> Result<Outcome, BatchError<E>>
 where
-    T: Lane,
+    T: GroupScalar,
     E: Send,
     B: Fn(usize) -> Result<ClosedLoopConfig<T>, E> + Sync,
 {
@@ -327,10 +327,10 @@ where
             found: bad.len(),
         });
     }
-    let groups = motors.div_ceil(LANES);
-    // Per group, its LANES rows of every recorded field.
+    let groups = motors.div_ceil(GROUP_SIZE);
+    // Per group, its GROUP_SIZE rows of every recorded field.
     let mut parts: Vec<Vec<&mut [f64]>> = (0..groups).map(|_| Vec::new()).collect();
-    let group_len = (LANES * steps).max(1);
+    let group_len = (GROUP_SIZE * steps).max(1);
     for row in rows {
         for (part, chunk) in parts.iter_mut().zip(row.chunks_mut(group_len)) {
             part.push(chunk);
@@ -343,7 +343,7 @@ where
     let reference = Reference::of(&job.inputs, steps);
     let fields = &fields;
     let build = &build;
-    let results: Vec<Result<[Metrics; LANES], Failure<E>>> = pool.install(|| {
+    let results: Vec<Result<[Metrics; GROUP_SIZE], Failure<E>>> = pool.install(|| {
         parts
             .into_par_iter()
             .enumerate()
@@ -351,8 +351,8 @@ where
                 if cancel.requested() {
                     return Err(Failure::Stop(BatchError::Cancelled));
                 }
-                let first = g * LANES;
-                let lanes = LANES.min(motors - first);
+                let first = g * GROUP_SIZE;
+                let lanes = GROUP_SIZE.min(motors - first);
                 let mut configs = Vec::with_capacity(lanes);
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
@@ -390,7 +390,7 @@ where
             Failure::Build(motor, error) => BatchError::Motor { motor, error },
             Failure::Stop(e) => e,
         })?;
-        let lanes = LANES.min(motors - g * LANES);
+        let lanes = GROUP_SIZE.min(motors - g * GROUP_SIZE);
         metrics.extend(group.iter().take(lanes).copied());
     }
     Ok(Outcome {
@@ -403,16 +403,16 @@ where
 /// each runs alone through the same group loop (bit-identical: lanes do not
 /// interact), and a diverged one gets NaN metrics and NaN samples from its
 /// first out-of-range one on.
-fn one_by_one<T: Lane>(
+fn one_by_one<T: GroupScalar>(
     job: &Job<'_>,
     reference: Reference,
     configs: &[ClosedLoopConfig<T>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Result<[Metrics; LANES], GroupStop> {
+) -> Result<[Metrics; GROUP_SIZE], GroupStop> {
     let steps = job.steps;
-    let mut metrics = [Metrics::nan(); LANES];
+    let mut metrics = [Metrics::nan(); GROUP_SIZE];
     for (lane, (config, slot)) in configs.iter().zip(metrics.iter_mut()).enumerate() {
         let span = lane * steps..(lane + 1) * steps;
         let mut own: Vec<&mut [f64]> = rows
@@ -445,8 +445,8 @@ fn one_by_one<T: Lane>(
 /// Implemented for `f64`, `f32` and [`Q24`], each with its group loop compiled
 /// here, in this crate, so the optimiser's inlining of the closed-loop step
 /// into it does not depend on the crate that calls [`simulate`].
-pub trait Lane: Scalar + Send + Sync {
-    /// Up to [`LANES`] motors in lock-step; `rows[j]` is the group's part of
+pub trait GroupScalar: Scalar + Send + Sync {
+    /// Up to [`GROUP_SIZE`] motors in lock-step; `rows[j]` is the group's part of
     /// field `j`. Stops early when `cancel` is set or a plant diverges.
     fn run_group(
         job: &Job<'_>,
@@ -455,14 +455,14 @@ pub trait Lane: Scalar + Send + Sync {
         fields: &[Field],
         rows: &mut [&mut [f64]],
         cancel: &Cancel,
-    ) -> Result<[Metrics; LANES], GroupStop>;
+    ) -> Result<[Metrics; GROUP_SIZE], GroupStop>;
 }
 
 /// `impl Lane` for a number type whose group loop is `$run` (called with
 /// the trait method's arguments).
 macro_rules! lane {
     ($t:ty, $run:expr) => {
-        impl Lane for $t {
+        impl GroupScalar for $t {
             #[inline(never)]
             fn run_group(
                 job: &Job<'_>,
@@ -471,7 +471,7 @@ macro_rules! lane {
                 fields: &[Field],
                 rows: &mut [&mut [f64]],
                 cancel: &Cancel,
-            ) -> Result<[Metrics; LANES], GroupStop> {
+            ) -> Result<[Metrics; GROUP_SIZE], GroupStop> {
                 $run(job, reference, configs, fields, rows, cancel)
             }
         }
@@ -487,7 +487,7 @@ fn run_group_f64(
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Result<[Metrics; LANES], GroupStop> {
+) -> Result<[Metrics; GROUP_SIZE], GroupStop> {
     kernel::run_group(job, reference, configs, fields, rows, cancel)
         .unwrap_or_else(|| run_group(job, reference, configs, fields, rows, cancel))
 }
@@ -504,10 +504,10 @@ fn run_group<T: Scalar>(
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Result<[Metrics; LANES], GroupStop> {
+) -> Result<[Metrics; GROUP_SIZE], GroupStop> {
     let steps = job.steps;
-    let mut states = [ClosedLoopState::<T>::default(); LANES];
-    let mut accumulators = [Accumulator::new(job.metrics, reference); LANES];
+    let mut states = [ClosedLoopState::<T>::default(); GROUP_SIZE];
+    let mut accumulators = [Accumulator::new(job.metrics, reference); GROUP_SIZE];
     let substeps = configs
         .iter()
         .map(|c| c.motor.substeps())

@@ -293,7 +293,7 @@ fn check(seed: u64) -> (usize, usize) {
         singles.push((samples, acc.finish()));
     }
     let configs: Vec<_> = (0..motors).map(|m| configure(m).unwrap()).collect();
-    let groups: Vec<_> = configs.chunks(kernel::WIDTH).collect();
+    let groups: Vec<_> = configs.chunks(kernel::GROUP_SIZE).collect();
     let fast = groups.iter().filter(|g| kernel::takes(g)).count();
     for threads in [1, 2] {
         let job = Job {
@@ -367,7 +367,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
         position_pid: PidParams::off(),
         ..presets::table1_controller(ControlMode::None, Compensation::DobRtob)
     };
-    let configs: Vec<_> = (0..kernel::WIDTH)
+    let configs: Vec<_> = (0..kernel::GROUP_SIZE)
         .map(|m| {
             let j = presets::INERTIA * (0.8 + 0.05 * m as f64);
             let m = MotorParams {
@@ -395,7 +395,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
 #[test]
 fn lugre_plants_take_the_scalar_path_bit_for_bit() {
     let controller = presets::lugre_table1_controller(ControlMode::Velocity, Compensation::DobRtob);
-    let params: Vec<_> = (0..kernel::WIDTH + 3)
+    let params: Vec<_> = (0..kernel::GROUP_SIZE + 3)
         .map(|m| {
             let motor = MotorParams {
                 inertia: presets::INERTIA * (0.8 + 0.03 * m as f64),
@@ -406,7 +406,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
         .collect();
     let configs: Vec<_> = params.iter().map(|p| build(p).unwrap()).collect();
     assert!(configs.iter().all(|c| c.motor.ideal_period().is_none()));
-    assert!(!kernel::takes(&configs[..kernel::WIDTH]));
+    assert!(!kernel::takes(&configs[..kernel::GROUP_SIZE]));
     let steps = 3000;
     let mut rng = Rng(7);
     let tau = torque(&mut rng, steps);

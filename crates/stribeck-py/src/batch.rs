@@ -10,7 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_batch::{
-    BatchError, Field, Job, Lane, MetricOptions, OnDivergence, Overrides, Recording, FIELDS,
+    BatchError, Field, GroupScalar, Job, MetricOptions, OnDivergence, Overrides, Recording, FIELDS,
     METRIC_NAMES,
 };
 use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
@@ -21,7 +21,7 @@ use crate::{owned, stopped, RunInputs};
 use stribeck_batch::Stop;
 
 /// Runs the batch in number type `T` with the GIL released.
-fn run<T: Precision + Lane>(
+fn run<T: Precision + GroupScalar>(
     py: Python<'_>,
     parsed: &Parsed,
     overrides: &Overrides<'_>,

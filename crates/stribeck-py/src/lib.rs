@@ -400,6 +400,8 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
             "release"
         },
     )?;
+    // Motors per group of a batch worker (the lane-parallel kernel's width).
+    m.add("GROUP_SIZE", stribeck_batch::GROUP_SIZE)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(observe, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;

@@ -5,16 +5,19 @@
 use pulp::x86::V3;
 use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInput};
 
-use super::{Coefficients, Dir, Lanes, Shape, Signals, State, QUAD, QUADS, WIDTH};
+use super::{
+    Coefficients, Dir, RegisterValues, Shape, Signals, State, GROUP_SIZE, MOTORS_PER_REGISTER,
+    REGISTERS_PER_GROUP,
+};
 use crate::lanes::{Load, X, XM};
 
 // The kernel's quads are the lanes' registers.
-const _: () = assert!(crate::lanes::QUAD == QUAD);
+const _: () = assert!(crate::lanes::MOTORS_PER_REGISTER == MOTORS_PER_REGISTER);
 use crate::metrics::{LaneAccumulator, Reference};
 use crate::{Cancel, Field, GroupStop, Job};
 
 #[inline(always)]
-fn load2(k: V3, m: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+fn load2(k: V3, m: &[[RegisterValues; 2]; 2]) -> [[X; 2]; 2] {
     [
         [k.load(&m[0][0]), k.load(&m[0][1])],
         [k.load(&m[1][0]), k.load(&m[1][1])],
@@ -22,7 +25,12 @@ fn load2(k: V3, m: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
 }
 
 #[inline(always)]
-fn select2(k: V3, first: XM, a: &[[Lanes; 2]; 2], b: &[[Lanes; 2]; 2]) -> [[X; 2]; 2] {
+fn select2(
+    k: V3,
+    first: XM,
+    a: &[[RegisterValues; 2]; 2],
+    b: &[[RegisterValues; 2]; 2],
+) -> [[X; 2]; 2] {
     let [a, b] = [load2(k, a), load2(k, b)];
     [
         [
@@ -71,7 +79,7 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) job: &'a Job<'j>,
     pub(super) reference: Reference,
     pub(super) shape: &'a Shape,
-    pub(super) c: &'a [Coefficients; QUADS],
+    pub(super) c: &'a [Coefficients; REGISTERS_PER_GROUP],
     pub(super) configs: &'a [ClosedLoopConfig<f64>],
     pub(super) fields: &'a [Field],
     pub(super) rows: &'a mut [&'r mut [f64]],
@@ -79,7 +87,7 @@ pub(super) struct Kernel<'a, 'j, 'r> {
 }
 
 impl pulp::WithSimd for Kernel<'_, '_, '_> {
-    type Output = Result<[LaneAccumulator<QUAD>; QUADS], GroupStop>;
+    type Output = Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop>;
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
@@ -107,12 +115,12 @@ fn run(
     job: &Job<'_>,
     reference: Reference,
     shape: &Shape,
-    c: &[Coefficients; QUADS],
+    c: &[Coefficients; REGISTERS_PER_GROUP],
     configs: &[ClosedLoopConfig<f64>],
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Result<[LaneAccumulator<QUAD>; QUADS], GroupStop> {
+) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
     let a = (k, job, reference, shape, c, configs, fields, cancel);
     match (shape.velocity_loop, !fields.is_empty()) {
         (false, false) => steps::<false, false>(a, rows),
@@ -127,7 +135,7 @@ type Args<'a, 'j> = (
     &'a Job<'j>,
     Reference,
     &'a Shape,
-    &'a [Coefficients; QUADS],
+    &'a [Coefficients; REGISTERS_PER_GROUP],
     &'a [ClosedLoopConfig<f64>],
     &'a [Field],
     &'a Cancel,
@@ -140,11 +148,11 @@ type Args<'a, 'j> = (
 fn steps<const VELOCITY: bool, const RECORD: bool>(
     (k, job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
-) -> Result<[LaneAccumulator<QUAD>; QUADS], GroupStop> {
+) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
     let steps = job.steps;
-    let mut state = [State::default(); QUADS];
-    let mut acc = [LaneAccumulator::<QUAD>::new(); QUADS];
-    let mut signals = [Signals::default(); QUADS];
+    let mut state = [State::default(); REGISTERS_PER_GROUP];
+    let mut acc = [LaneAccumulator::<MOTORS_PER_REGISTER>::new(); REGISTERS_PER_GROUP];
+    let mut signals = [Signals::default(); REGISTERS_PER_GROUP];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
     let substeps = configs
@@ -172,7 +180,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
             let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
             let first = n == 0;
             let mut need = 0;
-            for q in 0..QUADS {
+            for q in 0..REGISTERS_PER_GROUP {
                 let (Some(c), Some(st), Some(ac), Some(sg)) = (
                     c.get(q),
                     state.get_mut(q),
@@ -182,7 +190,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
                     continue;
                 };
                 let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
-                need |= bits << (q * QUAD);
+                need |= bits << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &input, need);
@@ -192,7 +200,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
             }
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
-            let (q, j) = (l / QUAD, l % QUAD);
+            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             let bounded = crate::guard::bounded;
             state
                 .get(q)
@@ -218,7 +226,7 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
     shape: &Shape,
     c: &Coefficients,
     s: &mut State,
-    acc: &mut LaneAccumulator<QUAD>,
+    acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
     out: &mut Signals,
     input: &StepInput,
     first: bool,
@@ -378,16 +386,16 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
 #[cold]
 fn fall_back(
     configs: &[ClosedLoopConfig<f64>],
-    states: &mut [State; QUADS],
-    signals: &mut [Signals; QUADS],
+    states: &mut [State; REGISTERS_PER_GROUP],
+    signals: &mut [Signals; REGISTERS_PER_GROUP],
     input: &StepInput,
     need: u32,
 ) {
-    for l in 0..WIDTH {
+    for l in 0..GROUP_SIZE {
         if need & (1 << l) == 0 {
             continue;
         }
-        let (q, j) = (l / QUAD, l % QUAD);
+        let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
         let (Some(config), Some(s), Some(out)) = (
             configs.get(l).or(configs.last()),
             states.get_mut(q),
@@ -410,7 +418,7 @@ fn fall_back(
 
 /// Writes sample `n` of the group's real lanes into the recording.
 fn record(
-    signals: &[Signals; QUADS],
+    signals: &[Signals; REGISTERS_PER_GROUP],
     input: &StepInput,
     fields: &[Field],
     rows: &mut [&mut [f64]],
@@ -418,8 +426,8 @@ fn record(
     n: usize,
     configs: &[ClosedLoopConfig<f64>],
 ) {
-    for (l, config) in configs.iter().enumerate().take(WIDTH) {
-        let (q, j) = (l / QUAD, l % QUAD);
+    for (l, config) in configs.iter().enumerate().take(GROUP_SIZE) {
+        let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
         let Some(sig) = signals.get(q) else {
             continue;
         };

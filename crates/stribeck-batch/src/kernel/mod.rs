@@ -1,5 +1,5 @@
-//! The lane-parallel `f64` kernel: [`WIDTH`] motors per group as four quads
-//! of [`QUAD`] lanes, one array per signal (structure of arrays), each
+//! The lane-parallel `f64` kernel: [`GROUP_SIZE`] motors per group as four quads
+//! of [`MOTORS_PER_REGISTER`] lanes, one array per signal (structure of arrays), each
 //! control period of a quad one block of packed AVX2 instructions over its
 //! four motors (`vmulpd`, `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`,
 //! `vmaxpd`/`vminpd`, one `ymm` register per signal; see `crate::lanes`). The
@@ -65,19 +65,19 @@ use stribeck_core::{MotorConfig, SensorConfig};
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
 use crate::{Cancel, Field, GroupStop, Job};
 
-/// Motors of a quad: one `ymm` register per signal.
-pub const QUAD: usize = 4;
+/// Motors of one `ymm` register: one lane each, one register per signal.
+pub const MOTORS_PER_REGISTER: usize = 4;
 
-/// Quads of a group, stepped one after the other in each control period (so
-/// that their independent dependency chains overlap in the CPU, each within
-/// the 16 `ymm` registers).
-const QUADS: usize = 4;
+/// A register's lanes in memory: one `f64` per motor.
+pub(crate) type RegisterValues = [f64; MOTORS_PER_REGISTER];
+
+/// Registers of a group, stepped one after the other in each control period
+/// (so that their independent dependency chains overlap in the CPU, each
+/// within the 16 `ymm` registers).
+const REGISTERS_PER_GROUP: usize = 4;
 
 /// Motors of one group.
-pub const WIDTH: usize = QUAD * QUADS;
-
-/// One value per lane of a quad, in memory.
-type Lanes = [f64; QUAD];
+pub const GROUP_SIZE: usize = MOTORS_PER_REGISTER * REGISTERS_PER_GROUP;
 
 /// What every motor of a group shares: the structure of the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -98,48 +98,48 @@ struct Shape {
 /// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
 #[derive(Clone, Copy, Debug, Default)]
 struct Dir {
-    pos: Lanes,
-    neg: Lanes,
+    pos: RegisterValues,
+    neg: RegisterValues,
 }
 
 /// The whole-period plant step of each lane, one direction.
 #[derive(Clone, Copy, Debug, Default)]
 struct Period {
-    phi: [[Lanes; 2]; 2],
-    gamma: [[Lanes; 2]; 2],
+    phi: [[RegisterValues; 2]; 2],
+    gamma: [[RegisterValues; 2]; 2],
 }
 
 /// Per-lane coefficients, read off each lane's config.
 #[derive(Clone, Copy, Debug, Default)]
 struct Coefficients {
     // DOB
-    a: Lanes,
-    b_now: Lanes,
-    b_prev: Lanes,
-    ktn: Lanes,
-    pseudo: Lanes,
+    a: RegisterValues,
+    b_now: RegisterValues,
+    b_prev: RegisterValues,
+    ktn: RegisterValues,
+    pseudo: RegisterValues,
     // RTOB with its own filter
-    ra: Lanes,
-    rb_now: Lanes,
-    rb_prev: Lanes,
-    rktn: Lanes,
-    rpseudo: Lanes,
+    ra: RegisterValues,
+    rb_now: RegisterValues,
+    rb_prev: RegisterValues,
+    rktn: RegisterValues,
+    rpseudo: RegisterValues,
     // friction model F_hat
     model_coulomb: Dir,
     model_viscous: Dir,
-    ramp0: Lanes,
-    ramp1: Lanes,
+    ramp0: RegisterValues,
+    ramp1: RegisterValues,
     // command
-    inv_kt: Lanes,
-    limit: Lanes,
+    inv_kt: RegisterValues,
+    limit: RegisterValues,
     // velocity PID
-    kp: Lanes,
-    ki_ts: Lanes,
-    alpha: Lanes,
-    beta: Lanes,
-    integral_limit: Lanes,
+    kp: RegisterValues,
+    ki_ts: RegisterValues,
+    alpha: RegisterValues,
+    beta: RegisterValues,
+    integral_limit: RegisterValues,
     // plant
-    kt: Lanes,
+    kt: RegisterValues,
     breakaway: Dir,
     coulomb: Dir,
     viscous: Dir,
@@ -148,9 +148,9 @@ struct Coefficients {
 }
 
 /// The shape and coefficients of a group, or `None` if a config is outside
-/// the fast case (see the module docs). Lanes beyond `configs.len()` repeat
+/// the fast case (see the module docs). RegisterValues beyond `configs.len()` repeat
 /// the last config.
-fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUADS])> {
+fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGISTERS_PER_GROUP])> {
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
@@ -205,7 +205,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUAD
     let mut periods = [[PeriodStep {
         phi: [[0.0; 2]; 2],
         gamma: [[0.0; 2]; 2],
-    }; 2]; WIDTH];
+    }; 2]; GROUP_SIZE];
     for (l, p) in periods.iter_mut().enumerate() {
         *p = lane(l).motor.ideal_period()?;
     }
@@ -219,21 +219,22 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; QUAD
 fn coefficients<'c>(
     q: usize,
     lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
-    periods: &[[PeriodStep; 2]; WIDTH],
+    periods: &[[PeriodStep; 2]; GROUP_SIZE],
 ) -> Coefficients {
-    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> Lanes {
-        core::array::from_fn(|j| f(lane(q * QUAD + j)))
+    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues {
+        core::array::from_fn(|j| f(lane(q * MOTORS_PER_REGISTER + j)))
     };
     let period = |d: usize| {
-        let at = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| -> Lanes {
-            core::array::from_fn(|j| {
-                periods
-                    .get(q * QUAD + j)
-                    .and_then(|p| p.get(d))
-                    .and_then(|s| m(s).get(r).and_then(|row| row.get(col)).copied())
-                    .unwrap_or(f64::NAN)
-            })
-        };
+        let at =
+            |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| -> RegisterValues {
+                core::array::from_fn(|j| {
+                    periods
+                        .get(q * MOTORS_PER_REGISTER + j)
+                        .and_then(|p| p.get(d))
+                        .and_then(|s| m(s).get(r).and_then(|row| row.get(col)).copied())
+                        .unwrap_or(f64::NAN)
+                })
+            };
         let matrix = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2]| {
             [[at(m, 0, 0), at(m, 0, 1)], [at(m, 1, 0), at(m, 1, 1)]]
         };
@@ -293,41 +294,41 @@ fn coefficients<'c>(
 /// The loop's memory for the lanes.
 #[derive(Clone, Copy, Debug, Default)]
 struct State {
-    theta: Lanes,
-    omega: Lanes,
+    theta: RegisterValues,
+    omega: RegisterValues,
     /// `i[k-1]`, the last command after saturation.
-    current: Lanes,
-    dob_y: Lanes,
-    dob_u: Lanes,
-    rtob_y: Lanes,
-    rtob_u: Lanes,
-    integral: Lanes,
-    derivative: Lanes,
-    measurement: Lanes,
+    current: RegisterValues,
+    dob_y: RegisterValues,
+    dob_u: RegisterValues,
+    rtob_y: RegisterValues,
+    rtob_u: RegisterValues,
+    integral: RegisterValues,
+    derivative: RegisterValues,
+    measurement: RegisterValues,
 }
 
 /// A step's signals, for the recording.
 #[derive(Clone, Copy, Debug, Default)]
 struct Signals {
-    theta: Lanes,
-    omega: Lanes,
-    omega_meas: Lanes,
-    i_ref: Lanes,
-    current: Lanes,
-    tau_dis_hat: Lanes,
-    tau_ext_hat: Lanes,
-    tau_fric: Lanes,
-    p: Lanes,
-    i: Lanes,
-    d: Lanes,
-    compensation: Lanes,
+    theta: RegisterValues,
+    omega: RegisterValues,
+    omega_meas: RegisterValues,
+    i_ref: RegisterValues,
+    current: RegisterValues,
+    tau_dis_hat: RegisterValues,
+    tau_ext_hat: RegisterValues,
+    tau_fric: RegisterValues,
+    p: RegisterValues,
+    i: RegisterValues,
+    d: RegisterValues,
+    compensation: RegisterValues,
 }
 
-/// Whether a group of these configs (at most [`WIDTH`]) is taken
+/// Whether a group of these configs (at most [`GROUP_SIZE`]) is taken
 /// through the lane-parallel kernel on this CPU, rather than through the
 /// scalar group loop (for tests and diagnostics; the results are the same).
 pub fn takes(configs: &[ClosedLoopConfig<f64>]) -> bool {
-    configs.len() <= WIDTH && available() && plan(configs).is_some()
+    configs.len() <= GROUP_SIZE && available() && plan(configs).is_some()
 }
 
 /// Whether this CPU runs the kernel (x86-64 with AVX2).
@@ -353,7 +354,7 @@ pub(crate) fn run_group(
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Option<Result<[Metrics; WIDTH], GroupStop>> {
+) -> Option<Result<[Metrics; GROUP_SIZE], GroupStop>> {
     #[cfg(target_arch = "x86_64")]
     {
         let simd = pulp::x86::V3::try_new()?;
@@ -374,7 +375,7 @@ pub(crate) fn run_group(
             Err(stop) => return Some(Err(stop)),
         };
         Some(Ok(core::array::from_fn(|l| {
-            let (q, j) = (l / QUAD, l % QUAD);
+            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
             a.finish(j, job.steps, job.metrics, reference)
         })))
