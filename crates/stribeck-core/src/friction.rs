@@ -477,6 +477,7 @@ pub(crate) fn split_gain<T: Scalar>(gain: f64) -> Option<[T; 2]> {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::fixed::Q24;
 
     fn stribeck() -> FrictionParams {
         let d = DirectionFriction {
@@ -530,5 +531,66 @@ mod tests {
         let e = FrictionModel::<f64>::new(&p, 0.1).unwrap_err();
         assert_eq!(e.parameter, "friction_model.static_negative");
         assert!(p.validate(FrictionRole::Plant).is_err());
+    }
+
+    #[test]
+    fn the_reported_table_error_is_the_true_one() {
+        // A cusp at zero (exponent 1/2): the chords' error, not the tail, is the largest.
+        let p = FrictionParams {
+            stribeck_exponent: 0.5,
+            ..stribeck()
+        };
+        let m = FrictionModel::<f64>::new(&p, 0.1).unwrap();
+        // a scan 50 times as dense as the config's own, over the same span
+        let x_end = 1.5 * p.stribeck_velocity * libm::pow(-libm::log(STRIBECK_TAIL), 2.0);
+        let n = 200_000;
+        let true_max = (0..=n)
+            .map(|j| {
+                let x = x_end * j as f64 / n as f64;
+                (m.shape.at(x) - p.stribeck_shape(x)).abs()
+            })
+            .fold(0.0, f64::max);
+        let reported = m.stribeck_error();
+        assert!(
+            reported <= true_max && reported >= 0.95 * true_max,
+            "{reported:e} vs {true_max:e}"
+        );
+    }
+
+    #[test]
+    fn each_friction_term_must_fit_the_number_type_in_its_units() {
+        let p = stribeck(); // Ts 6 mN*m, B 2e-5 N*m*s/rad
+        let units = |omega: f64, torque: f64| Scaling {
+            omega,
+            theta: 1.0,
+            current: 1.0,
+            torque,
+        };
+        // Q7.24 holds up to 128 units: each term is checked in the controller's units
+        let model = |s: Scaling| FrictionModel::<Q24>::new_scaled(&p, 0.1, &s).map(|_| ());
+        assert!(model(units(1.0, 1e-4)).is_ok()); // 60 units of torque
+        let named = |s: Scaling| model(s).unwrap_err().parameter;
+        assert_eq!(named(units(1.0, 2e-5)), "friction_model.coulomb"); // 200 units
+        assert_eq!(named(units(1.0, 4e-5)), "friction_model.static"); // Tc 100, Ts 150
+                                                                      // B*omega_unit/torque_unit: 2e-5 * 400 / 5e-5 = 160 (Tc 80, Ts 120)
+        assert_eq!(named(units(400.0, 5e-5)), "friction_model.viscous");
+    }
+
+    #[test]
+    fn a_gain_splits_into_two_factors_only_when_one_cannot_hold_it() {
+        let half = Q24::MAX / 2.0; // 64
+        for gain in [0.5, 60.0, half, 100.0, 1000.0, half * half] {
+            let [a, b] = split_gain::<Q24>(gain).unwrap();
+            let product = a.to_f64() * b.to_f64();
+            assert!((product / gain - 1.0).abs() < 1e-6, "{gain}: {a:?} * {b:?}");
+            // half the range, rounded to the format
+            assert!(a.to_f64() <= 64.0 && b.to_f64() <= 64.0, "{gain}");
+            if gain <= half {
+                assert_eq!(b, Q24::ONE, "{gain} fits one factor");
+            }
+        }
+        for too_big in [1.01 * half * half, 1e6] {
+            assert_eq!(split_gain::<Q24>(too_big), None, "{too_big}");
+        }
     }
 }
