@@ -16,8 +16,8 @@
 #
 # RECHECK=1 keeps the recorded outcomes of each mutant whose mutation and
 # neighbourhood are unchanged (benches/mutants_summary.py matches them) and
-# runs the whole suite, optimised, on the rest: the survivors, and the mutants
-# of lines edited since.
+# runs the two passes on the rest: the survivors, and the mutants of lines
+# edited since.
 #
 # Results in target/mutants/<file>/{quick,full,recheck}/mutants.out; the summary counts
 # caught, missed, timeouts and unviable mutants per file, and the score
@@ -42,8 +42,13 @@ slow='test(float_controllers_stay_finite_for_every_finite_or_infinite_input) | b
 for f in $files; do
     out="target/mutants/$f"
     if [[ -n "${RECHECK:-}" ]]; then
-        rm -rf "$out/recheck" && python3 benches/mutants_summary.py --seed "$out/recheck" "$f"
+        rm -rf "$out/recheck-quick" "$out/recheck"
+        python3 benches/mutants_summary.py --seed "$out/recheck-quick" "$f"
         printf '\n== cargo mutants, recheck: crates/stribeck-core/src/%s.rs\n' "$f"
+        cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants \
+            --iterate -o "$out/recheck-quick" -- -E "not ($slow)" || true
+        mkdir -p "$out/recheck" && cp -r "$out/recheck-quick/mutants.out" "$out/recheck/"
+        python3 benches/mutants_summary.py --seed "$out/recheck" "$f"
         cargo mutants "${common[@]}" --file "crates/stribeck-core/src/$f.rs" --profile mutants-full \
             --iterate -o "$out/recheck" || true
         continue

@@ -8,7 +8,7 @@ outcome survives edits elsewhere in the file, and a mutant whose neighbourhood c
 has no outcome until it is tested again (``untested``; ``RECHECK=1 bash
 benches/mutants.sh`` tests those and the survivors against the whole suite).
 
-Passes are read in order (quick, full, recheck); caught or unviable is final, a later
+Passes are read in order (quick, full, recheck-quick, recheck); caught or unviable is final, a later
 pass decides a mutant an earlier one did not catch. benches/mutants_equivalent.txt
 names the mutants judged equivalent, each with its reason, as ``--list`` names them
 today: re-judge an entry when its lines change.
@@ -26,7 +26,7 @@ import sys
 from pathlib import Path
 
 ROOT = Path(__file__).resolve().parent.parent
-PASSES = ("quick", "full", "recheck")
+PASSES = ("quick", "full", "recheck-quick", "recheck")
 KINDS = ("caught", "missed", "timeout", "unviable")
 FILES = "dob lowpass pid friction compensator rtob fixed scalar".split()
 
