@@ -10,6 +10,22 @@ use stribeck_core::{ControllerConfig, ControllerState, Q24};
 
 use crate::*;
 
+/// The eight outputs of a step, of the C struct or the core's, in one order.
+macro_rules! parts {
+    ($o:expr) => {
+        [
+            $o.current,
+            $o.p,
+            $o.i,
+            $o.d,
+            $o.compensation,
+            $o.tau_dis_hat,
+            $o.tau_ext_hat,
+            $o.omega_ref,
+        ]
+    };
+}
+
 const INPUTS: &str = include_str!("../../stribeck-core/tests/golden/inputs.txt");
 
 /// `key = value` lines and `(omega, omega_ref)` rows of the golden inputs.
@@ -148,26 +164,8 @@ fn the_abi_steps_exactly_the_core_controller() {
             &mut ref_state,
             &reference.input_from_si(omega, 0.0, omega_ref, 0.0),
         );
-        let got = [
-            out.current,
-            out.p,
-            out.i,
-            out.d,
-            out.compensation,
-            out.tau_dis_hat,
-            out.tau_ext_hat,
-            out.omega_ref,
-        ];
-        let want_all = [
-            want.current,
-            want.p,
-            want.i,
-            want.d,
-            want.compensation,
-            want.tau_dis_hat,
-            want.tau_ext_hat,
-            want.omega_ref,
-        ];
+        let got = parts!(out);
+        let want_all = parts!(want);
         assert_eq!(got.map(f32::to_bits), want_all.map(f32::to_bits));
         assert_eq!(out.held, 0);
     }
@@ -416,26 +414,8 @@ fn the_lean_step_is_the_core_step_through_unusual_inputs() {
                 theta_ref: 0.0,
             },
         );
-        let got = [
-            out.current,
-            out.p,
-            out.i,
-            out.d,
-            out.compensation,
-            out.tau_dis_hat,
-            out.tau_ext_hat,
-            out.omega_ref,
-        ];
-        let want_all = [
-            want.current,
-            want.p,
-            want.i,
-            want.d,
-            want.compensation,
-            want.tau_dis_hat,
-            want.tau_ext_hat,
-            want.omega_ref,
-        ];
+        let got = parts!(out);
+        let want_all = parts!(want);
         assert_eq!(
             got.map(f32::to_bits),
             want_all.map(f32::to_bits),
