@@ -104,17 +104,10 @@ pub trait Scalar:
     fn is_ordinary(self) -> bool;
 
     /// `self` limited to `[-SIGNAL_LIMIT, SIGNAL_LIMIT]` (not NaN: what a NaN gives is not specified).
-    #[inline(always)]
-    fn saturate_signal(self) -> Self {
-        let limit = Self::from_f64(Self::SIGNAL_LIMIT);
-        self.clamp_to(-limit, limit)
-    }
+    fn saturate_signal(self) -> Self;
 
     /// The accumulated sum limited to `[-limit, limit]` (requires `limit >= 0`).
-    #[inline(always)]
-    fn clamp_acc(sum: Self::Acc, limit: Self) -> Self {
-        Self::settle(sum).clamp_symmetric(limit)
-    }
+    fn clamp_acc(sum: Self::Acc, limit: Self) -> Self;
 
     /// The accumulated sum limited to `[lo, hi]` (requires `lo <= hi`).
     #[inline(always)]
@@ -123,31 +116,15 @@ pub trait Scalar:
     }
 
     /// `self` limited to `[-limit, limit]` (requires `limit >= 0`).
-    #[inline(always)]
-    fn clamp_symmetric(self, limit: Self) -> Self {
-        self.clamp_to(-limit, limit)
-    }
+    fn clamp_symmetric(self, limit: Self) -> Self;
 
     /// Whether the accumulated sum is within `[-limit, limit]` (requires
     /// `limit >= 0`; false for NaN), i.e. whether [`Self::clamp_acc`] would
     /// return it as [`Self::settle`] does.
-    #[inline(always)]
-    fn acc_within(sum: Self::Acc, limit: Self) -> bool {
-        let settled = Self::settle(sum);
-        settled >= -limit && settled <= limit
-    }
+    fn acc_within(sum: Self::Acc, limit: Self) -> bool;
 
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
-    #[inline(always)]
-    fn clamp_to(self, lo: Self, hi: Self) -> Self {
-        // Two independent selects compile to max/min instructions.
-        let above = if self < lo { lo } else { self };
-        if above > hi {
-            hi
-        } else {
-            above
-        }
-    }
+    fn clamp_to(self, lo: Self, hi: Self) -> Self;
 
     /// A coefficient of magnitude below 1 (a low-pass pole or weight),
     /// prepared when a config is built so that products with it are cheap
