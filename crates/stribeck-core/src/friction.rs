@@ -535,26 +535,31 @@ mod tests {
 
     #[test]
     fn the_reported_table_error_is_the_true_one() {
-        // A cusp at zero (exponent 1/2): the chords' error, not the tail, is the largest.
-        let p = FrictionParams {
-            stribeck_exponent: 0.5,
-            ..stribeck()
-        };
-        let m = FrictionModel::<f64>::new(&p, 0.1).unwrap();
-        // a scan 50 times as dense as the config's own, over the same span
-        let x_end = 1.5 * p.stribeck_velocity * libm::pow(-libm::log(STRIBECK_TAIL), 2.0);
-        let n = 200_000;
-        let true_max = (0..=n)
-            .map(|j| {
-                let x = x_end * j as f64 / n as f64;
-                (m.shape.at(x) - p.stribeck_shape(x)).abs()
-            })
-            .fold(0.0, f64::max);
-        let reported = m.stribeck_error();
-        assert!(
-            reported <= true_max && reported >= 0.95 * true_max,
-            "{reported:e} vs {true_max:e}"
-        );
+        // A cusp at zero (exponent 1/2): the chords' error, not the tail, is
+        // the largest; at any Stribeck velocity (the scan spans 1.5 x_end).
+        for stribeck_velocity in [5.0, 1e-3] {
+            let p = FrictionParams {
+                stribeck_exponent: 0.5,
+                stribeck_velocity,
+                ..stribeck()
+            };
+            let m = FrictionModel::<f64>::new(&p, 0.1).unwrap();
+            // a scan 50 times as dense as the config's own, over the same span
+            let x_end = 1.5 * stribeck_velocity * libm::pow(-libm::log(STRIBECK_TAIL), 2.0);
+            let n = 200_000;
+            let true_max = (0..=n)
+                .map(|j| {
+                    let x = x_end * j as f64 / n as f64;
+                    (m.shape.at(x) - p.stribeck_shape(x)).abs()
+                })
+                .fold(0.0, f64::max);
+            let reported = m.stribeck_error();
+            assert!(true_max > 10.0 * STRIBECK_TAIL, "{true_max:e}");
+            assert!(
+                reported <= true_max * (1.0 + 1e-12) && reported >= 0.95 * true_max,
+                "omega_s {stribeck_velocity}: {reported:e} vs {true_max:e}"
+            );
+        }
     }
 
     #[test]
