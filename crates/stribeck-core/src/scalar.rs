@@ -369,6 +369,9 @@ mod tests {
         assert_eq!(0.5_f64.clamp_to(-1.0, 1.0), 0.5);
         assert_eq!((-2.0_f64).abs_val(), 2.0);
         assert_eq!(2.0_f32.max_of(-1.0), 2.0);
+        // the absolute value of +0 is +0, not -0 (a sign a later product keeps)
+        assert_eq!(0.0_f64.abs_val().to_bits(), 0.0_f64.to_bits());
+        assert_eq!(0.0_f32.abs_val().to_bits(), 0.0_f32.to_bits());
         assert_eq!(f32::from_f64(0.1).to_f64(), 0.1_f32 as f64);
     }
 
