@@ -124,24 +124,7 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
     let mut overrides = Overrides::new();
     overrides.push("velocity_pid.kp", &kp, 40).unwrap();
     for lag in [false, true] {
-        let build = |m: usize| {
-            let mut motor = presets::table1_motor();
-            if lag {
-                motor.electrical = Electrical::CurrentLag {
-                    time_constant: 1e-4,
-                };
-            }
-            let mut controller = ControllerParams {
-                current_limit: f64::INFINITY,
-                ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
-            };
-            overrides.apply(m, &mut motor, &mut controller);
-            Ok::<_, ConfigError>(ClosedLoopConfig {
-                motor: MotorConfig::new(motor, TS, 10)?,
-                sensor: SensorConfig::new(&SensorParams::default(), TS)?,
-                controller: ControllerConfig::<f64>::new(&controller, TS)?,
-            })
-        };
+        let build = table1_velocity(&overrides, lag);
         let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
         assert_eq!(
             stribeck_batch::kernel::takes(&group),
@@ -151,7 +134,7 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
         for threads in [1, 2] {
             match simulate_with(
                 &job(40, steps, inputs, threads),
-                build,
+                &build,
                 None,
                 &Cancel::new(),
             ) {
