@@ -14,65 +14,26 @@ period), ``simulate_batch`` through the lane kernel (1000 motors, metrics,
 one thread), and ``simulate_batch`` through the scalar group loop (a
 current lag, 16 motors, one recorded signal, two threads), each cold (the
 first native call of the process) and warm. tests/test_interrupt.py runs
-the same children and asserts only a delay under 1 s.
+the same children (imported from it) and asserts only a delay under 1 s.
 """
 
 from __future__ import annotations
 
 import argparse
-import os
-import signal
 import statistics
-import subprocess
 import sys
 import tempfile
-import textwrap
-import time
+from pathlib import Path
 
-RUNS = {
-    "simulate": "stribeck.simulate(replace(cfg, substeps=10000), 15.0)",
-    "simulate_batch (kernel)": "stribeck.simulate_batch(cfg, 100.0, motors=1000, record='metrics', threads=1)",
-    "simulate_batch (scalar, full)": (
-        "stribeck.simulate_batch(replace(cfg, motor=replace(cfg.motor, electrical='lag'), substeps=10000), "
-        "1.0, motors=16, signals=['omega'], threads=2)"
-    ),
-}
-
-CHILD = """
-import time
-from dataclasses import replace
-import stribeck
-cfg = stribeck.paper_table1()
-if {warm}:
-    stribeck.simulate(cfg, 0.01)
-    stribeck.simulate_batch(cfg, 0.01, motors=2, record="metrics")
-print("start", flush=True)
-try:
-    {run}
-    print("finished", flush=True)
-except KeyboardInterrupt:
-    caught = time.monotonic()
-    with open({stamp!r}) as f:
-        print(caught - float(f.read()), flush=True)
-"""
+# The children and the way they are timed are the test's, so the figure and
+# the test measure the same thing.
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "tests"))
+from test_interrupt import RUNS, interrupt  # noqa: E402
 
 
 def delay(run: str, warm: bool, wait: float) -> float:
     with tempfile.TemporaryDirectory() as tmp:
-        stamp = os.path.join(tmp, "sent")
-        code = textwrap.dedent(CHILD).format(warm=warm, run=run, stamp=stamp)
-        child = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-        try:
-            assert child.stdout is not None and child.stdout.readline().strip() == "start"
-            time.sleep(wait)
-            with open(stamp, "w") as f:
-                f.write(repr(time.monotonic()))
-            child.send_signal(signal.SIGINT)
-            out, _ = child.communicate(timeout=120)
-        finally:
-            if child.poll() is None:
-                child.kill()
-        return float(out.split()[-1])
+        return interrupt(run, warm, Path(tmp), wait)
 
 
 def main() -> None:
