@@ -278,6 +278,7 @@ impl BatchScenario {
                 tau_ext: Signal::Series(&self.tau_ext),
                 ..Inputs::default()
             },
+            per_motor: Default::default(),
             metrics: MetricOptions {
                 ts: TS,
                 ..MetricOptions::default()

@@ -1,10 +1,11 @@
 //! Many closed loops in one call: per-motor parameters, split across cores.
 //!
-//! [`simulate`] runs `motors` closed loops of `stribeck-core` over the same
-//! inputs, each built by the caller's `build(m)` (typically the nominal config
-//! with some parameters replaced, see [`params`]). Motor `m`'s trajectory is
-//! bit-identical to a single [`ClosedLoopConfig::run`] of its config, whatever
-//! the number of threads or how motors are grouped.
+//! [`simulate`] runs `motors` closed loops of `stribeck-core`, each built by
+//! the caller's `build(m)` (typically the nominal config with some parameters
+//! replaced, see [`params`]), over inputs shared by every motor or given per
+//! motor ([`MotorInputs`]). Motor `m`'s trajectory is bit-identical to a
+//! single [`ClosedLoopConfig::run`] of its config over [`Job::inputs_of`]`(m)`,
+//! whatever the number of threads or how motors are grouped.
 //!
 //! Scheduling: motors are taken in groups of [`GROUP_SIZE`] (16) and the groups
 //! are spread over a rayon pool built for the call with the number of threads
@@ -41,6 +42,7 @@
 #![forbid(unsafe_code)]
 
 pub mod guard;
+mod inputs;
 pub mod kernel;
 #[cfg(target_arch = "x86_64")]
 mod lanes;
@@ -51,6 +53,7 @@ use rayon::prelude::*;
 use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q24};
 
 pub use guard::{Cancel, Stop};
+pub use inputs::MotorInputs;
 pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
 
@@ -177,8 +180,11 @@ pub struct Job<'a> {
     pub motors: usize,
     /// Control periods per motor.
     pub steps: usize,
-    /// Inputs, shared by every motor.
+    /// Inputs, shared by every motor but those given in `per_motor`.
     pub inputs: Inputs<'a>,
+    /// Inputs with one series per motor, in place of the shared ones (see
+    /// [`MotorInputs`]; `MotorInputs::default()`: none).
+    pub per_motor: MotorInputs<'a>,
     /// How the metrics are computed.
     pub metrics: MetricOptions,
     /// Worker threads (0: one per core).
@@ -213,7 +219,7 @@ impl OnDivergence {
 /// Why a batch did not run (or not to the end).
 #[derive(Debug)]
 pub enum BatchError<E> {
-    /// An input series does not have `steps` values.
+    /// An input series does not have `steps` values (a per-motor one, `motors * steps`).
     Input(&'static str),
     /// A recording slice does not have `motors * steps` values (or fields and rows differ in number).
     Recording {
@@ -307,7 +313,11 @@ where
     B: Fn(usize) -> Result<ClosedLoopConfig<T>, E> + Sync,
 {
     let (motors, steps) = (job.motors, job.steps);
-    if let Some(name) = job.inputs.mismatch(steps) {
+    if let Some(name) = job
+        .inputs
+        .mismatch(steps)
+        .or_else(|| job.per_motor.mismatch(motors, steps))
+    {
         return Err(BatchError::Input(name));
     }
     let (fields, rows) = match recording {
@@ -353,6 +363,8 @@ where
                 }
                 let first = g * GROUP_SIZE;
                 let lanes = GROUP_SIZE.min(motors - first);
+                // the group's motors are motors 0.. of its job (their per-motor rows first)
+                let job = &job.from_motor(first);
                 let mut configs = Vec::with_capacity(lanes);
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
@@ -369,9 +381,9 @@ where
                         GroupStop::Cancelled => BatchError::Cancelled,
                         GroupStop::Diverged { lane, by } => BatchError::Diverged {
                             motor: first + lane,
-                            step: configs
-                                .get(lane)
-                                .map_or(by, |c| guard::first_divergence(c, &job.inputs, by)),
+                            step: configs.get(lane).map_or(by, |c| {
+                                guard::first_divergence(c, &job.inputs_of(lane), by)
+                            }),
                         },
                     })
                 })
@@ -419,8 +431,9 @@ fn one_by_one<T: GroupScalar>(
             .iter_mut()
             .map(|r| r.get_mut(span.clone()).unwrap_or_default())
             .collect();
+        let own_job = job.from_motor(lane);
         match T::run_group(
-            job,
+            &own_job,
             reference,
             core::slice::from_ref(config),
             fields,
@@ -429,7 +442,7 @@ fn one_by_one<T: GroupScalar>(
         ) {
             Ok(m) => *slot = m.first().copied().unwrap_or_else(Metrics::nan),
             Err(GroupStop::Diverged { by, .. }) => {
-                let from = guard::first_divergence(config, &job.inputs, by);
+                let from = guard::first_divergence(config, &own_job.inputs_of(0), by);
                 for row in &mut own {
                     row.iter_mut().skip(from).for_each(|x| *x = f64::NAN);
                 }
@@ -446,8 +459,11 @@ fn one_by_one<T: GroupScalar>(
 /// here, in this crate, so the optimiser's inlining of the closed-loop step
 /// into it does not depend on the crate that calls [`simulate`].
 pub trait GroupScalar: Scalar + Send + Sync {
-    /// Up to [`GROUP_SIZE`] motors in lock-step; `rows[j]` is the group's part of
-    /// field `j`. Stops early when `cancel` is set or a plant diverges.
+    /// Up to [`GROUP_SIZE`] motors in lock-step, motors `0..configs.len()` of
+    /// `job` (its per-motor inputs start at the group's first motor);
+    /// `reference` is the shared speed reference ([`Job::reference_of`]);
+    /// `rows[j]` is the group's part of field `j`. Stops early when `cancel`
+    /// is set or a plant diverges.
     fn run_group(
         job: &Job<'_>,
         reference: Reference,
@@ -507,7 +523,11 @@ fn run_group<T: Scalar>(
 ) -> Result<[Metrics; GROUP_SIZE], GroupStop> {
     let steps = job.steps;
     let mut states = [ClosedLoopState::<T>::default(); GROUP_SIZE];
-    let mut accumulators = [Accumulator::new(job.metrics, reference); GROUP_SIZE];
+    let mut accumulators: [Accumulator; GROUP_SIZE] =
+        core::array::from_fn(|l| Accumulator::new(job.metrics, job.reference_of(l, reference)));
+    // each lane's own inputs, or (`None`) the shared ones, read once per step
+    let own = (!job.per_motor.is_empty())
+        .then(|| core::array::from_fn::<_, GROUP_SIZE, _>(|l| job.inputs_of(l)));
     let substeps = configs
         .iter()
         .map(|c| c.motor.substeps())
@@ -518,13 +538,17 @@ fn run_group<T: Scalar>(
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
         for k in from..to {
-            let input = job.inputs.at(k);
+            let shared = job.inputs.at(k);
             for (lane, ((config, state), acc)) in configs
                 .iter()
                 .zip(states.iter_mut())
                 .zip(accumulators.iter_mut())
                 .enumerate()
             {
+                let input = match &own {
+                    Some(lanes) => lanes.get(lane).map_or(shared, |i| i.at(k)),
+                    None => shared,
+                };
                 let sample = config.step(state, &input);
                 acc.record(k, &sample);
                 for (row, field) in rows.iter_mut().zip(fields) {

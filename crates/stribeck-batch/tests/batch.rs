@@ -75,6 +75,7 @@ fn every_motor_matches_its_single_run_on_any_thread_count() {
             motors,
             steps,
             inputs,
+            per_motor: Default::default(),
             metrics: MetricOptions {
                 ts: TS,
                 at: Some(2500),
@@ -133,6 +134,7 @@ fn a_motor_that_cannot_be_built_is_named() {
         motors: 5,
         steps: 10,
         inputs: Inputs::default(),
+        per_motor: Default::default(),
         metrics: MetricOptions::default(),
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,
@@ -167,6 +169,7 @@ fn inputs_and_recordings_of_the_wrong_size_are_refused() {
             tau_ext: Signal::Series(&tau),
             ..Inputs::default()
         },
+        per_motor: Default::default(),
         metrics: MetricOptions::default(),
         threads: 1,
         on_divergence: stribeck_batch::OnDivergence::Stop,
@@ -176,10 +179,23 @@ fn inputs_and_recordings_of_the_wrong_size_are_refused() {
         simulate(&job, configure, None),
         Err(BatchError::Input("tau_ext"))
     ));
+    // a per-motor series needs motors x steps values
     let job = Job {
         inputs: Inputs::default(),
         ..job
     };
+    for (rows, name) in [(&tau[..], "tau_ext"), (&[0.0; 20][..], "velocity_noise")] {
+        let per_motor = stribeck_batch::MotorInputs {
+            tau_ext: Some(if name == "tau_ext" { rows } else { &[0.0; 20] }),
+            velocity_noise: (name == "velocity_noise").then_some(&[0.0; 21][..]),
+            ..Default::default()
+        };
+        let job = Job { per_motor, ..job };
+        assert!(matches!(
+            simulate(&job, configure, None),
+            Err(BatchError::Input(n)) if n == name
+        ));
+    }
     let mut short = vec![0.0; 19];
     let recording = Recording {
         fields: vec![Field::Omega],

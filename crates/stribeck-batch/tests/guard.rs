@@ -50,6 +50,7 @@ fn job(motors: usize, steps: usize, inputs: Inputs<'_>, threads: usize) -> Job<'
         motors,
         steps,
         inputs,
+        per_motor: Default::default(),
         metrics: MetricOptions::default(),
         threads,
         on_divergence: stribeck_batch::OnDivergence::Stop,

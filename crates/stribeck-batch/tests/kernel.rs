@@ -12,11 +12,14 @@
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
 //! observers, asymmetric friction laws and models. Some seeds add motors the
 //! kernel does not take (Stribeck friction, an encoder, position mode) to
-//! check that mixed batches stay exact.
+//! check that mixed batches stay exact. Some give the torque, the speed
+//! reference or the noise one series per motor (`Job::per_motor`) instead of
+//! one shared series: each motor must then match the single run of its own.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
 
 use stribeck_batch::{
-    kernel, simulate, Accumulator, Field, Job, MetricOptions, Recording, Reference, FIELDS,
+    kernel, simulate, Accumulator, Field, Job, MetricOptions, MotorInputs, Recording, Reference,
+    FIELDS,
 };
 use stribeck_core::*;
 
@@ -238,37 +241,52 @@ fn check(seed: u64) -> (usize, usize) {
             motor(&mut rng, &s, odd)
         })
         .collect();
-    let tau = torque(&mut rng, steps);
     let noise = rng.chance(0.3);
-    let current_noise: Vec<f64> = (0..steps)
-        .map(|_| if noise { rng.uniform(-0.01, 0.01) } else { 0.0 })
-        .collect();
-    let velocity_noise: Vec<f64> = (0..steps)
-        .map(|_| if noise { rng.uniform(-0.05, 0.05) } else { 0.0 })
-        .collect();
-    let amplitude = rng.uniform(-30.0, 30.0);
-    let start = rng.next() as usize % steps;
-    let omega_ref: Vec<f64> = (0..steps)
-        .map(|k| if k >= start { amplitude } else { 0.0 })
-        .collect();
-    let inputs = Inputs {
-        tau_ext: Signal::Series(&tau),
-        omega_ref: if s.mode == ControlMode::Velocity || rng.chance(0.3) {
-            Signal::Series(&omega_ref)
-        } else {
-            Signal::Constant(0.0)
-        },
-        theta_ref: Signal::Constant(0.0),
-        current_noise: if noise {
-            Signal::Series(&current_noise)
-        } else {
-            Signal::Constant(0.0)
-        },
-        velocity_noise: if noise {
-            Signal::Series(&velocity_noise)
-        } else {
-            Signal::Constant(0.0)
-        },
+    let follow = s.mode == ControlMode::Velocity || rng.chance(0.3);
+    // each signal shared (every motor motor 0's series) or one per motor
+    let per_motor: [bool; 4] = core::array::from_fn(|_| rng.chance(0.25));
+    let mut rows: [Vec<Vec<f64>>; 4] = Default::default();
+    for m in 0..motors {
+        let tau = torque(&mut rng, steps);
+        let current: Vec<f64> = (0..steps)
+            .map(|_| if noise { rng.uniform(-0.01, 0.01) } else { 0.0 })
+            .collect();
+        let speed: Vec<f64> = (0..steps)
+            .map(|_| if noise { rng.uniform(-0.05, 0.05) } else { 0.0 })
+            .collect();
+        let amplitude = rng.uniform(-30.0, 30.0);
+        let start = rng.next() as usize % steps;
+        let omega_ref: Vec<f64> = (0..steps)
+            .map(|k| if k >= start && follow { amplitude } else { 0.0 })
+            .collect();
+        for (j, row) in [tau, omega_ref, current, speed].into_iter().enumerate() {
+            let row = if per_motor[j] || m == 0 {
+                row
+            } else {
+                rows[j][0].clone()
+            };
+            rows[j].push(row);
+        }
+    }
+    let own = |m: usize| {
+        let [tau, omega_ref, current, speed] = &rows;
+        Inputs {
+            tau_ext: Signal::Series(&tau[m]),
+            omega_ref: Signal::Series(&omega_ref[m]),
+            theta_ref: Signal::Constant(0.0),
+            current_noise: Signal::Series(&current[m]),
+            velocity_noise: Signal::Series(&speed[m]),
+        }
+    };
+    let inputs = own(0);
+    let flat: Vec<Vec<f64>> = rows.iter().map(|r| r.concat()).collect();
+    let given = |j: usize| per_motor[j].then_some(flat[j].as_slice());
+    let per_motor = MotorInputs {
+        tau_ext: given(0),
+        omega_ref: given(1),
+        theta_ref: None,
+        current_noise: given(2),
+        velocity_noise: given(3),
     };
     let configure = |m: usize| build(&params[m]);
     let options = MetricOptions {
@@ -283,6 +301,7 @@ fn check(seed: u64) -> (usize, usize) {
         let config = configure(m).unwrap();
         let mut state = ClosedLoopState::default();
         let mut samples = Vec::new();
+        let inputs = own(m);
         let mut acc = Accumulator::new(options, Reference::of(&inputs, steps));
         config
             .run(&mut state, steps, &inputs, |k, x| {
@@ -300,6 +319,7 @@ fn check(seed: u64) -> (usize, usize) {
             motors,
             steps,
             inputs,
+            per_motor,
             metrics: options,
             threads,
             on_divergence: stribeck_batch::OnDivergence::Stop,
@@ -434,6 +454,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
         motors,
         steps,
         inputs,
+        per_motor: Default::default(),
         metrics: options,
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,

@@ -1,24 +1,77 @@
 //! `simulate_batch`: many motors in one call, through `stribeck-batch`.
 //!
-//! Thin like the rest of the binding: read the config and copy the inputs and
-//! per-motor parameter arrays, borrow the caller's output arrays, release the
+//! Thin like the rest of the binding: read the config and copy the inputs
+//! (each shared by the motors or one row per motor) and per-motor parameter
+//! arrays, borrow the caller's output arrays, release the
 //! GIL, let `stribeck_batch::simulate_with` run (interruptible, see
 //! [`crate::interrupt`]), hand the metrics back as numpy arrays.
 
-use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyUntypedArrayMethods};
+use numpy::{IntoPyArray, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_batch::{
-    BatchError, Field, GroupScalar, Job, MetricOptions, OnDivergence, Overrides, Recording, FIELDS,
-    METRIC_NAMES,
+    BatchError, Field, GroupScalar, Job, MetricOptions, MotorInputs, OnDivergence, Overrides,
+    Recording, FIELDS, METRIC_NAMES,
 };
-use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
+use stribeck_core::{ClosedLoopConfig, Inputs, MotorConfig, Signal, Q24};
 
 use crate::config::{parse, value_error, Parsed, Precision};
 use crate::interrupt::interruptible;
-use crate::{owned, stopped, RunInputs};
+use crate::{owned, stopped, Input};
 use stribeck_batch::Stop;
+
+/// An input of the batch: shared by every motor (a float or one value per
+/// step, [`Input`]) or a `(motors, steps)` array, one row per motor, copied
+/// like a shared series.
+enum BatchInput {
+    Shared(Input),
+    PerMotor(Vec<f64>),
+}
+
+impl BatchInput {
+    fn read(name: &str, value: &Bound<'_, PyAny>, motors: usize, steps: usize) -> PyResult<Self> {
+        let Ok(array) = value.cast::<PyArray2<f64>>() else {
+            return Input::read(name, value, steps).map(Self::Shared);
+        };
+        if array.shape() != [motors, steps] {
+            return Err(PyValueError::new_err(format!(
+                "{name} has shape {:?}: must be a float, ({steps},) shared by every motor or \
+                 ({motors}, {steps}), one row per motor",
+                array.shape()
+            )));
+        }
+        let array: PyReadonlyArray2<'_, f64> = array.readonly();
+        let values = array.as_slice().map_err(|_| {
+            PyValueError::new_err(format!("{name} must be a C-contiguous float64 array"))
+        })?;
+        if let Some(at) = values.iter().position(|v| !v.is_finite()) {
+            return Err(PyValueError::new_err(format!(
+                "{name}[{}, {}] = {} must be finite",
+                at / steps.max(1),
+                at % steps.max(1),
+                values.get(at).copied().unwrap_or(f64::NAN)
+            )));
+        }
+        Ok(Self::PerMotor(values.to_vec()))
+    }
+
+    /// The shared signal (a placeholder when the input is per motor: the
+    /// batch reads the rows instead).
+    fn signal(&self) -> Signal<'_> {
+        match self {
+            Self::Shared(input) => input.signal(),
+            Self::PerMotor(_) => Signal::Constant(0.0),
+        }
+    }
+
+    fn rows(&self) -> Option<&[f64]> {
+        match self {
+            Self::Shared(_) => None,
+            Self::PerMotor(rows) => Some(rows),
+        }
+    }
+}
 
 /// Runs the batch in number type `T` with the GIL released.
 fn run<T: Precision + GroupScalar>(
@@ -78,8 +131,10 @@ fn run<T: Precision + GroupScalar>(
 
 /// Simulates `motors` closed loops of `steps` periods; returns a dict of
 /// per-motor metric arrays plus "loop_seconds" and "threads". `params` maps
-/// resolved parameter names to one float64 value per motor; `out` maps signal
-/// names to `(motors, steps)` float64 arrays that receive the traces.
+/// resolved parameter names to one float64 value per motor; each input is a
+/// float, a `(steps,)` float64 array shared by every motor or a
+/// `(motors, steps)` one, row `m` for motor `m`; `out` maps signal names to
+/// `(motors, steps)` float64 arrays that receive the traces.
 #[pyfunction]
 #[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64", on_divergence = "raise"))]
 #[allow(clippy::too_many_arguments)]
@@ -107,11 +162,35 @@ pub fn simulate_batch<'py>(
             "on_divergence = {on_divergence:?} is not known: must be 'raise' or 'nan'"
         ))
     })?;
-    let inputs = RunInputs::read(
-        [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise],
-        steps,
-    )?;
-    let signals = inputs.signals();
+    let names = [
+        "tau_ext",
+        "omega_ref",
+        "theta_ref",
+        "current_noise",
+        "velocity_noise",
+    ];
+    let values = [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise];
+    let mut read = Vec::with_capacity(names.len());
+    for (name, value) in names.into_iter().zip(values) {
+        read.push(BatchInput::read(name, value, motors, steps)?);
+    }
+    let [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise] = &read[..] else {
+        return Err(PyValueError::new_err("five inputs are expected"));
+    };
+    let signals = Inputs {
+        tau_ext: tau_ext.signal(),
+        omega_ref: omega_ref.signal(),
+        theta_ref: theta_ref.signal(),
+        current_noise: current_noise.signal(),
+        velocity_noise: velocity_noise.signal(),
+    };
+    let per_motor = MotorInputs {
+        tau_ext: tau_ext.rows(),
+        omega_ref: omega_ref.rows(),
+        theta_ref: theta_ref.rows(),
+        current_noise: current_noise.rows(),
+        velocity_noise: velocity_noise.rows(),
+    };
     if !(settling_band.is_finite() && settling_band > 0.0) {
         return Err(PyValueError::new_err(format!(
             "settling_band = {settling_band} is out of range: must be finite and > 0"
@@ -174,6 +253,7 @@ pub fn simulate_batch<'py>(
         motors,
         steps,
         inputs: signals,
+        per_motor,
         metrics: MetricOptions {
             ts: parsed.ts,
             at,

@@ -3,8 +3,9 @@
 //! core's (see the parent module's docs for what it mirrors).
 
 use pulp::x86::V3;
-use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInput};
+use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample};
 
+use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
     Coefficients, Dir, RegisterValues, Shape, Signals, State, GROUP_SIZE, MOTORS_PER_REGISTER,
     REGISTERS_PER_GROUP,
@@ -122,11 +123,26 @@ fn run(
     cancel: &Cancel,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
     let a = (k, job, reference, shape, c, configs, fields, cancel);
-    match (shape.velocity_loop, !fields.is_empty()) {
-        (false, false) => steps::<false, false>(a, rows),
-        (false, true) => steps::<false, true>(a, rows),
-        (true, false) => steps::<true, false>(a, rows),
-        (true, true) => steps::<true, true>(a, rows),
+    // shared inputs (the common case) are broadcast as they always were; the
+    // per-lane feed is a separate instance, so it costs them nothing
+    if job.per_motor.is_empty() {
+        by_shape(a, rows, Shared::new(job.inputs))
+    } else {
+        by_shape(a, rows, PerLane::new(job, configs.len()))
+    }
+}
+
+#[inline(always)]
+fn by_shape<F: Feed>(
+    a: Args<'_, '_>,
+    rows: &mut [&mut [f64]],
+    feed: F,
+) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
+    match (a.3.velocity_loop, !a.6.is_empty()) {
+        (false, false) => steps::<false, false, F>(a, rows, feed),
+        (false, true) => steps::<false, true, F>(a, rows, feed),
+        (true, false) => steps::<true, false, F>(a, rows, feed),
+        (true, true) => steps::<true, true, F>(a, rows, feed),
     }
 }
 
@@ -145,9 +161,10 @@ type Args<'a, 'j> = (
 /// each; after each chunk of periods, the cancel flag and the lanes'
 /// finiteness (see [`crate::guard`]).
 #[inline(always)]
-fn steps<const VELOCITY: bool, const RECORD: bool>(
+fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     (k, job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
+    mut feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
     let steps = job.steps;
     let mut state = [State::default(); REGISTERS_PER_GROUP];
@@ -155,6 +172,12 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
     let mut signals = [Signals::default(); REGISTERS_PER_GROUP];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
+    // a reference per motor: each lane's, for the metrics
+    let lane_references = job
+        .per_motor
+        .omega_ref
+        .is_some()
+        .then(|| LaneReferences::new(job, reference, configs.len()));
     let substeps = configs
         .iter()
         .map(|c| c.motor.substeps())
@@ -165,7 +188,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
         for n in from..to {
-            let input = job.inputs.at(n);
+            feed.seek(n);
             if n + 1 == steps || job.metrics.at == Some(n) {
                 for (a, s) in acc.iter_mut().zip(&state) {
                     if n + 1 == steps {
@@ -177,7 +200,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
                     }
                 }
             }
-            let track = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
+            let shared = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
             let first = n == 0;
             let mut need = 0;
             for q in 0..REGISTERS_PER_GROUP {
@@ -189,14 +212,20 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
                 ) else {
                     continue;
                 };
-                let bits = step::<VELOCITY, RECORD>(k, shape, c, st, ac, sg, &input, first, track);
+                let track = match &lane_references {
+                    Some(refs) => Track::Lanes(refs.quad(q), n),
+                    None => shared.map_or(Track::Off, |(r, band, n)| Track::Shared(r, band, n)),
+                };
+                let inputs = (&feed, q);
+                let bits =
+                    step::<VELOCITY, RECORD, F>(k, shape, c, st, ac, sg, inputs, first, track);
                 need |= bits << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
-                fall_back(configs, &mut state, &mut signals, &input, need);
+                fall_back(configs, &mut state, &mut signals, &feed, need);
             }
             if RECORD {
-                record(&signals, &input, fields, rows, steps, n, configs);
+                record(&signals, &feed, fields, rows, steps, n, configs);
             }
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
@@ -221,22 +250,22 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
 /// they were.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn step<const VELOCITY: bool, const RECORD: bool>(
+fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     k: V3,
     shape: &Shape,
     c: &Coefficients,
     s: &mut State,
     acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
     out: &mut Signals,
-    input: &StepInput,
+    (input, q): (&F, usize),
     first: bool,
-    track: Option<(f64, f64, i64)>,
+    track: Track<'_>,
 ) -> u32 {
     let zero = k.splat(0.0);
     let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
     let current = k.load(&s.current);
     // sensor: exact angle, true speed plus its noise
-    let w = omega + k.splat(input.velocity_noise);
+    let w = omega + input.velocity_noise(k, q);
     // DOB: u = Ktn*i[k-1] + c*omega (- 0), y = a*y + b_now*u (+ b_prev*u[k-1])
     let vt = k.load(&c.pseudo) * w;
     let u = k.load(&c.ktn) * current + vt;
@@ -274,7 +303,7 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
     let torque = match shape.compensation {
         Compensation::None => zero,
         Compensation::Model if shape.friction_from_reference => {
-            model_torque(k, shape, c, k.splat(input.omega_ref))
+            model_torque(k, shape, c, input.omega_ref(k, q))
         }
         Compensation::Model => fhat,
         Compensation::Dob => dis,
@@ -285,7 +314,7 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
     // the command
     let limit = k.load(&c.limit);
     let cmd = if VELOCITY {
-        let error = k.splat(input.omega_ref) - w;
+        let error = input.omega_ref(k, q) - w;
         let previous = if first { w } else { k.load(&s.measurement) };
         let p = k.load(&c.kp) * error;
         let d = k.load(&c.alpha) * k.load(&s.derivative) - k.load(&c.beta) * (w - previous);
@@ -311,25 +340,29 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
         comp.clamp_to(-limit, limit)
     };
     // metrics of sample k (the state at t, what is applied over the period)
-    let e = ext - k.splat(input.tau_ext);
+    let tau = input.tau_ext(k, q);
+    let e = ext - tau;
     acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
     acc.error_squares = (k.load(&acc.error_squares) + e * e).get();
     acc.rtob_peak = k.load(&acc.rtob_peak).peak(e.abs()).get();
     acc.peak_current = k.load(&acc.peak_current).peak(cmd.abs()).get();
-    if let Some((r, band, n)) = track {
-        let off = omega - k.splat(r);
-        let signed = if r > 0.0 { off } else { -off };
-        acc.excess = k.load(&acc.excess).peak(signed).get();
-        let outside = off.abs().gt(k.splat(band)).bits();
-        for (l, last) in acc.last_outside.iter_mut().enumerate() {
-            if outside & (1 << l) != 0 {
-                *last = n;
+    match track {
+        Track::Off => {}
+        Track::Shared(r, band, n) => {
+            let off = omega - k.splat(r);
+            let signed = if r > 0.0 { off } else { -off };
+            acc.excess = k.load(&acc.excess).peak(signed).get();
+            let outside = off.abs().gt(k.splat(band)).bits();
+            for (l, last) in acc.last_outside.iter_mut().enumerate() {
+                if outside & (1 << l) != 0 {
+                    *last = n;
+                }
             }
         }
+        Track::Lanes(refs, n) => refs.track(k, acc, omega, n),
     }
     // plant: stuck at zero, or a whole period sliding one way
-    let tau = k.splat(input.tau_ext);
-    let i = cmd + k.splat(input.current_noise);
+    let i = cmd + input.current_noise(k, q);
     let drive = k.load(&c.kt) * i + tau;
     // direction(drive): `drive >= 0` is the positive direction
     let breakaway = if shape.symmetric {
@@ -388,7 +421,7 @@ fn fall_back(
     configs: &[ClosedLoopConfig<f64>],
     states: &mut [State; REGISTERS_PER_GROUP],
     signals: &mut [Signals; REGISTERS_PER_GROUP],
-    input: &StepInput,
+    feed: &impl Feed,
     need: u32,
 ) {
     for l in 0..GROUP_SIZE {
@@ -408,6 +441,7 @@ fn fall_back(
             omega: s.omega[j],
             ..MotorState::default()
         };
+        let input = feed.lane(l);
         let applied = s.current[j] + input.current_noise;
         let plant = config.motor.step(&mut motor, applied, input.tau_ext);
         s.theta[j] = motor.theta;
@@ -419,7 +453,7 @@ fn fall_back(
 /// Writes sample `n` of the group's real lanes into the recording.
 fn record(
     signals: &[Signals; REGISTERS_PER_GROUP],
-    input: &StepInput,
+    feed: &impl Feed,
     fields: &[Field],
     rows: &mut [&mut [f64]],
     steps: usize,
@@ -432,6 +466,7 @@ fn record(
             continue;
         };
         let lane = l;
+        let input = feed.lane(lane);
         let l = j;
         let sample = Sample {
             theta: sig.theta[l],

@@ -377,7 +377,7 @@ pub(crate) fn run_group(
         Some(Ok(core::array::from_fn(|l| {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
-            a.finish(j, job.steps, job.metrics, reference)
+            a.finish(j, job.steps, job.metrics, job.reference_of(l, reference))
         })))
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -389,3 +389,5 @@ pub(crate) fn run_group(
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod feed;

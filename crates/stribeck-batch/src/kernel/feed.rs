@@ -1,0 +1,276 @@
+//! Where the kernel reads a step's inputs: one value broadcast to every lane
+//! ([`Shared`], every signal shared by the motors: the common case, exactly
+//! the broadcasts the kernel always did), or one value per lane
+//! ([`PerLane`], when some signal has a row per motor).
+//!
+//! Per lane, the group's rows are gathered a block of [`BLOCK`] steps at a
+//! time into step-major columns (`column[step][quad]`, one register's lanes
+//! side by side), so that the packed step loads a quad's four inputs with
+//! one aligned load, as it loads a coefficient, and each row is read in
+//! runs of contiguous values. Loading lane by lane from the `motors x steps`
+//! rows instead would touch 16 rows, `steps` values apart, per register.
+
+use pulp::x86::V3;
+use stribeck_core::{Inputs, Signal, StepInput};
+
+use super::{RegisterValues, GROUP_SIZE, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP};
+use crate::lanes::{Load, X};
+use crate::metrics::{LaneAccumulator, Reference};
+use crate::Job;
+
+/// The inputs of the kernel's steps, read in order of the step.
+pub(super) trait Feed {
+    /// Moves to step `n` (called for `n = 0, 1, ...` in order).
+    fn seek(&mut self, n: usize);
+    /// Quad `q`'s external torque at the current step.
+    fn tau_ext(&self, k: V3, q: usize) -> X;
+    /// Quad `q`'s speed reference.
+    fn omega_ref(&self, k: V3, q: usize) -> X;
+    /// Quad `q`'s current noise.
+    fn current_noise(&self, k: V3, q: usize) -> X;
+    /// Quad `q`'s speed noise.
+    fn velocity_noise(&self, k: V3, q: usize) -> X;
+    /// Lane `l`'s inputs (of the group) at the current step, for the scalar code.
+    fn lane(&self, l: usize) -> StepInput;
+}
+
+/// Every lane the shared inputs.
+pub(super) struct Shared<'a> {
+    inputs: Inputs<'a>,
+    now: StepInput,
+}
+
+impl<'a> Shared<'a> {
+    pub(super) fn new(inputs: Inputs<'a>) -> Self {
+        Self {
+            inputs,
+            now: StepInput::default(),
+        }
+    }
+}
+
+impl Feed for Shared<'_> {
+    #[inline(always)]
+    fn seek(&mut self, n: usize) {
+        self.now = self.inputs.at(n);
+    }
+    #[inline(always)]
+    fn tau_ext(&self, k: V3, _: usize) -> X {
+        k.splat(self.now.tau_ext)
+    }
+    #[inline(always)]
+    fn omega_ref(&self, k: V3, _: usize) -> X {
+        k.splat(self.now.omega_ref)
+    }
+    #[inline(always)]
+    fn current_noise(&self, k: V3, _: usize) -> X {
+        k.splat(self.now.current_noise)
+    }
+    #[inline(always)]
+    fn velocity_noise(&self, k: V3, _: usize) -> X {
+        k.splat(self.now.velocity_noise)
+    }
+    #[inline(always)]
+    fn lane(&self, _: usize) -> StepInput {
+        self.now
+    }
+}
+
+/// Steps gathered per block: 32 steps of the four signals the kernel reads
+/// are 16 KiB, which stay in L1 next to the group's state and coefficients.
+const BLOCK: usize = 32;
+
+/// One signal of a block: `[step][quad]`, each a register's lanes.
+type Column = [[RegisterValues; REGISTERS_PER_GROUP]; BLOCK];
+
+/// Each lane its own inputs. (`theta_ref` is not gathered: only the
+/// position mode reads it, and the kernel declines that mode.)
+pub(super) struct PerLane<'a> {
+    /// Lane `l`'s inputs; lanes beyond the group's motors repeat its last
+    /// (as their coefficients repeat its last config).
+    lanes: [Inputs<'a>; GROUP_SIZE],
+    tau_ext: Column,
+    omega_ref: Column,
+    current_noise: Column,
+    velocity_noise: Column,
+    /// First step of the block.
+    start: usize,
+    /// The current step.
+    n: usize,
+}
+
+impl<'a> PerLane<'a> {
+    /// The inputs of the group's `motors` lanes, motors `0..motors` of `job`.
+    pub(super) fn new(job: &Job<'a>, motors: usize) -> Self {
+        let last = motors.saturating_sub(1);
+        let empty = [[[0.0; MOTORS_PER_REGISTER]; REGISTERS_PER_GROUP]; BLOCK];
+        Self {
+            lanes: core::array::from_fn(|l| job.inputs_of(l.min(last))),
+            tau_ext: empty,
+            omega_ref: empty,
+            current_noise: empty,
+            velocity_noise: empty,
+            start: 0,
+            n: 0,
+        }
+    }
+
+    /// Gathers the block of steps `start..start + BLOCK` (or up to the end).
+    #[inline(never)]
+    fn gather(&mut self, start: usize) {
+        self.start = start;
+        for (l, lane) in self.lanes.iter().enumerate() {
+            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
+            fill(&mut self.tau_ext, q, j, lane.tau_ext, start);
+            fill(&mut self.omega_ref, q, j, lane.omega_ref, start);
+            fill(&mut self.current_noise, q, j, lane.current_noise, start);
+            fill(&mut self.velocity_noise, q, j, lane.velocity_noise, start);
+        }
+    }
+
+    #[inline(always)]
+    fn at<'c>(&self, column: &'c Column, q: usize) -> &'c RegisterValues {
+        const NAN: RegisterValues = [f64::NAN; MOTORS_PER_REGISTER];
+        column
+            .get(self.n - self.start)
+            .and_then(|s| s.get(q))
+            .unwrap_or(&NAN)
+    }
+}
+
+/// Lane `(q, j)` of `column`: `signal`'s values from step `start` on.
+fn fill(column: &mut Column, q: usize, j: usize, signal: Signal<'_>, start: usize) {
+    let slots = column.iter_mut().filter_map(|s| s.get_mut(q)?.get_mut(j));
+    match signal {
+        Signal::Constant(v) => slots.for_each(|x| *x = v),
+        Signal::Series(s) => {
+            let values = s.get(start..).unwrap_or_default();
+            slots.zip(values).for_each(|(x, v)| *x = *v);
+        }
+    }
+}
+
+impl Feed for PerLane<'_> {
+    #[inline(always)]
+    fn seek(&mut self, n: usize) {
+        self.n = n;
+        if n == 0 || n >= self.start + BLOCK {
+            self.gather(n);
+        }
+    }
+    #[inline(always)]
+    fn tau_ext(&self, k: V3, q: usize) -> X {
+        k.load(self.at(&self.tau_ext, q))
+    }
+    #[inline(always)]
+    fn omega_ref(&self, k: V3, q: usize) -> X {
+        k.load(self.at(&self.omega_ref, q))
+    }
+    #[inline(always)]
+    fn current_noise(&self, k: V3, q: usize) -> X {
+        k.load(self.at(&self.current_noise, q))
+    }
+    #[inline(always)]
+    fn velocity_noise(&self, k: V3, q: usize) -> X {
+        k.load(self.at(&self.velocity_noise, q))
+    }
+    fn lane(&self, l: usize) -> StepInput {
+        self.lanes
+            .get(l)
+            .map_or_else(StepInput::default, |i| i.at(self.n))
+    }
+}
+
+/// How a quad's metrics follow the speed reference at a step (the
+/// overshoot and the settling band of [`crate::Accumulator::record`]).
+#[derive(Clone, Copy)]
+pub(super) enum Track<'a> {
+    /// Not now: before the final stretch of a shared reference, or a zero one.
+    Off,
+    /// The shared reference `r`, its band and the step.
+    Shared(f64, f64, i64),
+    /// Each lane its own reference (a per-motor `omega_ref`), at step `n`.
+    Lanes(&'a QuadReference, usize),
+}
+
+/// The final speed reference of each lane of a quad, its band and the
+/// first sample `k0` of its final stretch.
+#[derive(Clone, Copy, Debug, Default)]
+pub(super) struct QuadReference {
+    value: RegisterValues,
+    band: RegisterValues,
+    from: [usize; MOTORS_PER_REGISTER],
+}
+
+/// Every lane's [`QuadReference`], read off its own speed reference.
+pub(super) struct LaneReferences([QuadReference; REGISTERS_PER_GROUP]);
+
+impl LaneReferences {
+    /// The references of the group's `motors` lanes (`shared`: the batch's).
+    pub(super) fn new(job: &Job<'_>, shared: Reference, motors: usize) -> Self {
+        let last = motors.saturating_sub(1);
+        let mut quads = [QuadReference::default(); REGISTERS_PER_GROUP];
+        for l in 0..GROUP_SIZE {
+            let r = job.reference_of(l.min(last), shared);
+            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
+            if let Some(quad) = quads.get_mut(q) {
+                let slots = (quad.value.get_mut(j), quad.band.get_mut(j));
+                if let (Some(value), Some(band), Some(from)) =
+                    (slots.0, slots.1, quad.from.get_mut(j))
+                {
+                    // as `Accumulator::new` computes it
+                    *band = job.metrics.settling_band * r.value.abs();
+                    *value = r.value;
+                    *from = r.from;
+                }
+            }
+        }
+        Self(quads)
+    }
+
+    #[inline(always)]
+    pub(super) fn quad(&self, q: usize) -> &QuadReference {
+        const NONE: &QuadReference = &QuadReference {
+            value: [0.0; MOTORS_PER_REGISTER],
+            band: [0.0; MOTORS_PER_REGISTER],
+            from: [0; MOTORS_PER_REGISTER],
+        };
+        self.0.get(q).unwrap_or(NONE)
+    }
+}
+
+impl QuadReference {
+    /// `Accumulator::record`'s tracking at step `n`, in the lanes past their
+    /// own `k0` with a nonzero reference: `if r > 0 { off } else { -off }`
+    /// is the select on `r > 0`.
+    #[inline(always)]
+    pub(super) fn track(
+        &self,
+        k: V3,
+        acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
+        omega: X,
+        n: usize,
+    ) {
+        let lanes = self.from.iter().zip(&self.value).enumerate();
+        let active = lanes.fold(0u32, |bits, (j, (from, r))| {
+            bits | (u32::from(n >= *from && *r != 0.0) << j)
+        });
+        if active == 0 {
+            return;
+        }
+        let r = k.load(&self.value);
+        let off = omega - r;
+        let signed = X::select(r.gt(k.splat(0.0)), off, -off);
+        let peaked = k.load(&acc.excess).peak(signed).get();
+        let outside = off.abs().gt(k.load(&self.band)).bits();
+        let lanes = acc.excess.iter_mut().zip(acc.last_outside.iter_mut());
+        for (j, ((excess, last), peak)) in lanes.zip(peaked).enumerate() {
+            if active & (1 << j) != 0 {
+                *excess = peak;
+                if outside & (1 << j) != 0 {
+                    *last = n as i64;
+                }
+            }
+        }
+    }
+}
