@@ -64,8 +64,10 @@ def simulate_batch(
 ) -> Dict[str, Any]:
     """Run `motors` closed loops of `steps` periods (GIL released, `threads` workers, 0: one per core).
 
-    `params` maps resolved parameter names to one value per motor; `out` maps
-    signal names to C-contiguous (motors, steps) arrays filled with the traces.
+    `params` maps resolved parameter names to one value per motor; each input
+    is a float, a (steps,) array shared by every motor or a C-contiguous
+    (motors, steps) one, row m for motor m; `out` maps signal names to
+    C-contiguous (motors, steps) arrays filled with the traces.
     Returns one float64 array per metric plus "loop_seconds" and "threads".
     Inputs and `params` are copied first; interruptible and divergence-checked
     like `simulate` (FloatingPointError naming the motor; with

@@ -17,6 +17,7 @@ import numpy.typing as npt
 from . import scenarios
 from ._config import Config, real_number
 from ._simulate import FloatArray, Precision, _check_config
+from ._batch_inputs import NOISE, SEED, independent_seeds, noises
 from .batch import PARAMETERS, _resolved, simulate_batch
 
 __all__ = ["RobustnessResult", "robustness", "SCENARIOS"]
@@ -70,6 +71,10 @@ class RobustnessResult:
     diverged : ndarray of bool, shape (n,)
         The draws whose plant state left the finite range (an unstable loop):
         their metrics are NaN and the summary leaves them out.
+    noise_seeds : ndarray of int64, shape (n,), or None
+        With ``noise="independent"``, the ``sensor.seed`` of each draw (its
+        noise is that of :func:`stribeck.simulate` with this seed); None with
+        ``noise="shared"``.
     """
 
     params: Mapping[str, FloatArray]
@@ -84,6 +89,7 @@ class RobustnessResult:
     config: Config
     loop_seconds: float
     diverged: npt.NDArray[np.bool_]
+    noise_seeds: Optional[npt.NDArray[np.int64]] = None
 
     @property
     def n(self) -> int:
@@ -198,6 +204,7 @@ def robustness(
     client: Any = None,
     chunk_size: Optional[int] = None,
     progress: bool = False,
+    noise: str = "independent",
 ) -> RobustnessResult:
     """Monte Carlo study of the closed loop over uncertain plant (or controller) parameters.
 
@@ -259,6 +266,13 @@ def robustness(
         Draws per task with ``client`` (default: about four tasks per worker thread).
     progress : bool
         Progress bar on stderr (local runs).
+    noise : {"independent", "shared"}
+        Sensor noise of the draws, when the config has any. ``"independent"``
+        (the default): each draw its own sequences, draw ``d`` those of
+        ``sensor.seed = stribeck.batch.independent_seeds(seed, n)[d]``
+        (:attr:`RobustnessResult.noise_seeds`), so the spread of the metrics
+        includes the noise's and a rerun with the same ``seed`` is identical.
+        ``"shared"``: every draw the sequences of ``config.sensor.seed``.
 
     Returns
     -------
@@ -275,6 +289,8 @@ def robustness(
         raise ValueError(f"distribution = {distribution!r} is not known: must be 'normal' or 'uniform'")
     if scenario == "step" and config.controller != "velocity":
         raise ValueError(f"scenario='step' needs config.controller = 'velocity', got {config.controller!r}")
+    if noise not in NOISE:
+        raise ValueError(f"noise = {noise!r} is not known: must be one of {NOISE}")
     if seed is None:
         entropy = np.random.SeedSequence().entropy
         assert isinstance(entropy, int)  # drawn from the OS, never a sequence
@@ -308,9 +324,12 @@ def robustness(
     else:
         inputs = {"omega_ref": scenarios.step(nominal_config, duration, amplitude=amplitude)}
     options: Dict[str, Any] = {"precision": precision, **inputs}
+    noise_seeds = independent_seeds(seed, int(n)) if noise == "independent" else None
+    # per-draw seeds travel with the draws (a chunk on a cluster takes its own)
+    runs = params if noise_seeds is None or not noises(nominal_config) else {**params, SEED: noise_seeds}
 
     if client is None:
-        raw, loop_seconds = _run_chunk(nominal_config, duration, params,
+        raw, loop_seconds = _run_chunk(nominal_config, duration, runs,
                                        {**options, "threads": threads, "progress": progress})
     else:
         total_threads = sum(client.nthreads().values()) or 1
@@ -319,7 +338,7 @@ def robustness(
             raise ValueError(f"chunk_size = {chunk_size!r} is out of range: must be an integer >= 1")
         task_options = {**options, "threads": threads or 1}
         futures = [
-            client.submit(_run_chunk, nominal_config, duration, {k: v[a:a + size] for k, v in params.items()},
+            client.submit(_run_chunk, nominal_config, duration, {k: v[a:a + size] for k, v in runs.items()},
                           task_options, pure=False)
             for a in range(0, int(n), size)
         ]
@@ -342,6 +361,7 @@ def robustness(
         loop_seconds=loop_seconds,
         # A diverged motor's metrics are all NaN; a finished run's final speed never is.
         diverged=np.isnan(raw["final_omega"]),
+        noise_seeds=noise_seeds,
     )
 
 

@@ -22,14 +22,15 @@ from typing import Any, Dict, List, Literal, Mapping, Optional, Sequence, Tuple
 
 import numpy as np
 
+from . import _batch_inputs as _inputs
 from . import _native
+from ._batch_inputs import independent_seeds
 from ._config import Config, real_number
 from ._simulate import (
-    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_memory, _check_precision, _noise,
-    _series, _signal, _size,
+    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_memory, _check_precision, _size,
 )
 
-__all__ = ["BatchResult", "simulate_batch", "PARAMETERS", "SIGNALS", "METRICS"]
+__all__ = ["BatchResult", "simulate_batch", "independent_seeds", "PARAMETERS", "SIGNALS", "METRICS"]
 
 #: Signals ``record="full"`` can keep (those of :class:`stribeck.SimulationResult`).
 SIGNALS = (
@@ -167,19 +168,26 @@ def _broadcast(arrays: Dict[str, np.ndarray], motors: int) -> Dict[str, np.ndarr
 
 
 _MAX_THREADS = 1024
+_NOISE_BYTES = 256 << 20  # per-motor noise (and its native copy) drawn at once
 
 
-def _check_batch_memory(motors: int, steps: int, signals: Sequence[str], params: int, series: int) -> None:
+def _check_batch_memory(motors: int, steps: int, signals: Sequence[str], params: int, series: int,
+                        rows: int = 0) -> None:
     """The shared estimate (see ``_simulate._check_memory``) for a batch: the traces, the
-    per-motor metrics and parameters (and their copies), the time grid and the input arrays."""
+    per-motor metrics and parameters (and their copies), the time grid and the input arrays:
+    ``series`` shared ones of ``steps`` values, ``rows`` rows of ``steps`` values of per-motor
+    inputs and noise held at once (each with its native copy)."""
     traces = motors * steps * len(signals) * 8
     per_motor = len(METRICS) + 2 * params
-    rest = motors * per_motor * 8 + steps * (1 + 2 * series) * 8
+    inputs = rows * steps * 2 * 8
+    rest = motors * per_motor * 8 + steps * (1 + 2 * series) * 8 + inputs
+    per_motor_inputs = f", and {rows} rows x {steps} steps x 2 copies x 8 bytes of per-motor inputs and noise" \
+        if rows else ""
     if signals:
         _check_memory(
             "record='full'", traces + rest,
             f"{motors} motors x {steps} steps x {len(signals)} signals x 8 bytes) and {_size(rest)} "
-            "(per-motor metrics and parameters, the time grid and the inputs",
+            f"(per-motor metrics and parameters, the time grid and the inputs{per_motor_inputs}",
             "record fewer signals (signals=[...]), fewer motors or steps, or use record='metrics' "
             "(memory independent of steps but for the time grid)",
         )
@@ -187,7 +195,8 @@ def _check_batch_memory(motors: int, steps: int, signals: Sequence[str], params:
         _check_memory(
             "record='metrics'", rest,
             f"motors = {motors}: {motors} motors x {per_motor} values x 8 bytes for the metrics and "
-            f"parameters, and {steps} steps x {1 + 2 * series} arrays x 8 bytes for the time grid and inputs",
+            f"parameters, and {steps} steps x {1 + 2 * series} arrays x 8 bytes for the time grid and inputs"
+            f"{per_motor_inputs}",
             "use fewer motors (in several calls) or fewer steps",
         )
 
@@ -219,7 +228,8 @@ class BatchResult:
     t : ndarray, shape (steps,)
         Time of each sample, s.
     params : mapping of str to ndarray, shape (motors,)
-        The per-motor parameters as given (SI units).
+        The per-motor parameters as given (SI units), and each motor's noise
+        seed (``"sensor.seed"``, int64) when each has its own.
     traces : mapping of str to ndarray, shape (motors, steps)
         ``record="full"``: each recorded signal, row ``m`` for motor ``m``
         (names and units of :class:`stribeck.SimulationResult`); empty for
@@ -285,6 +295,7 @@ def simulate_batch(
     tau_ext: ArrayLike = 0.0,
     omega_ref: ArrayLike = 0.0,
     theta_ref: ArrayLike = 0.0,
+    noise: Optional[Literal["shared", "independent"]] = None,
     record: str = "full",
     signals: Optional[Sequence[str]] = None,
     at: Optional[float] = None,
@@ -322,13 +333,27 @@ def simulate_batch(
         ``"current_limit"``, ...). With ``config.friction_model = None``,
         ``"friction_model.*"`` names replace fields of a copy of the motor's
         own friction (after its ``"friction.*"`` replacements).
+        ``"sensor.seed"`` takes integers >= 0, one noise seed per motor (see ``noise``).
     motors : int, optional
         Number of motors; needed only when ``params`` has no array.
     tau_ext, omega_ref, theta_ref : float or array
-        Inputs shared by every motor, as for :func:`stribeck.simulate`
-        (N*m, rad/s, rad; a float or one value per control period). Sensor
-        noise, if configured, is the same sequence for every motor (the
-        config's seed).
+        Inputs, as for :func:`stribeck.simulate` (N*m, rad/s, rad): a float or
+        a ``(steps,)`` array (one value per control period), shared by every
+        motor, or a ``(motors, steps)`` array, row ``m`` for motor ``m``
+        (whose run is then that of :func:`stribeck.simulate` with row ``m``;
+        the speed metrics follow each motor's own reference).
+    noise : {"shared", "independent"}, optional
+        Sensor noise, if the config has any. ``"shared"`` (the default):
+        every motor gets the same sequences, those of ``config.sensor.seed``.
+        ``"independent"``: motor ``m`` gets those of seed
+        ``independent_seeds(config.sensor.seed, motors)[m]`` (see
+        :func:`independent_seeds`; the result's ``params["sensor.seed"]``
+        holds them). ``params={"sensor.seed": seeds}`` gives each motor its
+        own seed instead (``noise`` left unset). Either way motor ``m`` is
+        bit-identical to :func:`stribeck.simulate` with ``sensor.seed`` set to
+        its seed. Noise per motor is drawn in NumPy, ``steps`` values per motor
+        and noise (it can take longer than the batch itself), in chunks of
+        motors whose noise stays within 256 MiB.
     record : {"full", "metrics"}
         ``"full"``: keep ``signals`` as ``(motors, steps)`` arrays and the
         metrics; ``"metrics"``: the metrics only, memory independent of the
@@ -375,8 +400,9 @@ def simulate_batch(
     ------
     ValueError
         An unknown parameter or signal name (the message lists the allowed
-        ones), arrays of the wrong length, a motor whose parameters are out of
-        range (the message names the motor and the parameter).
+        ones), arrays of the wrong length or shape (the message gives the
+        shapes allowed), a motor whose parameters are out of range (the
+        message names the motor and the parameter).
     MemoryError
         Before anything is allocated, when the run would need more memory
         than is available or than ``STRIBECK_MEMORY_LIMIT`` allows (the
@@ -392,7 +418,11 @@ def simulate_batch(
     config = _check_config(config)
     precision = _check_precision(precision)
     steps = config.steps(duration)
-    arrays, motors = _check_params(params, motors)
+    other_params, given_seeds = _inputs.pop_seeds(params)
+    if motors is None and given_seeds is not None and given_seeds.ndim == 1:
+        motors = given_seeds.size
+    arrays, motors = _check_params(other_params, motors)
+    seeds = _inputs.noise_seeds(config, noise, given_seeds, motors)
     if on_divergence not in ("raise", "nan"):
         raise ValueError(f"on_divergence = {on_divergence!r} is not known: must be 'raise' or 'nan'")
     if record not in ("full", "metrics"):
@@ -422,30 +452,37 @@ def simulate_batch(
             and math.isfinite(settling_band)):
         raise ValueError(f"settling_band = {settling_band!r} is out of range: must be finite and > 0")
     per_motor = sum(isinstance(v, np.ndarray) for v in _resolved(config, arrays).values())
-    noises = (config.sensor.current_noise > 0) + (config.sensor.velocity_noise > 0)
-    _check_batch_memory(motors, steps, signals, per_motor, _series(tau_ext, omega_ref, theta_ref) + noises)
+    chunk = motors
+    if progress:
+        chunk = max(_GROUP_SIZE * (threads or os.cpu_count() or 1), -(-motors // 50))
+    noises = _inputs.noises(config)
+    own_noise = noises if seeds is not None else 0
+    if own_noise:  # drawn chunk by chunk, within a budget
+        chunk = min(chunk, max(_GROUP_SIZE, _NOISE_BYTES // (own_noise * steps * 16) // _GROUP_SIZE * _GROUP_SIZE))
+    given = (tau_ext, omega_ref, theta_ref)
+    rows = sum(np.ndim(v) == 2 for v in given) * motors + own_noise * min(chunk, motors)
+    series = sum(np.ndim(v) == 1 for v in given) + noises - own_noise
+    _check_batch_memory(motors, steps, signals, per_motor, series, rows)
     arrays = _broadcast(arrays, motors)
     resolved = {k: v for k, v in _resolved(config, arrays).items() if isinstance(v, np.ndarray)}
     inputs = (
-        _signal("tau_ext", tau_ext, steps),
-        _signal("omega_ref", omega_ref, steps),
-        _signal("theta_ref", theta_ref, steps),
-        _noise(config.sensor.current_noise, config.sensor.seed, 0, steps),
-        _noise(config.sensor.velocity_noise, config.sensor.seed, 1, steps),
+        _inputs.batch_signal("tau_ext", tau_ext, motors, steps),
+        _inputs.batch_signal("omega_ref", omega_ref, motors, steps),
+        _inputs.batch_signal("theta_ref", theta_ref, motors, steps),
     )
+    shared_noise = _inputs.noise_inputs(config, None, steps) if seeds is None else None
     traces = {s: np.empty((motors, steps)) for s in signals}
 
-    chunk = motors
-    bar = None
-    if progress:
-        bar = _Progress(motors)
-        chunk = max(_GROUP_SIZE * (threads or os.cpu_count() or 1), -(-motors // 50))
+    bar = _Progress(motors) if progress else None
     columns: Dict[str, List[np.ndarray]] = {name: [] for name in METRICS}
     loop_seconds, used_threads = 0.0, 0
     for a in range(0, motors, chunk):
         b = min(motors, a + chunk)
+        current, velocity = shared_noise or _inputs.noise_inputs(
+            config, None if seeds is None else seeds[a:b], steps)
+        tau, ref, angle = (_inputs.rows_of(v, a, b) for v in inputs)
         out = _native.simulate_batch(
-            config, steps, b - a, {k: v[a:b] for k, v in resolved.items()}, *inputs,
+            config, steps, b - a, {k: v[a:b] for k, v in resolved.items()}, tau, ref, angle, current, velocity,
             {s: traces[s][a:b] for s in signals},
             at=at_index, settling_band=float(settling_band), threads=threads or 0, precision=precision,
             on_divergence=on_divergence,
@@ -459,7 +496,7 @@ def simulate_batch(
     metrics = {name: np.concatenate(parts) for name, parts in columns.items()}
     return BatchResult(
         t=np.arange(steps, dtype=np.float64) * config.ts,
-        params=arrays,
+        params=_inputs.with_seeds(arrays, seeds),
         traces=traces,
         metrics=metrics,
         config=config,
