@@ -93,6 +93,8 @@ def test_bad_input_is_named(table1):
 
 def test_a_dask_cluster_gives_the_local_result(table1):
     distributed = pytest.importorskip("distributed")
+    # with noise: each chunk of draws takes its own draws' seeds
+    table1 = replace(table1, sensor=replace(table1.sensor, velocity_noise=0.01))
     spec = {"motor.inertia": 0.2, "friction.viscous": 0.3}
     local = stribeck.robustness(table1, spec, n=203, seed=11, duration=0.3)
     with distributed.LocalCluster(n_workers=2, threads_per_worker=1, processes=False,
@@ -142,3 +144,27 @@ def test_unstable_draws_are_counted_not_raised(table1):
     assert r.summary["final_omega"]["count"] == 12 - r.diverged.sum()
     with pytest.raises(ValueError, match="on_divergence"):
         stribeck.simulate_batch(vel, 0.01, motors=2, on_divergence="ignore")
+
+
+def test_draws_get_independent_noise_by_default_reproducible_from_the_seed(table1):
+    """With a zero spread every draw is the same plant: only the noise can tell them apart."""
+    cfg = replace(table1, sensor=replace(table1.sensor, current_noise=0.003, velocity_noise=0.02, seed=4))
+    options = dict(n=6, seed=9, duration=0.15)
+    r = stribeck.robustness(cfg, {"motor.inertia": 0.0}, **options)
+    rms = r.metrics["rtob_rms"]
+    assert len(set(rms.tolist())) == 6  # each draw its own noise
+    np.testing.assert_array_equal(r.noise_seeds, stribeck.batch.independent_seeds(9, 6))
+    again = stribeck.robustness(cfg, {"motor.inertia": 0.0}, **options)
+    _same(r, again)
+    np.testing.assert_array_equal(r.noise_seeds, again.noise_seeds)
+    # draw d is simulate_batch with its seed, and its noise is simulate's with that seed
+    d = 4
+    alone = stribeck.simulate_batch(r.config, 0.15, params={"sensor.seed": r.noise_seeds[d:d + 1]},
+                                    tau_ext=stribeck.scenarios.pulse(r.config, 0.15), record="metrics")
+    assert alone.metrics["rtob_rms"][0] == rms[d]
+    other = stribeck.robustness(cfg, {"motor.inertia": 0.0}, n=6, seed=10, duration=0.15)
+    assert not np.isin(other.metrics["rtob_rms"], rms).any()
+    shared = stribeck.robustness(cfg, {"motor.inertia": 0.0}, noise="shared", **options)
+    assert shared.noise_seeds is None and (shared.metrics["rtob_rms"] == shared.metrics["rtob_rms"][0]).all()
+    with pytest.raises(ValueError, match="noise = 'none' is not known"):
+        stribeck.robustness(cfg, {"motor.inertia": 0.0}, noise="none", **options)
