@@ -14,7 +14,10 @@ steps, ``record="metrics"``.
 1. ``simulate_batch`` on 1 and 2 threads: wall time of the Rust loop
    (``result.loop_seconds``, building M configs included); this scenario
    runs in the lane-parallel AVX2 kernel of ``stribeck-batch``, bit-identical
-   to the core.
+   to the core. Then on 1 thread the same pulse given per motor, as a
+   ``(M, N)`` array of equal rows (``tau_ext`` of one row per motor: what
+   per-motor inputs cost against the shared ``(N,)`` series; the copy of
+   the rows into the call is in the loop time).
 2. The same loop in NumPy, vectorised over motors (one array op per term,
    plain float64 arrays), and 3. in Numba (``@njit``, one scalar loop per
    motor; 2 threads through ``prange``), optional: skipped if numba is not
@@ -222,17 +225,23 @@ def main(argv=None):
     print()
     rows = {}
 
-    def batch(threads):
-        r = stribeck.simulate_batch(cfg, steps * cfg.ts, params={"motor.inertia": inertia}, tau_ext=tau,
+    def batch(threads, torque=tau):
+        r = stribeck.simulate_batch(cfg, steps * cfg.ts, params={"motor.inertia": inertia}, tau_ext=torque,
                                     record="metrics", threads=threads)
         return r.loop_seconds, r
 
-    for threads in (1, 2):
-        batch(threads)
-        loops = [batch(threads) for _ in range(repeat)]
-        rows[f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}"] = (
+    per_motor = np.tile(tau, (motors, 1))
+    cases = [(1, tau, ""), (2, tau, ""), (1, per_motor, ", tau_ext per motor")]
+    for threads, torque, what in cases:
+        batch(threads, torque)
+        loops = [batch(threads, torque) for _ in range(repeat)]
+        rows[f"simulate_batch, {threads} thread{'s' if threads > 1 else ''}{what}"] = (
             min(s for s, _ in loops), statistics.median(s for s, _ in loops))
-        reference = loops[-1][1].metrics
+        if not what:
+            reference = loops[-1][1].metrics
+        else:  # equal rows: the shared run, bit for bit
+            assert all(np.array_equal(reference[k], loops[-1][1].metrics[k]) for k in reference)
+    del per_motor
 
     p = _coefficients(cfg, inertia)
     numpy_motors = min(motors, 4000)

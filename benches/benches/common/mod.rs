@@ -231,7 +231,8 @@ pub struct BatchScenario {
     motor: MotorParams,
     controller: ControllerParams,
     inertia: Vec<f64>,
-    tau_ext: Vec<f64>,
+    /// The pulse, N*m, one value per step.
+    pub tau_ext: Vec<f64>,
     motors: usize,
     steps: usize,
 }

@@ -56,7 +56,7 @@ impl<'a> MotorInputs<'a> {
     }
 
     /// The rows of motors `from..`, each still `steps` long.
-    fn from_motor(&self, from: usize, steps: usize) -> Self {
+    fn motors_from(&self, from: usize, steps: usize) -> Self {
         let skip = |rows: Option<&'a [f64]>| {
             rows.map(|r| r.get(from.saturating_mul(steps)..).unwrap_or_default())
         };
@@ -90,10 +90,10 @@ impl<'a> Job<'a> {
 
     /// The job of the motors `from..` (a group, or one motor of it): motor
     /// `m` of the result is motor `from + m` of this one.
-    pub(crate) fn from_motor(&self, from: usize) -> Self {
+    pub(crate) fn motors_from(&self, from: usize) -> Self {
         Self {
             motors: self.motors.saturating_sub(from),
-            per_motor: self.per_motor.from_motor(from, self.steps),
+            per_motor: self.per_motor.motors_from(from, self.steps),
             ..*self
         }
     }

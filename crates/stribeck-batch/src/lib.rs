@@ -364,7 +364,7 @@ where
                 let first = g * GROUP_SIZE;
                 let lanes = GROUP_SIZE.min(motors - first);
                 // the group's motors are motors 0.. of its job (their per-motor rows first)
-                let job = &job.from_motor(first);
+                let job = &job.motors_from(first);
                 let mut configs = Vec::with_capacity(lanes);
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
@@ -431,7 +431,7 @@ fn one_by_one<T: GroupScalar>(
             .iter_mut()
             .map(|r| r.get_mut(span.clone()).unwrap_or_default())
             .collect();
-        let own_job = job.from_motor(lane);
+        let own_job = job.motors_from(lane);
         match T::run_group(
             &own_job,
             reference,
