@@ -172,11 +172,8 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     let mut signals = [Signals::default(); REGISTERS_PER_GROUP];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
-    // a reference per motor: each lane's, for the metrics
-    let lane_references = job
-        .per_motor
-        .omega_ref
-        .is_some()
+    // a reference per motor (only with per-lane inputs): each lane's, for the metrics
+    let lane_references = (F::PER_LANE && job.per_motor.omega_ref.is_some())
         .then(|| LaneReferences::new(job, reference, configs.len()));
     let substeps = configs
         .iter()
@@ -200,7 +197,12 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                     }
                 }
             }
-            let shared = (n >= reference.from && r != 0.0).then_some((r, band, n as i64));
+            // once per step, as the quads share it (or index it: one reference per lane)
+            let track = match &lane_references {
+                Some(refs) => Track::Lanes(refs, n),
+                None if n >= reference.from && r != 0.0 => Track::Shared(r, band, n as i64),
+                None => Track::Off,
+            };
             let first = n == 0;
             let mut need = 0;
             for q in 0..REGISTERS_PER_GROUP {
@@ -211,10 +213,6 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                     signals.get_mut(q),
                 ) else {
                     continue;
-                };
-                let track = match &lane_references {
-                    Some(refs) => Track::Lanes(refs.quad(q), n),
-                    None => shared.map_or(Track::Off, |(r, band, n)| Track::Shared(r, band, n)),
                 };
                 let inputs = (&feed, q);
                 let bits =
@@ -340,8 +338,7 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         comp.clamp_to(-limit, limit)
     };
     // metrics of sample k (the state at t, what is applied over the period)
-    let tau = input.tau_ext(k, q);
-    let e = ext - tau;
+    let e = ext - input.tau_ext(k, q);
     acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
     acc.error_squares = (k.load(&acc.error_squares) + e * e).get();
     acc.rtob_peak = k.load(&acc.rtob_peak).peak(e.abs()).get();
@@ -359,9 +356,11 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                 }
             }
         }
-        Track::Lanes(refs, n) => refs.track(k, acc, omega, n),
+        Track::Lanes(refs, n) => refs.quad(q).track(k, acc, omega, n),
     }
-    // plant: stuck at zero, or a whole period sliding one way
+    // plant: stuck at zero, or a whole period sliding one way (the torque
+    // read again rather than kept live in a register across the metrics)
+    let tau = input.tau_ext(k, q);
     let i = cmd + input.current_noise(k, q);
     let drive = k.load(&c.kt) * i + tau;
     // direction(drive): `drive >= 0` is the positive direction

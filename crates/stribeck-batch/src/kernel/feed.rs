@@ -20,6 +20,9 @@ use crate::Job;
 
 /// The inputs of the kernel's steps, read in order of the step.
 pub(super) trait Feed {
+    /// Whether lanes may differ (known when compiling, so the shared feed
+    /// carries none of the per-lane code).
+    const PER_LANE: bool;
     /// Moves to step `n` (called for `n = 0, 1, ...` in order).
     fn seek(&mut self, n: usize);
     /// Quad `q`'s external torque at the current step.
@@ -50,6 +53,7 @@ impl<'a> Shared<'a> {
 }
 
 impl Feed for Shared<'_> {
+    const PER_LANE: bool = false;
     #[inline(always)]
     fn seek(&mut self, n: usize) {
         self.now = self.inputs.at(n);
@@ -151,6 +155,7 @@ fn fill(column: &mut Column, q: usize, j: usize, signal: Signal<'_>, start: usiz
 }
 
 impl Feed for PerLane<'_> {
+    const PER_LANE: bool = true;
     #[inline(always)]
     fn seek(&mut self, n: usize) {
         self.n = n;
@@ -190,7 +195,7 @@ pub(super) enum Track<'a> {
     /// The shared reference `r`, its band and the step.
     Shared(f64, f64, i64),
     /// Each lane its own reference (a per-motor `omega_ref`), at step `n`.
-    Lanes(&'a QuadReference, usize),
+    Lanes(&'a LaneReferences, usize),
 }
 
 /// The final speed reference of each lane of a quad, its band and the
