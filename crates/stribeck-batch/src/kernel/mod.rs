@@ -39,6 +39,12 @@
 //! - [`crate::Accumulator::record`] for the metrics (its running peaks are
 //!   `if x > peak { x } else { peak }`, exactly `vmaxpd(x, peak)`).
 //!
+//! Inputs shared by the motors are broadcast to every lane; when some input
+//! has a row per motor ([`crate::MotorInputs`]), the group runs a separate
+//! instance of the same step that reads each lane's own value, gathered a
+//! block of steps at a time (`feed`), and follows each lane's own speed
+//! reference in the metrics.
+//!
 //! A structural choice uniform across the group is a branch around the
 //! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
 //! every lane's plant and model are the same both ways, which skips the
