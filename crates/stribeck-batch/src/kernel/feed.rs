@@ -142,10 +142,12 @@ impl<'a> PerLane<'a> {
     }
 }
 
-/// Lane `(q, j)` of `column`: `signal`'s values from step `start` on.
+/// Lane `(q, j)` of `column`: `signal`'s values from step `start` on (a
+/// constant is written once, with the first block).
 fn fill(column: &mut Column, q: usize, j: usize, signal: Signal<'_>, start: usize) {
     let slots = column.iter_mut().filter_map(|s| s.get_mut(q)?.get_mut(j));
     match signal {
+        Signal::Constant(_) if start > 0 => {}
         Signal::Constant(v) => slots.for_each(|x| *x = v),
         Signal::Series(s) => {
             let values = s.get(start..).unwrap_or_default();
