@@ -240,7 +240,7 @@ def main(argv=None):
         if not what:
             reference = loops[-1][1].metrics
         else:  # equal rows: the shared run, bit for bit
-            assert all(np.array_equal(reference[k], loops[-1][1].metrics[k]) for k in reference)
+            assert all(np.array_equal(reference[k], loops[-1][1].metrics[k], equal_nan=True) for k in reference)
     del per_motor
 
     p = _coefficients(cfg, inertia)
