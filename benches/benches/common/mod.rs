@@ -231,7 +231,8 @@ pub struct BatchScenario {
     motor: MotorParams,
     controller: ControllerParams,
     inertia: Vec<f64>,
-    tau_ext: Vec<f64>,
+    /// The pulse, N*m, one value per step.
+    pub tau_ext: Vec<f64>,
     motors: usize,
     steps: usize,
 }
@@ -278,6 +279,7 @@ impl BatchScenario {
                 tau_ext: Signal::Series(&self.tau_ext),
                 ..Inputs::default()
             },
+            per_motor: Default::default(),
             metrics: MetricOptions {
                 ts: TS,
                 ..MetricOptions::default()

@@ -39,6 +39,12 @@
 //! - [`crate::Accumulator::record`] for the metrics (its running peaks are
 //!   `if x > peak { x } else { peak }`, exactly `vmaxpd(x, peak)`).
 //!
+//! Inputs shared by the motors are broadcast to every lane; when some input
+//! has a row per motor ([`crate::MotorInputs`]), the group runs a separate
+//! instance of the same step that reads each lane's own value, gathered a
+//! block of steps at a time (`feed`), and follows each lane's own speed
+//! reference in the metrics.
+//!
 //! A structural choice uniform across the group is a branch around the
 //! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
 //! every lane's plant and model are the same both ways, which skips the
@@ -377,7 +383,7 @@ pub(crate) fn run_group(
         Some(Ok(core::array::from_fn(|l| {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
-            a.finish(j, job.steps, job.metrics, reference)
+            a.finish(j, job.steps, job.metrics, job.reference_of(l, reference))
         })))
     }
     #[cfg(not(target_arch = "x86_64"))]
@@ -389,3 +395,5 @@ pub(crate) fn run_group(
 
 #[cfg(target_arch = "x86_64")]
 mod avx2;
+#[cfg(target_arch = "x86_64")]
+mod feed;
