@@ -74,7 +74,7 @@ per_step() {
     awk -v ir="$ir" -v n="$calls" -v m="$mark" 'BEGIN { printf "%.1f%s", ir / n, m }'
 }
 
-step_fn='stribeck_core::compensator::ControllerConfig<T>::step'
+step_fn='stribeck_core::controller::ControllerConfig<T>::step'
 declare -A step pid block loop loop_ctl demand lugre adapt
 for t in f32 f64 q24; do
     demand[$t]="$(per_step demand "$t" "$step_fn" "step_cost::step_$t")"

@@ -17,7 +17,7 @@ for 0.1 s), ``N`` control steps (default 1e6, i.e. 100 s).
 2. The same loop written in plain Python (floats only, no numpy inside the
    loop) runs ``M`` steps (default 20000); its time is scaled per step. It
    mirrors crates/stribeck-core/src: closed_loop.rs (timeline), sensor.rs
-   (ideal, no noise), compensator.rs (torque mode, dob_rtob, clamp),
+   (ideal, no noise), controller.rs (torque mode, dob_rtob, clamp),
    dob.rs/rtob.rs (zoh pseudo-differentiation form), friction.rs (ramp model),
    motor.rs (exact ZOH of the linear part via the same scaled Taylor series,
    Coulomb held per substep, stick / stop-at-zero rule). Its omega trajectory
@@ -215,7 +215,7 @@ def python_loop(p, tau_ext, steps):
     record = out.append
     for k in range(steps):
         tau = tau_ext[k]
-        # ---- sensor (ideal, no noise) and controller (compensator.rs) ----
+        # ---- sensor (ideal, no noise) and controller (controller.rs) ----
         w = omega
         vt = c_d * w
         u = ktn * previous + vt - 0.0

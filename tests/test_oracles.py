@@ -1,7 +1,7 @@
 """The core against independent oracles: scipy's discretisations and python-control loops.
 
 Every oracle here is built from the documented difference equations (the
-module docs of dob.rs, pid.rs, compensator.rs, motor.rs and closed_loop.rs)
+module docs of dob.rs, pid.rs, controller.rs, motor.rs and closed_loop.rs)
 with scipy / python-control primitives; nothing from stribeck but the config
 values and the function under test is used.
 """

@@ -78,7 +78,7 @@ fn configs() -> Vec<(&'static str, ControllerParams)> {
         (
             "torque dob_rtob reaction 50",
             ControllerParams {
-                reaction_cutoff: 50.0,
+                reaction_cutoff: Some(50.0),
                 ..base(Torque, DobRtob)
             },
         ),

@@ -120,12 +120,11 @@ fuzz_target!(|data: &[u8]| {
         &observer, ts, "cutoff", &scaling,
     ));
     named(DobConfig::<f32>::new(&observer, ts, "cutoff"));
-    if let Some(model) = named(FrictionModel::<Q24>::new_scaled(
+    named(FrictionModel::<Q24>::new_scaled(
         &params.friction_model,
         band,
         &scaling,
-    )) {
-        named(RtobConfig::new_scaled(&observer, model, ts, &scaling));
-    }
+    ));
+    named(RtobConfig::<Q24>::new_scaled(&observer, ts, &scaling));
     named(FrictionModel::<f32>::new(&motor.friction, band));
 });

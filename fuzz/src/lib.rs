@@ -164,7 +164,7 @@ impl<'a> Reader<'a> {
                 cutoff: self.any_f64(),
                 method: self.method(),
             },
-            reaction_cutoff: self.any_f64(),
+            reaction_cutoff: self.flag().then(|| self.any_f64()),
             friction_model: self.any_friction(),
             zero_speed_band: self.any_f64(),
             friction_from_reference: self.flag(),
@@ -221,7 +221,10 @@ impl<'a> Reader<'a> {
         p.friction_from_reference = self.byte() & 3 == 0;
         p.observer.method = self.method();
         p.observer.cutoff *= self.factor().min(5.0);
-        p.reaction_cutoff = p.observer.cutoff * self.pick(&[1.0, 1.0, 0.25, 2.0]);
+        // None shares the DOB's filter; Some(1.0) is a filter of its own at the same cutoff.
+        p.reaction_cutoff = self
+            .pick(&[None, Some(1.0), Some(0.25), Some(2.0)])
+            .map(|r| p.observer.cutoff * r);
         p.observer.nominal_inertia *= self.factor();
         p.velocity_pid.kp *= self.factor();
         p.velocity_pid.ki *= self.factor();

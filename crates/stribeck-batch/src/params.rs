@@ -232,7 +232,7 @@ impl Param {
             Self::ZeroSpeedBand => controller.zero_speed_band = value,
             Self::Observer(f) => match f {
                 ObserverField::Cutoff => controller.observer.cutoff = value,
-                ObserverField::ReactionCutoff => controller.reaction_cutoff = value,
+                ObserverField::ReactionCutoff => controller.reaction_cutoff = Some(value),
                 ObserverField::NominalInertia => controller.observer.nominal_inertia = value,
                 ObserverField::NominalTorqueConstant => {
                     controller.observer.nominal_torque_constant = value

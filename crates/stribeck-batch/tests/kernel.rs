@@ -175,9 +175,9 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
             method: s.method,
         },
         reaction_cutoff: if s.shared_filter {
-            cutoff
+            None
         } else {
-            rng.uniform(50.0, 1500.0)
+            Some(rng.uniform(50.0, 1500.0))
         },
         friction_model: model,
         zero_speed_band: rng.uniform(0.01, 0.5),

@@ -14,7 +14,7 @@
 //! of its [`crate::Scaling`], converted at the boundary, so an `f32` or fixed-point
 //! controller sees exactly the rounding firmware would.
 
-use crate::compensator::{ControllerConfig, ControllerState};
+use crate::controller::{ControllerConfig, ControllerState};
 use crate::motor::{MotorConfig, MotorState};
 use crate::scalar::Scalar;
 use crate::sensor::{SensorConfig, SensorState};

@@ -4,7 +4,7 @@
 
 pub mod adaptation;
 pub mod closed_loop;
-pub mod compensator;
+pub mod controller;
 pub mod dob;
 pub mod error;
 pub mod fixed;
@@ -26,7 +26,7 @@ mod step_path;
 
 pub use adaptation::{AdaptationParams, AdaptedFriction};
 pub use closed_loop::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Signal, StepInput};
-pub use compensator::{
+pub use controller::{
     Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerOutput,
     ControllerParams, ControllerState, Estimates,
 };

@@ -52,7 +52,7 @@
 
 use core::f64::consts::TAU;
 
-use crate::compensator::{Compensation, ControlMode, ControllerParams};
+use crate::controller::{Compensation, ControlMode, ControllerParams};
 use crate::dob::ObserverParams;
 use crate::friction::{DirectionFriction, FrictionParams, Lugre};
 use crate::low_speed::LowSpeed;
@@ -203,7 +203,7 @@ pub fn table1_controller(mode: ControlMode, compensation: Compensation) -> Contr
             ..PidParams::off()
         },
         observer: table1_observer(),
-        reaction_cutoff: OBSERVER_CUTOFF,
+        reaction_cutoff: None,
         friction_model: table1_friction(),
         zero_speed_band: ZERO_SPEED_BAND,
         friction_from_reference: false,

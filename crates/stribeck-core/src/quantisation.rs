@@ -10,7 +10,7 @@
 //! The integrator gain `Ki*ts` is held with extra fraction bits
 //! ([`Scalar::IntegralGain`]), so it is rarely listed.
 
-use crate::compensator::{
+use crate::controller::{
     ControlMode, ControllerConfig, ControllerParams, POSITION_NAMES, VELOCITY_NAMES,
 };
 use crate::error::ConfigError;
@@ -118,7 +118,7 @@ pub fn coarse_gains<T: Scalar>(
         exact.inv_torque_constant(),
         held.inv_torque_constant().to_f64(),
     );
-    let (fe, fh) = (&exact.rtob().friction, &held.rtob().friction);
+    let (fe, fh) = (exact.friction_model(), held.friction_model());
     for (e, h, suffix) in [
         (&fe.positive, &fh.positive, 0),
         (&fe.negative, &fh.negative, 1),

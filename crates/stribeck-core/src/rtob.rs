@@ -5,7 +5,8 @@
 //! ```
 //!
 //! discretised exactly as the DOB ([`crate::dob`]) with `f[k] = F_hat(omega[k])`,
-//! the controller's friction model ([`crate::friction::FrictionModel`]).
+//! the controller's friction model ([`crate::friction::FrictionModel`], which
+//! the controller owns: [`crate::ControllerConfig::friction_model`]).
 //! With a perfect model it estimates the external torque alone, positive when
 //! it accelerates the rotor forward.
 
@@ -16,34 +17,29 @@ use crate::scalar::Scalar;
 use crate::scaling::Scaling;
 
 /// The reaction torque observer built for a control period.
+///
+/// The friction model `F_hat` it removes is the controller's (one model for
+/// the RTOB and the `model` feedforward), passed to each step.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct RtobConfig<T: Scalar> {
     /// The observer filter (its own cutoff, which may differ from the DOB's).
     pub observer: DobConfig<T>,
-    /// The identified friction law `F_hat` removed from the estimate.
-    pub friction: FrictionModel<T>,
 }
 
 impl<T: Scalar> RtobConfig<T> {
-    /// Builds the RTOB from observer parameters and a friction model (SI units).
-    pub fn new(
-        params: &ObserverParams,
-        friction: FrictionModel<T>,
-        ts: f64,
-    ) -> Result<Self, ConfigError> {
-        Self::new_scaled(params, friction, ts, &Scaling::SI)
+    /// Builds the RTOB from observer parameters (SI units).
+    pub fn new(params: &ObserverParams, ts: f64) -> Result<Self, ConfigError> {
+        Self::new_scaled(params, ts, &Scaling::SI)
     }
 
-    /// The same in the units of `scaling` (the friction model must use them too).
+    /// The same in the units of `scaling`.
     pub fn new_scaled(
         params: &ObserverParams,
-        friction: FrictionModel<T>,
         ts: f64,
         scaling: &Scaling,
     ) -> Result<Self, ConfigError> {
         Ok(Self {
             observer: DobConfig::new_scaled(params, ts, "observer.reaction_cutoff", scaling)?,
-            friction,
         })
     }
 
@@ -59,10 +55,17 @@ impl<T: Scalar> RtobConfig<T> {
         -self.observer.filter(state, current, omega, friction)
     }
 
-    /// `tau_ext_hat[k]` (N*m) from `i[k-1]` (A) and `omega[k]` (rad/s).
+    /// `tau_ext_hat[k]` (N*m) from `i[k-1]` (A) and `omega[k]` (rad/s), with
+    /// `F_hat` the friction model `friction` (in the same units).
     #[inline(always)]
-    pub fn step(&self, state: &mut DobState<T>, current: T, omega: T) -> T {
-        self.step_with_friction(state, current, omega, self.friction.torque(omega))
+    pub fn step(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        friction: &FrictionModel<T>,
+    ) -> T {
+        self.step_with_friction(state, current, omega, friction.torque(omega))
     }
 }
 
@@ -82,14 +85,14 @@ mod tests {
             cutoff: 200.0,
             method: Method::Zoh,
         };
-        let rtob = RtobConfig::new(&p, model, 1e-4).unwrap();
+        let rtob = RtobConfig::new(&p, 1e-4).unwrap();
         let mut st = DobState::default();
         // current exactly balancing friction plus a 1 mN*m push backwards
         let omega = 20.0;
         let current = (law.torque(omega) + 0.001) / 0.134;
         let mut est = 0.0;
         for _ in 0..5000 {
-            est = rtob.step(&mut st, current, omega);
+            est = rtob.step(&mut st, current, omega, &model);
         }
         assert!((est + 0.001).abs() < 1e-12, "{est}");
     }

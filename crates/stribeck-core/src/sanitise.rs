@@ -13,7 +13,7 @@
 //! config is built, so every state stays finite for every finite or infinite
 //! input. Fixed point has neither `inf` nor NaN: the test compiles away.
 
-use crate::compensator::{
+use crate::controller::{
     ControlMode, ControllerConfig, ControllerInput, ControllerOutput, ControllerState,
 };
 use crate::scalar::Scalar;

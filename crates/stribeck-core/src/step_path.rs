@@ -13,7 +13,7 @@
 //! (the DOB, the friction model, the PID), only with their switches known or
 //! not known at compile time; a test holds the two paths bit for bit equal.
 
-use crate::compensator::{
+use crate::controller::{
     Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerOutput,
     ControllerState, Estimates,
 };
@@ -93,7 +93,7 @@ impl<T: Scalar> ControllerConfig<T> {
             && own.previous_input == s.previous_input
     }
 
-    /// One control period: see the module docs of [`crate::compensator`]
+    /// One control period: see the module docs of [`crate::controller`]
     /// for the equations.
     #[inline]
     pub fn step(
@@ -216,7 +216,7 @@ impl<T: Scalar> ControllerConfig<T> {
             match self.compensation {
                 Compensation::None => T::ZERO,
                 Compensation::Model if self.friction_from_reference => {
-                    self.rtob.friction.torque(omega_ref)
+                    self.friction.torque(omega_ref)
                 }
                 Compensation::Model => friction_measured,
                 Compensation::Dob => tau_dis_hat,
@@ -246,7 +246,7 @@ impl<T: Scalar> ControllerConfig<T> {
         let tau_dis_hat =
             self.dob
                 .step_shaped(&mut state.dob, previous, omega, shape.previous_input);
-        let friction = self.rtob.friction.torque(omega);
+        let friction = self.friction.torque(omega);
         let tau_ext_hat = if shape.shared_filter {
             self.dob
                 .smooth_shaped(&mut state.rtob, friction, shape.previous_input)
@@ -405,13 +405,13 @@ mod tests {
         };
         assert_eq!(path(&torque), StepPath::General);
         let split = ControllerParams {
-            reaction_cutoff: 100.0,
+            reaction_cutoff: Some(100.0),
             ..paper_pi()
         };
         assert_eq!(path(&split), StepPath::General);
         let mut tustin = paper_pi();
         tustin.observer.method = crate::Method::Bilinear;
-        tustin.reaction_cutoff = tustin.observer.cutoff;
+        tustin.reaction_cutoff = None;
         assert_eq!(path(&tustin), StepPath::General);
         let demand = ControllerParams {
             low_speed: crate::LowSpeed::Demand,

@@ -122,7 +122,8 @@ impl Golden {
                 cutoff: self.real("observer.cutoff"),
                 method: Method::parse(self.text("observer.method")).unwrap(),
             },
-            reaction_cutoff: self.real("observer.reaction_cutoff"),
+            // 0: None, the DOB's filter (the file's and the C ABI's encoding)
+            reaction_cutoff: Some(self.real("observer.reaction_cutoff")).filter(|r| *r != 0.0),
             friction_model: FrictionParams {
                 positive: direction(""),
                 negative: direction("_negative"),

@@ -170,7 +170,7 @@ fn the_demand_kept_for_the_next_period_is_p_plus_i_plus_d() {
 #[test]
 fn observe_block_and_the_accessors_agree_with_the_step() {
     let mut p = base();
-    p.reaction_cutoff = 0.5 * p.observer.cutoff;
+    p.reaction_cutoff = Some(0.5 * p.observer.cutoff);
     let c = ControllerConfig::<f64>::new(&p, TS).unwrap();
     assert_eq!(c.mode(), ControlMode::Velocity);
     assert_eq!(c.compensation(), Compensation::DobRtob);

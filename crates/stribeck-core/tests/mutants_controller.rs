@@ -1,6 +1,6 @@
 //! The controller step against its own equations, written out by hand.
 //!
-//! The oracle below is the module docs of `compensator`, `dob`, `rtob` and
+//! The oracle below is the module docs of `controller`, `dob`, `rtob` and
 //! `pid` transcribed into plain f64 recursions, with every coefficient from
 //! its closed form (`exp(-g ts)`, `(2-x)/(2+x)`, `tau/(tau+ts)`, ...), none
 //! taken from the configs under test. It covers what mutation testing found
@@ -94,7 +94,7 @@ fn model(p: &ControllerParams, w: f64) -> f64 {
     (w / p.zero_speed_band).clamp(-1.0, 1.0) * f.coulomb + f.viscous * w
 }
 
-/// The whole controller of `compensator.rs`'s docs (ramp rule, no extension).
+/// The whole controller of `controller.rs`'s docs (ramp rule, no extension).
 struct Oracle {
     p: ControllerParams,
     dob: Observer,
@@ -108,7 +108,7 @@ impl Oracle {
     fn new(p: ControllerParams) -> Self {
         let (dob, rtob) = (
             Observer::new(&p, p.observer.cutoff),
-            Observer::new(&p, p.reaction_cutoff),
+            Observer::new(&p, p.reaction_cutoff.unwrap_or(p.observer.cutoff)),
         );
         Self {
             p,
@@ -225,14 +225,14 @@ fn params(mode: ControlMode, compensation: Compensation) -> ControllerParams {
 #[test]
 fn torque_mode_with_a_reaction_cutoff_of_its_own() {
     for method in [Method::Zoh, Method::Bilinear, Method::BackwardDiff] {
-        for reaction in [200.0_f64, 50.0, 1000.0] {
+        for reaction in [None, Some(200.0_f64), Some(50.0), Some(1000.0)] {
             let mut p = params(ControlMode::None, Compensation::DobRtob);
             p.observer.method = method;
             p.reaction_cutoff = reaction;
             assert_f64_exact(p);
             // what lane-parallel kernels read to decide whether they mirror the step
             let c = ControllerConfig::<f64>::new(&p, TS).unwrap();
-            assert_eq!(c.rtob_shares_dob_filter(), reaction == p.observer.cutoff);
+            assert_eq!(c.rtob_shares_dob_filter(), reaction.is_none());
             assert!(!c.friction_from_reference() && !c.is_extended());
         }
     }
@@ -247,7 +247,7 @@ fn every_compensation_in_the_velocity_loop() {
         Compensation::DobRtob,
     ] {
         let mut p = params(ControlMode::Velocity, c);
-        p.reaction_cutoff = 80.0;
+        p.reaction_cutoff = Some(80.0);
         assert_f64_exact(p);
     }
 }
@@ -323,7 +323,7 @@ fn q24_and_f32_follow_the_same_equations_in_scaled_units() {
         integral_limit: 30.0,
     };
     p.speed_limit = 60.0;
-    p.reaction_cutoff = 100.0;
+    p.reaction_cutoff = Some(100.0);
     p.velocity_pid.kd = 1e-6;
     for scaling in [
         q_scaling(),

@@ -148,7 +148,8 @@ impl Case {
                     Method::parse(self.word("observer.method")?),
                 )?,
             },
-            reaction_cutoff: self.real("observer.reaction_cutoff")?,
+            // 0: None, the DOB's filter (the file's and the C ABI's encoding)
+            reaction_cutoff: Some(self.real("observer.reaction_cutoff")?).filter(|r| *r != 0.0),
             friction_model: FrictionParams {
                 positive: direction(
                     "friction_model.coulomb",

@@ -114,7 +114,9 @@ pub struct StribeckParams {
     pub nominal_torque_constant: f64,
     /// DOB cutoff, rad/s.
     pub cutoff: f64,
-    /// RTOB cutoff, rad/s.
+    /// RTOB cutoff, rad/s; 0: the DOB's cutoff, and the RTOB then runs
+    /// through the DOB's own filter (one low-pass fewer; a cutoff equal to
+    /// the DOB's builds a filter of its own, rounded differently).
     pub reaction_cutoff: f64,
     /// `STRIBECK_METHOD_*`: the observers' discretisation.
     pub method: u32,
@@ -332,7 +334,7 @@ pub(crate) fn controller_params(p: &StribeckParams) -> Result<ControllerParams, 
             cutoff: p.cutoff,
             method,
         },
-        reaction_cutoff: p.reaction_cutoff,
+        reaction_cutoff: given(p.reaction_cutoff),
         friction_model: FrictionParams {
             positive: DirectionFriction {
                 coulomb: f.coulomb,

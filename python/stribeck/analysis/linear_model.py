@@ -147,7 +147,7 @@ def _blocks(config: Config, continuous: bool, delay: bool) -> Tuple[List[_Block]
     else:
         blocks.append(_static(1.0, [raw], ["omega_meas"]))
 
-    # the observers get the last command (compensator.rs): i_prev = i_ref one period late
+    # the observers get the last command (controller.rs): i_prev = i_ref one period late
     if continuous:
         blocks.append(_static(1.0, ["i_ref"], ["i_prev"]))
     else:

@@ -19,7 +19,7 @@
 //!
 //! - `sensor::SensorConfig::measure` for an exact sensor
 //!   ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`;
-//! - `compensator::ControllerConfig::step` (via `observe`) in SI units for
+//! - `controller::ControllerConfig::step` (via `observe`) in SI units for
 //!   `controller = none | velocity` and every compensation:
 //!   `dob::DobConfig::{filter, smooth}` (`u = Ktn*i[k-1] + c*omega`,
 //!   `y = a*y + b_now*u (+ b_prev*u[k-1])`, `tau_dis_hat = y - c*omega`), the
@@ -164,7 +164,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
         let fast = c.sensor.is_exact()
             && !k.is_extended()
             && *k.scaling() == Scaling::SI
-            && !k.rtob().friction.has_stribeck
+            && !k.friction_model().has_stribeck
             && k.rtob().observer.uses_previous_input == previous_input;
         let f = c.motor.params().friction;
         fast.then_some(Shape {
@@ -174,8 +174,8 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             symmetric: forward == backward && f.positive == f.negative,
-            model_symmetric: k.rtob().friction.positive == k.rtob().friction.negative,
-            unit_ramp: k.rtob().friction.ramp_gain[1] == 1.0,
+            model_symmetric: k.friction_model().positive == k.friction_model().negative,
+            unit_ramp: k.friction_model().ramp_gain[1] == 1.0,
         })
     };
     let shape = shape_of(first)?;
@@ -243,7 +243,7 @@ fn coefficients<'c>(
             gamma: matrix(&|s| s.gamma),
         }
     };
-    let model = |c: &ClosedLoopConfig<f64>| c.controller.rtob().friction;
+    let model = |c: &ClosedLoopConfig<f64>| *c.controller.friction_model();
     let plant = |c: &ClosedLoopConfig<f64>| c.motor.params().friction;
     Coefficients {
         a: v(&|c| c.controller.dob().a),

@@ -129,7 +129,8 @@ def params_of(config) -> Dict[str, str]:
             observer.nominal_torque_constant, config.motor.torque_constant
         ),
         "observer.cutoff": real(observer.cutoff),
-        "observer.reaction_cutoff": real(observer.reaction_cutoff, observer.cutoff),
+        # 0: None, the DOB's cutoff through the DOB's own filter (the C ABI's encoding)
+        "observer.reaction_cutoff": real(observer.reaction_cutoff, 0.0),
         "observer.method": observer.method,
         "friction_model.coulomb": real(model.coulomb),
         "friction_model.static": real(model.static, model.coulomb),
@@ -210,7 +211,7 @@ def config_from_params(params: Dict[str, str]):
         friction_model=model,
         observer=stribeck.Observer(
             cutoff=f["observer.cutoff"],
-            reaction_cutoff=f["observer.reaction_cutoff"],
+            reaction_cutoff=f["observer.reaction_cutoff"] or None,
             method=params["observer.method"],
             nominal_inertia=f["observer.nominal_inertia"],
             nominal_torque_constant=f["observer.nominal_torque_constant"],
@@ -339,7 +340,8 @@ def write_case(folder: Path, config) -> None:
     params = params_of(config)
     rows = inputs()
     text = PREAMBLE.format(what=": parameters and inputs")
-    text += "# Parameters, SI units (the controller is built from these lines alone):\n"
+    text += "# Parameters, SI units (the controller is built from these lines alone;\n"
+    text += "# observer.reaction_cutoff = 0.0: the DOB's cutoff and filter, reaction_cutoff=None):\n"
     text += "".join(f"{k} = {v}\n" for k, v in params.items())
     text += (
         "# Inputs per control period, rad/s (theta = theta_ref = 0: velocity mode):\n"

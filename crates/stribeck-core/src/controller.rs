@@ -16,7 +16,7 @@
 //!               PID_vel(omega_r - omega, offset c)    "velocity" / "position"
 //! ```
 //!
-//! With equal cutoffs, `tau_dis_hat + tau_ext_hat = g/(s+g) F_hat(omega)`:
+//! With equal cutoffs (`reaction_cutoff = None`), `tau_dis_hat + tau_ext_hat = g/(s+g) F_hat(omega)`:
 //! the DOB terms cancel, so `"dob_rtob"` is low-pass-filtered model
 //! feedforward, `Jn` has no effect on it and every model error passes
 //! straight through (see the README). Near zero speed `F_hat` follows
@@ -24,7 +24,7 @@
 //! [`crate::adaptation`] can adapt its Coulomb and viscous terms online.
 //!
 //! The observers are fed `i[k-1]` after saturation, i.e. the current the
-//! plant was actually asked for. With equal DOB and RTOB cutoffs the RTOB is
+//! plant was actually asked for. With `reaction_cutoff = None` the RTOB is
 //! evaluated as `tau_ext_hat = g/(s+g) F_hat(omega) - tau_dis_hat` (the same
 //! equation, one filter fewer).
 
@@ -107,8 +107,11 @@ pub struct ControllerParams {
     pub position_pid: PidParams,
     /// Nominal plant (`Jn`, `Ktn`), DOB cutoff and discretisation.
     pub observer: ObserverParams,
-    /// RTOB cutoff, rad/s.
-    pub reaction_cutoff: f64,
+    /// RTOB cutoff, rad/s; `None`: the DOB's cutoff, and the RTOB then runs
+    /// through the DOB's own filter (one low-pass fewer, see
+    /// [`ControllerConfig::observe`]). `Some` of the DOB's cutoff builds a
+    /// filter of its own: the same equation, rounded differently.
+    pub reaction_cutoff: Option<f64>,
     /// The identified friction law `F_hat`.
     pub friction_model: FrictionParams,
     /// `omega_eps` of the zero-speed ramp, rad/s.
@@ -137,6 +140,10 @@ pub struct ControllerConfig<T: Scalar> {
     pub(crate) position_pid: PidConfig<T>,
     pub(crate) dob: DobConfig<T>,
     pub(crate) rtob: RtobConfig<T>,
+    /// The identified friction law `F_hat`: what the RTOB removes and the
+    /// `model` feedforward adds.
+    pub(crate) friction: FrictionModel<T>,
+    /// `reaction_cutoff` is `None`.
     pub(crate) rtob_shares_dob_filter: bool,
     /// `compensation == DobRtob`, tested on its own before the other
     /// compensations' jump table (the paper's case, one compare).
@@ -276,8 +283,10 @@ impl<T: Scalar> ControllerConfig<T> {
     ) -> Result<Self, ConfigError> {
         let s = &scaling;
         let model = FrictionModel::new_scaled(&params.friction_model, params.zero_speed_band, s)?;
+        // Shared or not, the RTOB's own filter is built (at the DOB's cutoff
+        // when shared), so `rtob()` always describes the RTOB's filter.
         let reaction = ObserverParams {
-            cutoff: params.reaction_cutoff,
+            cutoff: params.reaction_cutoff.unwrap_or(params.observer.cutoff),
             ..params.observer
         };
         let dob = DobConfig::new_scaled(&params.observer, ts, "observer.cutoff", s)?;
@@ -352,8 +361,9 @@ impl<T: Scalar> ControllerConfig<T> {
                 s.omega,
             )?,
             dob,
-            rtob: RtobConfig::new_scaled(&reaction, model, ts, s)?,
-            rtob_shares_dob_filter: params.reaction_cutoff == params.observer.cutoff,
+            rtob: RtobConfig::new_scaled(&reaction, ts, s)?,
+            friction: model,
+            rtob_shares_dob_filter: params.reaction_cutoff.is_none(),
             compensates_all_but_external: params.compensation == Compensation::DobRtob,
             inv_torque_constant: T::from_f64(s.torque / (ktn * s.current)),
             friction_from_reference: low_speed == LowSpeed::Reference,
@@ -433,9 +443,14 @@ impl<T: Scalar> ControllerConfig<T> {
         &self.dob
     }
 
-    /// The reaction torque observer (holds the friction model).
+    /// The reaction torque observer.
     pub fn rtob(&self) -> &RtobConfig<T> {
         &self.rtob
+    }
+
+    /// The identified friction law `F_hat` (the RTOB's and the feedforward's).
+    pub fn friction_model(&self) -> &FrictionModel<T> {
+        &self.friction
     }
 
     /// The observers' part of a step: DOB and RTOB estimates from the last
@@ -464,7 +479,7 @@ impl<T: Scalar> ControllerConfig<T> {
         input: &ControllerInput<T>,
     ) -> ControllerOutput<T> {
         let omega = input.omega;
-        let model = &self.rtob.friction;
+        let model = &self.friction;
         let dirs = match &self.adaptation {
             Some(a) => a.directions(&mut state.adaptation, model),
             None => model.directions(),
@@ -529,7 +544,7 @@ impl<T: Scalar> ControllerConfig<T> {
         omega: T,
         omega_ref: T,
     ) -> T {
-        let model = &self.rtob.friction;
+        let model = &self.friction;
         match (self.low_speed, &self.demand) {
             (LowSpeed::Demand, Some(demand)) if model.ramp(omega).abs_val() < T::ONE => {
                 let sign = demand.sign(model, omega, state.demand);
@@ -565,7 +580,7 @@ impl<T: Scalar> ControllerConfig<T> {
         self.compensation
     }
 
-    /// Whether the RTOB is evaluated through the DOB's filter (equal cutoffs).
+    /// Whether the RTOB is evaluated through the DOB's filter (`reaction_cutoff = None`).
     pub fn rtob_shares_dob_filter(&self) -> bool {
         self.rtob_shares_dob_filter
     }
