@@ -166,9 +166,10 @@ def test_metrics_memory_does_not_grow_with_steps(table1):
 
 
 def test_bad_input_is_named(table1, monkeypatch):
-    with pytest.raises(ValueError, match=r"unknown parameter 'motor\.mass'.*motor\.inertia.*friction\.coulomb"):
+    # the core's message (crates/stribeck-batch/src/params.rs), not a copy in Python
+    with pytest.raises(ValueError, match=r'unknown parameter "motor\.mass".*motor\.inertia.*friction\.coulomb'):
         stribeck.simulate_batch(table1, 0.01, params={"motor.mass": [1.0]})
-    with pytest.raises(ValueError, match="one per motor"):
+    with pytest.raises(ValueError, match=r'params\["motor.inertia"\] has 2 values: must have one per motor \(3\)'):
         stribeck.simulate_batch(table1, 0.01, params={"motor.inertia": [1e-4, 2e-4]}, motors=3)
     with pytest.raises(ValueError, match="differ in length"):
         stribeck.simulate_batch(table1, 0.01, params={"motor.inertia": [1e-4], "observer.cutoff": [1.0, 2.0]})

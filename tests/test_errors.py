@@ -102,7 +102,7 @@ def test_input_arrays_are_checked(table1):
         stribeck.simulate(table1, 0.01, tau_ext=math.inf)
     with pytest.raises(ValueError, match=r"duration = -1 .*> 0 s"):
         stribeck.simulate(table1, -1)
-    with pytest.raises(ValueError, match=r"precision = 'f16'"):
+    with pytest.raises(ValueError, match=r'precision = "f16" is not known: must be one of "f64", "f32", "q"'):
         stribeck.simulate(table1, 0.01, precision="f16")
     # int arrays and float32 arrays are converted safely
     r = stribeck.simulate(table1, 0.01, tau_ext=np.zeros(steps, dtype=np.int64))

@@ -237,7 +237,10 @@ class Observer:
         DOB cutoff ``g``, rad/s (> 0; ``g*ts`` in [1e-6, 1] for ``"zoh"`` and
         ``"bilinear"``, in [1e-6, 0.2] for ``"backward_diff"``).
     reaction_cutoff : float or None
-        RTOB cutoff, rad/s; ``None``: equal to ``cutoff``.
+        RTOB cutoff, rad/s; ``None``: equal to ``cutoff``, and the RTOB is then
+        evaluated through the DOB's own filter (one low-pass fewer). A value,
+        even one equal to ``cutoff``, gives the RTOB a filter of its own: the
+        same equation, rounded differently.
     method : {"zoh", "bilinear", "backward_diff"}
         Discretisation (scipy's method strings); ``"zoh"`` is exact.
     nominal_inertia : float or None

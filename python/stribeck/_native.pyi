@@ -22,6 +22,17 @@ __all__ = [
     "lugre_table1_friction",
     "table1_differences",
     "coarse_gains",
+    "observer_coefficients",
+    "pid_coefficients",
+    "resolve",
+    "check_precision",
+    "PRECISIONS",
+    "CONTROLLERS",
+    "COMPENSATIONS",
+    "LOW_SPEEDS",
+    "METHODS",
+    "METRICS",
+    "PARAMETERS",
     "Controller",
 ]
 
@@ -29,6 +40,41 @@ __version__: str
 build_profile: Literal["debug", "release"]
 GROUP_SIZE: int
 """Motors per group of a batch worker (the lane-parallel kernel's width)."""
+PRECISIONS: Tuple[str, ...]
+"""The `precision=` names, "f64", "f32", "q"."""
+CONTROLLERS: Tuple[str, ...]
+"""The `Config.controller` names."""
+COMPENSATIONS: Tuple[str, ...]
+"""The `Config.compensation` names."""
+LOW_SPEEDS: Tuple[str, ...]
+"""The `Config.low_speed` names."""
+METHODS: Tuple[str, ...]
+"""The `Observer.method` names (the core also reads "exact" and "tustin")."""
+METRICS: Tuple[str, ...]
+"""The per-motor metrics of `simulate_batch`, in its order."""
+PARAMETERS: Tuple[str, ...]
+"""The dotted `Config` paths `simulate_batch` takes in `params`."""
+
+def resolve(
+    config: Any,
+    params: Optional[Dict[str, Union[float, npt.NDArray[np.float64]]]] = None,
+    motors: Optional[int] = None,
+) -> Dict[str, Any]:
+    """Every parameter of PARAMETERS as a run uses it: fields left None follow their defaults
+    (Jn and Ktn the motor's, the negative direction the positive one, the RTOB's cutoff the DOB's, ...).
+    With `params` (floats or one value per motor) replacing fields, what follows an array is an array."""
+
+def observer_coefficients(
+    nominal_inertia: float, cutoff: float, ts: float, method: str = "zoh"
+) -> Tuple[float, float, float, float]:
+    """(a, b_now, b_prev, c) of the core's DOB/RTOB: y[k] = a*y[k-1] + b_now*u[k] + b_prev*u[k-1] and the
+    pseudo-differentiation gain c (any cutoff > 0, beyond the range the controller accepts)."""
+
+def pid_coefficients(kp: float, ki: float, kd: float, derivative_filter: float, ts: float) -> Tuple[float, float, float, float]:
+    """(kp, ki*ts, alpha, beta) of the core's PID (pid.rs)."""
+
+def check_precision(precision: str) -> str:
+    """`precision` if it is one of PRECISIONS, else ValueError."""
 
 def simulate(
     config: Any,
@@ -64,7 +110,8 @@ def simulate_batch(
 ) -> Dict[str, Any]:
     """Run `motors` closed loops of `steps` periods (GIL released, `threads` workers, 0: one per core).
 
-    `params` maps resolved parameter names to one value per motor; `out` maps
+    `params` maps config fields (PARAMETERS) to one value per motor, each motor's
+    defaults resolved as `resolve` does; `out` maps
     signal names to C-contiguous (motors, steps) arrays filled with the traces.
     Returns one float64 array per metric plus "loop_seconds" and "threads".
     Inputs and `params` are copied first; interruptible and divergence-checked

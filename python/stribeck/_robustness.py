@@ -17,7 +17,8 @@ import numpy.typing as npt
 from . import scenarios
 from ._config import Config, real_number
 from ._simulate import FloatArray, Precision, _check_config
-from .batch import PARAMETERS, _resolved, simulate_batch
+from . import _native
+from .batch import PARAMETERS, simulate_batch
 
 __all__ = ["RobustnessResult", "robustness", "SCENARIOS"]
 
@@ -166,7 +167,7 @@ def _draw(rng: np.random.Generator, n: int, dist: str) -> np.ndarray:
 def _pinned(config: Config) -> Config:
     """``config`` with the controller's nominal model written out, so that
     varying the plant leaves the observers and the friction model nominal."""
-    r = _resolved(config, {})
+    r = _native.resolve(config)
     observer = replace(
         config.observer,
         nominal_inertia=r["observer.nominal_inertia"],
@@ -284,7 +285,7 @@ def robustness(
     amplitude = default_amplitude if amplitude is None else float(amplitude)
 
     nominal_config = _pinned(config)
-    resolved = _resolved(nominal_config, {})
+    resolved = _native.resolve(nominal_config)
     rng = np.random.default_rng(seed)
     params: Dict[str, np.ndarray] = {}
     nominal: Dict[str, float] = {}
@@ -292,7 +293,7 @@ def robustness(
         if name not in PARAMETERS:
             raise ValueError(f"uncertainty has an unknown parameter {name!r}: must be one of {', '.join(PARAMETERS)}")
         kind, dist, a, b = _spec(name, uncertainty[name], distribution)
-        x0 = resolved.get(name, _resolved_raw(nominal_config, name))
+        x0 = resolved[name]
         if x0 is None or not math.isfinite(x0):
             raise ValueError(f"uncertainty[{name!r}]: the nominal value is {x0}; set it in config first")
         nominal[name] = float(x0)
@@ -343,12 +344,6 @@ def robustness(
         # A diverged motor's metrics are all NaN; a finished run's final speed never is.
         diverged=np.isnan(raw["final_omega"]),
     )
-
-
-def _resolved_raw(config: Config, name: str) -> Any:
-    """A config field by dotted path (for names the Rust side does not resolve)."""
-    group, _, field = name.rpartition(".")
-    return getattr(getattr(config, group) if group else config, field)
 
 
 def _metrics(

@@ -21,7 +21,6 @@ FloatArray = npt.NDArray[np.float64]
 
 #: Number type of the controller: IEEE double, single, or Q7.24 fixed point.
 Precision = Literal["f64", "f32", "q"]
-_PRECISIONS = ("f64", "f32", "q")
 _RECORDED = 20  # signals of a SimulationResult (stribeck-py's SIGNALS)
 
 
@@ -110,9 +109,10 @@ def _check_config(config: object) -> Config:
 
 
 def _check_precision(precision: object) -> Precision:
-    if precision not in _PRECISIONS:
-        raise ValueError(f"precision = {precision!r} is not known: must be one of {_PRECISIONS}")
-    return cast(Precision, precision)
+    """``precision`` checked before anything is allocated (the core's names and message)."""
+    if not isinstance(precision, str):
+        raise TypeError(f"precision must be a str, got {type(precision).__name__}")
+    return cast(Precision, _native.check_precision(precision))
 
 
 def _signal(name: str, value: object, steps: int) -> ArrayLike:

@@ -39,86 +39,13 @@ SIGNALS = (
     "z",
 )
 
-#: Per-motor metrics, computed online (see :func:`simulate_batch`).
-METRICS = (
-    "final_omega", "final_theta", "peak_omega", "omega_at", "rtob_rms", "rtob_peak",
-    "peak_current", "overshoot", "settling_time",
-)
+#: Per-motor metrics, computed online (see :func:`simulate_batch`); the core's names.
+METRICS: Tuple[str, ...] = tuple(_native.METRICS)
 
-_MOTOR = (
-    "inertia", "torque_constant", "current_time_constant", "resistance", "inductance",
-    "back_emf_constant", "current_loop_bandwidth", "supply_voltage",
-)
-_FRICTION = (
-    "coulomb", "viscous", "static", "stribeck_velocity", "stribeck_exponent", "coulomb_negative",
-    "viscous_negative", "static_negative", "zero_speed_band",
-)
-_OBSERVER = ("cutoff", "reaction_cutoff", "nominal_inertia", "nominal_torque_constant")
-_PID = ("kp", "ki", "kd", "derivative_filter", "integral_limit")
-
-#: Names accepted in ``params``: dotted paths of :class:`stribeck.Config` fields.
-PARAMETERS = (
-    tuple(f"motor.{n}" for n in _MOTOR)
-    + tuple(f"friction.{n}" for n in _FRICTION)
-    + tuple(f"friction_model.{n}" for n in _FRICTION)
-    + tuple(f"observer.{n}" for n in _OBSERVER)
-    + tuple(f"velocity_pid.{n}" for n in _PID)
-    + tuple(f"position_pid.{n}" for n in _PID)
-    + ("current_limit", "speed_limit")
-)
+#: Names accepted in ``params``: dotted paths of :class:`stribeck.Config` fields (the core's names).
+PARAMETERS: Tuple[str, ...] = tuple(_native.PARAMETERS)
 
 _GROUP_SIZE = _native.GROUP_SIZE  # motors per group of a Rust worker
-
-
-def _first(*values: Any) -> Any:
-    for v in values:
-        if v is not None:
-            return v
-    return None
-
-
-def _resolved(config: Config, params: Mapping[str, Any]) -> Dict[str, Any]:
-    """The value each parameter takes in a run, as the binding's config reader
-    resolves defaults (``None`` fields follow another field), with ``params``
-    replacing config fields. Returns every resolved parameter of the Rust side."""
-
-    def v(path: str) -> Any:
-        if path in params:
-            return params[path]
-        group, _, name = path.rpartition(".")
-        if group == "friction_model" and config.friction_model is None:
-            return v(f"friction.{name}")  # the model is the true friction
-        return getattr(getattr(config, group) if group else config, name)
-
-    inf = math.inf
-    out: Dict[str, Any] = {f"motor.{n}": v(f"motor.{n}") for n in _MOTOR}
-    out["motor.back_emf_constant"] = _first(v("motor.back_emf_constant"), v("motor.torque_constant"))
-    out["motor.supply_voltage"] = _first(v("motor.supply_voltage"), inf)
-    for g in ("friction", "friction_model"):
-        tc = v(f"{g}.coulomb")
-        tc_neg = _first(v(f"{g}.coulomb_negative"), tc)
-        out[f"{g}.coulomb"] = tc
-        out[f"{g}.static"] = _first(v(f"{g}.static"), tc)
-        out[f"{g}.viscous"] = v(f"{g}.viscous")
-        out[f"{g}.coulomb_negative"] = tc_neg
-        out[f"{g}.static_negative"] = _first(v(f"{g}.static_negative"), v(f"{g}.static"), tc_neg)
-        out[f"{g}.viscous_negative"] = _first(v(f"{g}.viscous_negative"), v(f"{g}.viscous"))
-        out[f"{g}.stribeck_velocity"] = v(f"{g}.stribeck_velocity")
-        out[f"{g}.stribeck_exponent"] = v(f"{g}.stribeck_exponent")
-    out["friction_model.zero_speed_band"] = v("friction_model.zero_speed_band")
-    out["observer.cutoff"] = v("observer.cutoff")
-    out["observer.reaction_cutoff"] = _first(v("observer.reaction_cutoff"), v("observer.cutoff"))
-    out["observer.nominal_inertia"] = _first(v("observer.nominal_inertia"), v("motor.inertia"))
-    out["observer.nominal_torque_constant"] = _first(
-        v("observer.nominal_torque_constant"), v("motor.torque_constant")
-    )
-    for loop in ("velocity_pid", "position_pid"):
-        for n in _PID:
-            out[f"{loop}.{n}"] = v(f"{loop}.{n}")
-        out[f"{loop}.integral_limit"] = _first(v(f"{loop}.integral_limit"), inf)
-    out["current_limit"] = _first(v("current_limit"), inf)
-    out["speed_limit"] = _first(v("speed_limit"), inf)
-    return out
 
 
 def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) -> Tuple[Dict[str, np.ndarray], int]:
@@ -133,8 +60,8 @@ def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) ->
         motors = int(motors)
     arrays: Dict[str, np.ndarray] = {}
     for name, value in params.items():
-        if name not in PARAMETERS:
-            raise ValueError(f"params has an unknown parameter {name!r}: must be one of {', '.join(PARAMETERS)}")
+        if not isinstance(name, str):
+            raise TypeError(f"params names must be str, got {type(name).__name__}")
         array = np.asarray(value)
         if array.dtype.kind not in "iuf" or array.dtype == np.bool_:
             raise TypeError(f"params[{name!r}] must hold real numbers, got dtype {array.dtype}")
@@ -149,9 +76,6 @@ def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) ->
         if len(sizes) > 1:
             raise ValueError(f"params arrays differ in length: {lengths}; each needs one value per motor")
         motors = sizes.pop()
-    for name, n in lengths.items():
-        if n != motors:
-            raise ValueError(f"params[{name!r}] has {n} values: must have one per motor ({motors})")
     if motors < 1:
         raise ValueError("motors must be >= 1: params arrays are empty")
     for name, a in arrays.items():
@@ -421,11 +345,11 @@ def simulate_batch(
     if not (isinstance(settling_band, (int, float, np.integer, np.floating)) and settling_band > 0
             and math.isfinite(settling_band)):
         raise ValueError(f"settling_band = {settling_band!r} is out of range: must be finite and > 0")
-    per_motor = sum(isinstance(v, np.ndarray) for v in _resolved(config, arrays).values())
+    # the core names an unknown parameter; its defaults tell which parameters vary
+    per_motor = sum(isinstance(v, np.ndarray) for v in _native.resolve(config, arrays, motors).values())
     noises = (config.sensor.current_noise > 0) + (config.sensor.velocity_noise > 0)
     _check_batch_memory(motors, steps, signals, per_motor, _series(tau_ext, omega_ref, theta_ref) + noises)
     arrays = _broadcast(arrays, motors)
-    resolved = {k: v for k, v in _resolved(config, arrays).items() if isinstance(v, np.ndarray)}
     inputs = (
         _signal("tau_ext", tau_ext, steps),
         _signal("omega_ref", omega_ref, steps),
@@ -445,7 +369,7 @@ def simulate_batch(
     for a in range(0, motors, chunk):
         b = min(motors, a + chunk)
         out = _native.simulate_batch(
-            config, steps, b - a, {k: v[a:b] for k, v in resolved.items()}, *inputs,
+            config, steps, b - a, {k: v[a:b] for k, v in arrays.items()}, *inputs,
             {s: traces[s][a:b] for s in signals},
             at=at_index, settling_band=float(settling_band), threads=threads or 0, precision=precision,
             on_divergence=on_divergence,

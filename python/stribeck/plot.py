@@ -17,6 +17,8 @@ from typing import Any, Dict, List, Mapping, Optional, Sequence, Tuple, Union
 
 import numpy as np
 
+from . import _native
+
 __all__ = ["friction", "root_locus", "traces", "observers", "torque_fit", "identification", "histogram", "LABELS"]
 
 #: Axis label (with unit) of each SimulationResult signal.
@@ -244,9 +246,8 @@ def observers(result: Any, *, ax: Any = None) -> Tuple[Any, List[Any]]:
     ``tau_ext``. Both in N*m.
     """
     cfg = result.config
-    obs, motor = cfg.observer, cfg.motor
-    jn = motor.inertia if obs.nominal_inertia is None else obs.nominal_inertia
-    ktn = motor.torque_constant if obs.nominal_torque_constant is None else obs.nominal_torque_constant
+    motor, resolved = cfg.motor, _native.resolve(cfg)  # Jn and Ktn as the core defaults them
+    jn, ktn = resolved["observer.nominal_inertia"], resolved["observer.nominal_torque_constant"]
     accel = np.gradient(result.omega, cfg.ts)
     truth = (result.tau_fric - result.tau_ext + (motor.inertia - jn) * accel
              + (ktn - motor.torque_constant) * result.i_ref)

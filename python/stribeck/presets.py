@@ -56,7 +56,7 @@ def paper_table1() -> Config:
         ),
         friction=friction,
         friction_model=None,
-        observer=Observer(cutoff=200.0, reaction_cutoff=200.0, method="zoh"),
+        observer=Observer(cutoff=200.0, method="zoh"),  # reaction_cutoff None: the DOB's, one filter
         velocity_pid=Pid(kp=0.001, ki=0.0001, kd=0.00001, derivative_filter=1e-3),
         position_pid=Pid(kp=10.0),
         ts=1e-4,

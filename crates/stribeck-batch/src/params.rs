@@ -6,7 +6,8 @@
 //! breakaway torque, `"observer.nominal_inertia"` the `Jn` the observers use,
 //! whatever the config left to defaults. Whether one parameter follows
 //! another (e.g. `Jn = J` when the config gives no nominal inertia) is decided
-//! by the caller, which then overrides both.
+//! by the caller, which then overrides both (the Python binding resolves
+//! those defaults per motor: `crates/stribeck-py/src/resolve.rs`).
 //!
 //! Parameters of the electrical model that the config's model does not use
 //! (the armature resistance of an ideal current source, say) are ignored, as
@@ -364,6 +365,17 @@ impl<'a> Overrides<'a> {
         Ok(())
     }
 
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Motor `m`'s value of `param`, if it is overridden (the last push wins, as in [`Self::apply`]).
+    pub fn value(&self, m: usize, param: Param) -> Option<f64> {
+        let (_, values) = self.entries.iter().rev().find(|(p, _)| *p == param)?;
+        values.get(m).copied()
+    }
+
     /// Whether any plant parameter varies (else the nominal plant can be shared).
     pub fn touches_plant(&self) -> bool {
         self.entries.iter().any(|(p, _)| p.is_plant())
@@ -403,6 +415,20 @@ mod tests {
         ] {
             assert!(Param::parse(bad).is_none(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_motor_reads_the_last_value_pushed() {
+        let (first, second) = ([1.0, 2.0], [3.0, 4.0]);
+        let mut o = Overrides::new();
+        assert!(o.is_empty());
+        o.push("motor.inertia", &first, 2).unwrap();
+        o.push("motor.inertia", &second, 2).unwrap();
+        let inertia = Param::parse("motor.inertia").unwrap();
+        assert_eq!(o.value(1, inertia), Some(4.0));
+        assert_eq!(o.value(2, inertia), None, "no motor 2");
+        assert_eq!(o.value(0, Param::CurrentLimit), None);
+        assert!(!o.is_empty());
     }
 
     #[test]

@@ -53,6 +53,9 @@ pub enum ControlMode {
 }
 
 impl ControlMode {
+    /// Every name [`Self::parse`] reads (`Config.controller`), in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["none", "velocity", "position"];
+
     /// Parses `"none" | "velocity" | "position"`.
     pub fn parse(name: &str) -> Option<Self> {
         match name {
@@ -81,6 +84,9 @@ pub enum Compensation {
 }
 
 impl Compensation {
+    /// Every name [`Self::parse`] reads (`Config.compensation`), in the order of the variants.
+    pub const NAMES: [&'static str; 5] = ["none", "model", "dob", "dob_rtob", "lugre"];
+
     /// Parses `"none" | "model" | "dob" | "dob_rtob" | "lugre"`.
     pub fn parse(name: &str) -> Option<Self> {
         match name {
@@ -624,5 +630,10 @@ impl<T: Scalar> ControllerConfig<T> {
     /// The velocity PID.
     pub fn velocity_pid(&self) -> &PidConfig<T> {
         &self.velocity_pid
+    }
+
+    /// The position PID.
+    pub fn position_pid(&self) -> &PidConfig<T> {
+        &self.position_pid
     }
 }

@@ -49,6 +49,18 @@ pub struct ObserverParams {
     pub method: Method,
 }
 
+/// `(a, b_now, b_prev, c)` of the module docs for `Jn`, cutoff `g` (rad/s),
+/// period `ts` (s), SI units, unchecked: [`DobConfig::new`] checks the ranges
+/// first; linear analysis may go beyond them.
+pub fn discretise(nominal_inertia: f64, g: f64, ts: f64, method: Method) -> (f64, f64, f64, f64) {
+    let (a, b0, b1) = crate::lowpass::discretise(g * ts, method);
+    let (b_now, b_prev, c) = match method {
+        Method::Zoh => (b1, 0.0, nominal_inertia * libm::expm1(g * ts) / ts),
+        Method::Bilinear | Method::BackwardDiff => (b0, b1, nominal_inertia * g),
+    };
+    (a, b_now, b_prev, c)
+}
+
 /// The observer built for a control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DobConfig<T: Scalar> {
@@ -112,12 +124,9 @@ impl<T: Scalar> DobConfig<T> {
             params.nominal_torque_constant,
             "finite and > 0 N*m/A",
         )?;
-        let (a, b0, b1) = coefficients(cutoff_name, params.cutoff, ts, params.method)?;
+        coefficients(cutoff_name, params.cutoff, ts, params.method)?; // the range check
         let g = params.cutoff;
-        let (b_now, b_prev, c) = match params.method {
-            Method::Zoh => (b1, 0.0, jn * libm::expm1(g * ts) / ts),
-            Method::Bilinear | Method::BackwardDiff => (b0, b1, jn * g),
-        };
+        let (a, b_now, b_prev, c) = discretise(jn, g, ts, params.method);
         let (a, b_now) = (T::from_f64(a), T::from_f64(b_now));
         Ok(Self {
             a,

@@ -43,6 +43,9 @@ pub enum LowSpeed {
 }
 
 impl LowSpeed {
+    /// Every name [`Self::parse`] reads, in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["ramp", "reference", "demand"];
+
     /// Parses `"ramp" | "reference" | "demand"`.
     pub fn parse(name: &str) -> Option<Self> {
         match name {

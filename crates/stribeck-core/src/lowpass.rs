@@ -57,6 +57,10 @@ impl Method {
         }
     }
 
+    /// The names [`Self::parse`] reads, one per method (it takes the aliases
+    /// `"exact"` and `"tustin"` too), in the order of the variants.
+    pub const NAMES: [&'static str; 3] = ["zoh", "bilinear", "backward_diff"];
+
     /// Parses scipy's method string.
     pub fn parse(name: &str) -> Option<Self> {
         match name {
@@ -86,7 +90,13 @@ pub fn coefficients(
     if !(MIN_CUTOFF_TIMES_PERIOD..=method.max_cutoff_times_period()).contains(&x) {
         return Err(ConfigError::new(parameter, cutoff, method.range_text()));
     }
-    Ok(match method {
+    Ok(discretise(x, method))
+}
+
+/// The formula of [`coefficients`] alone, for `x = cutoff*ts`, unchecked
+/// (linear analysis beyond the range the core accepts).
+pub fn discretise(x: f64, method: Method) -> (f64, f64, f64) {
+    match method {
         Method::Zoh => {
             let a = libm::exp(-x);
             // 1 - exp(-x) without cancellation for small x.
@@ -97,7 +107,7 @@ pub fn coefficients(
             ((2.0 - x) / (2.0 + x), b, b)
         }
         Method::BackwardDiff => (1.0 / (1.0 + x), x / (1.0 + x), 0.0),
-    })
+    }
 }
 
 /// A first-order low-pass, built once from its cutoff.

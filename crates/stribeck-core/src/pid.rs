@@ -125,6 +125,13 @@ pub struct PidOutput<T> {
     pub total: T,
 }
 
+/// `(kp, ki*ts, alpha, beta)` of the module docs for gains `kp`, `ki`, `kd`,
+/// derivative filter `tau` (s) and period `ts` (s), unchecked
+/// ([`PidConfig::new`] checks the ranges first).
+pub fn discretise(kp: f64, ki: f64, kd: f64, tau: f64, ts: f64) -> (f64, f64, f64, f64) {
+    (kp, ki * ts, tau / (tau + ts), kd / (tau + ts))
+}
+
 impl<T: Scalar> PidConfig<T> {
     /// Builds the PID for period `ts` (s, validated by the caller), SI units.
     pub fn new(params: &PidParams, ts: f64, names: &PidNames) -> Result<Self, ConfigError> {
@@ -158,13 +165,14 @@ impl<T: Scalar> PidConfig<T> {
         // Saturated at the signal limit, so that an integrator without a
         // limit of its own cannot run to infinity in floats.
         let integral_limit = T::from_f64((limit / output_unit).min(T::SIGNAL_LIMIT));
-        let ki_ts = ki * ts * gain;
+        let (kp, ki_ts, alpha, beta) = discretise(kp, ki, kd, tau, ts);
+        let ki_ts = ki_ts * gain;
         coefficient::<T>(names.ki, ki_ts, fits)?;
         Ok(Self {
             kp: coefficient(names.kp, kp * gain, fits)?,
             ki_ts: T::integral_gain(ki_ts),
-            alpha: T::from_f64(tau / (tau + ts)),
-            beta: coefficient(names.kd, kd / (tau + ts) * gain, fits)?,
+            alpha: T::from_f64(alpha),
+            beta: coefficient(names.kd, beta * gain, fits)?,
             integral_limit,
             integral_floor: -integral_limit,
             has_derivative: tau != 0.0 || kd != 0.0,

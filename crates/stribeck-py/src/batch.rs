@@ -15,8 +15,9 @@ use stribeck_batch::{
 };
 use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
 
-use crate::config::{parse, value_error, Parsed, Precision};
+use crate::config::{parse, value_error, Parsed, Precision, PrecisionName};
 use crate::interrupt::interruptible;
+use crate::resolve;
 use crate::{owned, stopped, RunInputs};
 use stribeck_batch::Stop;
 
@@ -29,13 +30,16 @@ fn run<T: Precision + GroupScalar>(
     recording: Option<Recording<'_>>,
 ) -> PyResult<(stribeck_batch::Outcome, f64)> {
     let nominal: ClosedLoopConfig<T> = parsed.closed_loop::<T>()?;
-    let (plant, controller) = (overrides.touches_plant(), overrides.touches_controller());
+    // The plant is rebuilt when a plant field varies; the controller whenever
+    // anything does (its defaults may follow the plant, see `crate::resolve`).
+    let (plant, controller) = (overrides.touches_plant(), !overrides.is_empty());
     let build = |m: usize| -> PyResult<ClosedLoopConfig<T>> {
-        if !plant && !controller {
+        if !controller {
             return Ok(nominal);
         }
         let mut p = parsed.clone();
-        overrides.apply(m, &mut p.motor, &mut p.controller);
+        let resolved = p.raw.resolve(&|q| overrides.value(m, q));
+        resolve::apply(&resolved, &mut p.motor, &mut p.controller);
         Ok(ClosedLoopConfig {
             motor: if plant {
                 MotorConfig::new(p.motor, p.ts, p.substeps).map_err(value_error)?
@@ -78,7 +82,9 @@ fn run<T: Precision + GroupScalar>(
 
 /// Simulates `motors` closed loops of `steps` periods; returns a dict of
 /// per-motor metric arrays plus "loop_seconds" and "threads". `params` maps
-/// resolved parameter names to one float64 value per motor; `out` maps signal
+/// config fields (dotted paths) to one float64 value per motor, replacing the
+/// field before its defaults are resolved (as `dataclasses.replace` of the
+/// config would); `out` maps signal
 /// names to `(motors, steps)` float64 arrays that receive the traces.
 #[pyfunction]
 #[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64", on_divergence = "raise"))]
@@ -102,6 +108,7 @@ pub fn simulate_batch<'py>(
     on_divergence: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parsed = parse(config)?;
+    let precision = PrecisionName::parse(precision)?;
     let on_divergence = OnDivergence::parse(on_divergence).ok_or_else(|| {
         PyValueError::new_err(format!(
             "on_divergence = {on_divergence:?} is not known: must be 'raise' or 'nan'"
@@ -183,10 +190,9 @@ pub fn simulate_batch<'py>(
         on_divergence,
     };
     let (outcome, seconds) = match precision {
-        "f64" => run::<f64>(py, &parsed, &overrides, &job, recording)?,
-        "f32" => run::<f32>(py, &parsed, &overrides, &job, recording)?,
-        "q" => run::<Q24>(py, &parsed, &overrides, &job, recording)?,
-        other => return Err(crate::unknown_precision(other)),
+        PrecisionName::F64 => run::<f64>(py, &parsed, &overrides, &job, recording)?,
+        PrecisionName::F32 => run::<f32>(py, &parsed, &overrides, &job, recording)?,
+        PrecisionName::Q => run::<Q24>(py, &parsed, &overrides, &job, recording)?,
     };
     drop(guards);
     let result = PyDict::new(py);

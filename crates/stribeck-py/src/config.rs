@@ -1,8 +1,10 @@
 //! Reads the Python dataclasses (`stribeck.Config` and its parts) into core parameters.
 //!
 //! Python has already checked the types (`__post_init__`); the core checks the
-//! ranges. Here only the mode strings are parsed.
+//! ranges. Here the mode strings are parsed; the numbers and their defaults
+//! come from [`crate::resolve`].
 
+use crate::resolve::{self, Raw};
 use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use stribeck_core::{
@@ -12,31 +14,16 @@ use stribeck_core::{
     SensorParams, VelocitySource, Q24,
 };
 
+// The fields that are no parameter of `stribeck_batch::PARAM_NAMES` (those
+// are read by `crate::resolve::Raw`).
+
 #[derive(FromPyObject)]
 struct PyMotor {
-    inertia: f64,
-    torque_constant: f64,
     electrical: String,
-    current_time_constant: f64,
-    resistance: f64,
-    inductance: f64,
-    back_emf_constant: Option<f64>,
-    current_loop_bandwidth: f64,
-    supply_voltage: Option<f64>,
 }
 
 #[derive(FromPyObject)]
 struct PyFriction {
-    coulomb: f64,
-    viscous: f64,
-    #[pyo3(attribute("static"))]
-    static_: Option<f64>,
-    stribeck_velocity: f64,
-    stribeck_exponent: f64,
-    coulomb_negative: Option<f64>,
-    viscous_negative: Option<f64>,
-    static_negative: Option<f64>,
-    zero_speed_band: f64,
     model: String,
     bristle_stiffness: Option<f64>,
     bristle_damping: Option<f64>,
@@ -44,20 +31,7 @@ struct PyFriction {
 
 #[derive(FromPyObject)]
 struct PyObserver {
-    cutoff: f64,
-    reaction_cutoff: Option<f64>,
     method: String,
-    nominal_inertia: Option<f64>,
-    nominal_torque_constant: Option<f64>,
-}
-
-#[derive(FromPyObject)]
-struct PyPid {
-    kp: f64,
-    ki: f64,
-    kd: f64,
-    derivative_filter: f64,
-    integral_limit: Option<f64>,
 }
 
 #[derive(FromPyObject)]
@@ -82,16 +56,12 @@ struct PyConfig {
     friction: PyFriction,
     friction_model: Option<PyFriction>,
     observer: PyObserver,
-    velocity_pid: PyPid,
-    position_pid: PyPid,
     sensor: PySensor,
     ts: f64,
     /// Any Python int, as `PySensor::counts_per_revolution`.
     substeps: Py<PyAny>,
     controller: String,
     compensation: String,
-    current_limit: Option<f64>,
-    speed_limit: Option<f64>,
     friction_from_reference: bool,
     ranges: PyRanges,
     low_speed: String,
@@ -117,23 +87,16 @@ fn unknown(parameter: &str, value: &str, allowed: &str) -> PyErr {
     ))
 }
 
+/// A friction law whose numbers [`crate::resolve::apply`] fills in.
+const UNSET: DirectionFriction = DirectionFriction {
+    coulomb: f64::NAN,
+    breakaway: f64::NAN,
+    viscous: f64::NAN,
+};
+
 impl PyFriction {
     /// `group` is `"friction"` or `"friction_model"`, for messages.
-    fn params(&self, group: &str) -> PyResult<(FrictionParams, f64)> {
-        let positive = DirectionFriction {
-            coulomb: self.coulomb,
-            breakaway: self.static_.unwrap_or(self.coulomb),
-            viscous: self.viscous,
-        };
-        let coulomb_negative = self.coulomb_negative.unwrap_or(self.coulomb);
-        let negative = DirectionFriction {
-            coulomb: coulomb_negative,
-            breakaway: self
-                .static_negative
-                .or(self.static_)
-                .unwrap_or(coulomb_negative),
-            viscous: self.viscous_negative.unwrap_or(self.viscous),
-        };
+    fn params(&self, group: &str) -> PyResult<FrictionParams> {
         let lugre = match self.model.as_str() {
             "static" => None,
             "lugre" => {
@@ -158,26 +121,13 @@ impl PyFriction {
                 )))
             }
         };
-        let params = FrictionParams {
-            positive,
-            negative,
-            stribeck_velocity: self.stribeck_velocity,
-            stribeck_exponent: self.stribeck_exponent,
+        Ok(FrictionParams {
+            positive: UNSET,
+            negative: UNSET,
+            stribeck_velocity: f64::NAN,
+            stribeck_exponent: f64::NAN,
             lugre,
-        };
-        Ok((params, self.zero_speed_band))
-    }
-}
-
-impl PyPid {
-    fn params(&self) -> PidParams {
-        PidParams {
-            kp: self.kp,
-            ki: self.ki,
-            kd: self.kd,
-            derivative_filter: self.derivative_filter,
-            integral_limit: self.integral_limit.unwrap_or(f64::INFINITY),
-        }
+        })
     }
 }
 
@@ -191,6 +141,8 @@ pub struct Parsed {
     pub substeps: u32,
     /// `Config.ranges`: (speed rad/s, position rad).
     pub ranges: (f64, f64),
+    /// The config's numbers before their defaults (for per-motor overrides).
+    pub raw: Raw,
 }
 
 /// A Python int as a `u32`, or a `ValueError` naming `parameter` and `allowed`.
@@ -213,23 +165,22 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
         "an integer in [0, 4294967295] (0: an exact angle)",
     )?;
     let substeps = integer(&c.substeps, py, "substeps", "an integer in [1, 10000]")?;
-    let (friction, _) = c.friction.params("friction")?;
-    let (friction_model, zero_speed_band) = match &c.friction_model {
+    let friction = c.friction.params("friction")?;
+    let friction_model = match &c.friction_model {
         Some(model) => model.params("friction_model")?,
-        None => c.friction.params("friction")?,
+        None => friction,
     };
     let m = &c.motor;
+    let nan = f64::NAN;
     let electrical = match m.electrical.as_str() {
         "ideal" => Electrical::IdealCurrent,
-        "lag" => Electrical::CurrentLag {
-            time_constant: m.current_time_constant,
-        },
+        "lag" => Electrical::CurrentLag { time_constant: nan },
         "voltage" => Electrical::Voltage {
-            resistance: m.resistance,
-            inductance: m.inductance,
-            back_emf_constant: m.back_emf_constant.unwrap_or(m.torque_constant),
-            current_loop_bandwidth: m.current_loop_bandwidth,
-            supply_voltage: m.supply_voltage.unwrap_or(f64::INFINITY),
+            resistance: nan,
+            inductance: nan,
+            back_emf_constant: nan,
+            current_loop_bandwidth: nan,
+            supply_voltage: nan,
         },
         other => {
             return Err(unknown(
@@ -250,35 +201,22 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
         unknown(
             "observer.method",
             &c.observer.method,
-            "\"zoh\", \"bilinear\", \"backward_diff\"",
+            &quoted(&Method::NAMES),
         )
     })?;
-    let mode = ControlMode::parse(&c.controller).ok_or_else(|| {
-        unknown(
-            "controller",
-            &c.controller,
-            "\"none\", \"velocity\", \"position\"",
-        )
-    })?;
+    let mode = ControlMode::parse(&c.controller)
+        .ok_or_else(|| unknown("controller", &c.controller, &quoted(&ControlMode::NAMES)))?;
     let compensation = Compensation::parse(&c.compensation).ok_or_else(|| {
         unknown(
             "compensation",
             &c.compensation,
-            "\"none\", \"model\", \"dob\", \"dob_rtob\", \"lugre\"",
+            &quoted(&Compensation::NAMES),
         )
     })?;
-    let low_speed = LowSpeed::parse(&c.low_speed).ok_or_else(|| {
-        unknown(
-            "low_speed",
-            &c.low_speed,
-            "\"ramp\", \"reference\", \"demand\"",
-        )
-    })?;
-    let adaptation = c.adaptation.as_ref().map(|a| AdaptationParams {
-        memory: a.memory,
-        band: a.band.unwrap_or(zero_speed_band),
-        speed: a.speed,
-    });
+    let low_speed = LowSpeed::parse(&c.low_speed)
+        .ok_or_else(|| unknown("low_speed", &c.low_speed, &quoted(&LowSpeed::NAMES)))?;
+    let raw = Raw::read(config)?;
+    let resolved = raw.resolve(&|_| None);
     let velocity = match c.sensor.velocity.as_str() {
         "ideal" => VelocitySource::Ideal,
         "difference" => VelocitySource::Difference,
@@ -290,47 +228,59 @@ pub fn parse(config: &Bound<'_, PyAny>) -> PyResult<Parsed> {
             ))
         }
     };
-    let observer = ObserverParams {
-        nominal_inertia: c.observer.nominal_inertia.unwrap_or(m.inertia),
-        nominal_torque_constant: c
-            .observer
-            .nominal_torque_constant
-            .unwrap_or(m.torque_constant),
-        cutoff: c.observer.cutoff,
-        method,
+    let unset_pid = PidParams {
+        kp: nan,
+        ki: nan,
+        kd: nan,
+        derivative_filter: nan,
+        integral_limit: nan,
     };
-    Ok(Parsed {
-        motor: MotorParams {
-            inertia: m.inertia,
-            torque_constant: m.torque_constant,
-            electrical,
-            friction,
+    let mut motor = MotorParams {
+        inertia: nan,
+        torque_constant: nan,
+        electrical,
+        friction,
+    };
+    let mut controller = ControllerParams {
+        mode,
+        compensation,
+        velocity_pid: unset_pid,
+        position_pid: unset_pid,
+        observer: ObserverParams {
+            nominal_inertia: nan,
+            nominal_torque_constant: nan,
+            cutoff: nan,
+            method,
         },
+        reaction_cutoff: None,
+        friction_model,
+        zero_speed_band: nan,
+        friction_from_reference: c.friction_from_reference,
+        low_speed,
+        demand_band: c.demand_band,
+        adaptation: None,
+        current_limit: nan,
+        speed_limit: nan,
+    };
+    resolve::apply(&resolved, &mut motor, &mut controller);
+    controller.adaptation = c.adaptation.as_ref().map(|a| AdaptationParams {
+        memory: a.memory,
+        band: a.band.unwrap_or(controller.zero_speed_band),
+        speed: a.speed,
+    });
+    Ok(Parsed {
+        motor,
         sensor: SensorParams {
             counts_per_revolution: counts,
             velocity,
             velocity_filter_cutoff: c.sensor.velocity_filter_cutoff.unwrap_or(0.0),
             computation_delay: c.sensor.computation_delay,
         },
-        controller: ControllerParams {
-            mode,
-            compensation,
-            velocity_pid: c.velocity_pid.params(),
-            position_pid: c.position_pid.params(),
-            observer,
-            reaction_cutoff: c.observer.reaction_cutoff.unwrap_or(c.observer.cutoff),
-            friction_model,
-            zero_speed_band,
-            friction_from_reference: c.friction_from_reference,
-            low_speed,
-            demand_band: c.demand_band,
-            adaptation,
-            current_limit: c.current_limit.unwrap_or(f64::INFINITY),
-            speed_limit: c.speed_limit.unwrap_or(f64::INFINITY),
-        },
+        controller,
         ts: c.ts,
         substeps,
         ranges: (c.ranges.speed, c.ranges.position),
+        raw,
     })
 }
 
@@ -379,4 +329,36 @@ impl Parsed {
             controller: self.controller()?,
         })
     }
+}
+
+/// A `precision=` argument, parsed once: which number type the controllers run in.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub enum PrecisionName {
+    /// `"f64"`.
+    F64,
+    /// `"f32"`.
+    F32,
+    /// `"q"`: Q7.24 fixed point.
+    Q,
+}
+
+impl PrecisionName {
+    /// Every name, in the order of the variants (`_native.PRECISIONS`).
+    pub const NAMES: [&'static str; 3] = ["f64", "f32", "q"];
+
+    /// The precision of `name`, or the `ValueError` listing the allowed names.
+    pub fn parse(name: &str) -> PyResult<Self> {
+        match name {
+            "f64" => Ok(Self::F64),
+            "f32" => Ok(Self::F32),
+            "q" => Ok(Self::Q),
+            other => Err(unknown("precision", other, &quoted(&Self::NAMES))),
+        }
+    }
+}
+
+/// `"a", "b", "c"`: the allowed names of a message.
+pub fn quoted(names: &[&str]) -> String {
+    let quoted: Vec<String> = names.iter().map(|n| format!("{n:?}")).collect();
+    quoted.join(", ")
 }

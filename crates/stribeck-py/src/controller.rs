@@ -6,7 +6,7 @@ use stribeck_core::{
     ControllerConfig, ControllerInput, ControllerOutput, ControllerState, Scalar, Q24,
 };
 
-use crate::config::parse;
+use crate::config::{parse, PrecisionName};
 
 // One per Python object, never moved in a hot loop: the size difference is harmless.
 #[allow(clippy::large_enum_variant)]
@@ -50,11 +50,10 @@ impl NativeController {
     #[pyo3(signature = (config, precision = "f64"))]
     fn new(config: &Bound<'_, PyAny>, precision: &str) -> PyResult<Self> {
         let parsed = parse(config)?;
-        let inner = match precision {
-            "f64" => Precision::F64(parsed.controller()?, ControllerState::default()),
-            "f32" => Precision::F32(parsed.controller()?, ControllerState::default()),
-            "q" => Precision::Q(parsed.controller()?, ControllerState::default()),
-            other => return Err(crate::unknown_precision(other)),
+        let inner = match PrecisionName::parse(precision)? {
+            PrecisionName::F64 => Precision::F64(parsed.controller()?, ControllerState::default()),
+            PrecisionName::F32 => Precision::F32(parsed.controller()?, ControllerState::default()),
+            PrecisionName::Q => Precision::Q(parsed.controller()?, ControllerState::default()),
         };
         Ok(Self { inner })
     }

@@ -15,8 +15,10 @@ mod config;
 mod controller;
 mod interrupt;
 mod presets;
+mod resolve;
+mod vocabulary;
 
-use config::{parse, Parsed, Precision};
+use config::{parse, Parsed, Precision, PrecisionName};
 use interrupt::interruptible;
 
 /// An input that is either one float for every step or one value per step.
@@ -237,11 +239,10 @@ fn simulate<'py>(
         .iter_mut()
         .map(|g| g.as_slice_mut())
         .collect::<Result<Vec<_>, _>>()?;
-    let seconds = match precision {
-        "f64" => run::<f64>(py, &parsed, steps, &signals, &mut traces)?,
-        "f32" => run::<f32>(py, &parsed, steps, &signals, &mut traces)?,
-        "q" => run::<Q24>(py, &parsed, steps, &signals, &mut traces)?,
-        other => return Err(unknown_precision(other)),
+    let seconds = match PrecisionName::parse(precision)? {
+        PrecisionName::F64 => run::<f64>(py, &parsed, steps, &signals, &mut traces)?,
+        PrecisionName::F32 => run::<f32>(py, &parsed, steps, &signals, &mut traces)?,
+        PrecisionName::Q => run::<Q24>(py, &parsed, steps, &signals, &mut traces)?,
     };
     drop(traces);
     drop(guards);
@@ -251,12 +252,6 @@ fn simulate<'py>(
     }
     out.set_item("loop_seconds", seconds)?;
     Ok(out)
-}
-
-fn unknown_precision(value: &str) -> PyErr {
-    PyValueError::new_err(format!(
-        "precision = {value:?} is not known: must be one of \"f64\", \"f32\", \"q\""
-    ))
 }
 
 /// The observers of `controller` over the log, or `None` if cancelled
@@ -325,11 +320,10 @@ fn observe<'py>(
     }
     check_finite("omega", &omega)?;
     check_finite("i_ref", &current)?;
-    let (dis, ext) = match precision {
-        "f64" => observe_in::<f64>(py, &parsed, &omega, &current)?,
-        "f32" => observe_in::<f32>(py, &parsed, &omega, &current)?,
-        "q" => observe_in::<Q24>(py, &parsed, &omega, &current)?,
-        other => return Err(unknown_precision(other)),
+    let (dis, ext) = match PrecisionName::parse(precision)? {
+        PrecisionName::F64 => observe_in::<f64>(py, &parsed, &omega, &current)?,
+        PrecisionName::F32 => observe_in::<f32>(py, &parsed, &omega, &current)?,
+        PrecisionName::Q => observe_in::<Q24>(py, &parsed, &omega, &current)?,
     };
     Ok((
         dis.into_pyarray(py).into_any(),
@@ -343,7 +337,8 @@ fn observe<'py>(
 fn lowpass_coefficients(cutoff: f64, ts: f64, method: &str) -> PyResult<(f64, f64, f64)> {
     let method = stribeck_core::Method::parse(method).ok_or_else(|| {
         PyValueError::new_err(format!(
-            "method = {method:?} is not known: must be one of \"zoh\", \"bilinear\", \"backward_diff\""
+            "method = {method:?} is not known: must be one of {}",
+            config::quoted(&stribeck_core::Method::NAMES)
         ))
     })?;
     stribeck_core::lowpass::coefficients("cutoff", cutoff, ts, method).map_err(config::value_error)
@@ -410,6 +405,7 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     m.add_function(wrap_pyfunction!(coarse_gains, m)?)?;
     m.add_function(wrap_pyfunction!(presets::lugre_table1_friction, m)?)?;
     m.add_function(wrap_pyfunction!(presets::table1_differences, m)?)?;
+    vocabulary::add(m)?;
     m.add_class::<controller::NativeController>()?;
     Ok(())
 }

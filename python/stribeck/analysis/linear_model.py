@@ -8,11 +8,11 @@ at the control period or in continuous time.
 from __future__ import annotations
 
 import functools
-import math
 from typing import TYPE_CHECKING, Any, List, Optional, Tuple
 
 import numpy as np
 
+from .. import _native
 from .._config import Config, Motor, Pid
 from .._simulate import _check_config, lowpass_coefficients
 from .blocks import _Block, _connect, _first_order, _static, _sum
@@ -31,31 +31,37 @@ def _control() -> Any:
     return control
 
 
+Coefficients = Tuple[float, float, float, float]
+
+
 def _nominal(config: Config) -> Tuple[float, float]:
-    obs, motor = config.observer, config.motor
-    jn = motor.inertia if obs.nominal_inertia is None else obs.nominal_inertia
-    ktn = motor.torque_constant if obs.nominal_torque_constant is None else obs.nominal_torque_constant
-    return jn, ktn
+    """``(Jn, Ktn)`` the observers use (the core's defaults: the motor's when left ``None``)."""
+    r = _native.resolve(config)
+    return r["observer.nominal_inertia"], r["observer.nominal_torque_constant"]
 
 
-def _lowpass(
-    g: float, ts: float, method: str, continuous: bool, *, delayed: bool
-) -> Tuple[List[float], List[float]]:
-    """num, den of g/(s+g) or of the core's discretisation (delayed: scipy's zoh form)."""
+def _lowpass(g: float, ts: float, method: str, continuous: bool) -> Tuple[List[float], List[float]]:
+    """num, den of g/(s+g) or of scipy's discretisation (the sensor filter's, with its delay)."""
     if continuous:
         return [0.0, g], [1.0, g]
-    if method == "zoh" and not delayed:
-        a = math.exp(-g * ts)
-        return [1.0 - a, 0.0], [1.0, -a]
     num, den = lowpass_coefficients(g, ts, method)
     return [float(x) for x in num], [float(x) for x in den]
 
 
-def _observer(name: str, g: float, method: str, jn: float, ktn: float, friction_slope: float, sign: float,
-              ts: float, continuous: bool) -> _Block:
-    """``sign*(F(Ktn i_prev + (c - B_hat) omega) - c omega)`` (crates/stribeck-core/src/dob.rs)."""
-    c = jn * g if (continuous or method != "zoh") else jn * math.expm1(g * ts) / ts
-    num, den = _lowpass(g, ts, method, continuous, delayed=False)
+def _observer_filter(g: float, core: Coefficients, continuous: bool) -> Tuple[List[float], List[float]]:
+    """num, den of an observer's low-pass: g/(s+g), or the core's ``(a, b_now, b_prev)``."""
+    if continuous:
+        return [0.0, g], [1.0, g]
+    a, b_now, b_prev, _ = core
+    return [b_now, b_prev], [1.0, -a]
+
+
+def _observer(name: str, g: float, jn: float, ktn: float, friction_slope: float, sign: float,
+              core: Coefficients, continuous: bool) -> _Block:
+    """``sign*(F(Ktn i_prev + (c - B_hat) omega) - c omega)`` (crates/stribeck-core/src/dob.rs), with the
+    core's discrete coefficients ``core = (a, b_now, b_prev, c)`` (continuous: ``c = Jn*g``)."""
+    c = jn * g if continuous else core[3]
+    num, den = _observer_filter(g, core, continuous)
     return _first_order(num, den, ["i_prev", "omega_meas"], name,
                         mix=[ktn, c - friction_slope], feedthrough=[0.0, -c], sign=sign)
 
@@ -63,10 +69,12 @@ def _observer(name: str, g: float, method: str, jn: float, ktn: float, friction_
 def _pid(
     prefix: str, pid: Pid, error: str, measured: str, output: str, ts: float, continuous: bool
 ) -> List[_Block]:
-    """kp e + integral + derivative on the measurement (pid.rs); zero gains leave their state out."""
+    """kp e + integral + derivative on the measurement (pid.rs, whose coefficients it asks for);
+    zero gains leave their state out."""
+    _, ki_ts, alpha, beta = _native.pid_coefficients(pid.kp, pid.ki, pid.kd, pid.derivative_filter, ts)
     blocks = [_static(pid.kp, [error], [f"{prefix}_p"])]
     if pid.ki > 0:  # Ki ts z/(z-1), continuous Ki/s
-        num, den = ([0.0, pid.ki], [1.0, 0.0]) if continuous else ([pid.ki * ts, 0.0], [1.0, -1.0])
+        num, den = ([0.0, pid.ki], [1.0, 0.0]) if continuous else ([ki_ts, 0.0], [1.0, -1.0])
         blocks.append(_first_order(num, den, [error], f"{prefix}_i"))
     if pid.kd > 0:  # -beta (z-1)/(z-alpha) on y, continuous -Kd s/(tau s + 1)
         tau = pid.derivative_filter
@@ -74,8 +82,7 @@ def _pid(
             if tau <= 0:
                 raise ValueError(f"{prefix}.derivative_filter = 0 with kd > 0 is improper in continuous time")
             num, den = [-pid.kd, 0.0], [tau, 1.0]
-        else:
-            alpha, beta = tau / (tau + ts), pid.kd / (tau + ts)
+        else:  # alpha = tau/(tau + ts), beta = Kd/(tau + ts)
             num, den = [-beta, beta], [1.0, -alpha]
         blocks.append(_first_order(num, den, [measured], f"{prefix}_d"))
     blocks.append(_sum([b.outputs[0] for b in blocks], output))
@@ -135,14 +142,15 @@ def _plant_cached(m: Motor, B: float, ts: float, continuous: bool, theta: bool, 
 def _blocks(config: Config, continuous: bool, delay: bool) -> Tuple[List[_Block], List[str], str]:
     """Every block of the loop but the wire to the plant's input, the references, and what feeds that wire."""
     ts = config.ts
-    sensor, obs = config.sensor, config.observer
+    r = _native.resolve(config)  # the core's defaults: Jn, Ktn, the RTOB's cutoff, the model
+    sensor = config.sensor
     position = config.controller == "position"
     difference = sensor.velocity == "difference" and not continuous
     blocks = [_plant(config, continuous=continuous, theta=position, difference=difference)]
 
     raw = "omega_diff" if difference else "omega"
     if sensor.velocity_filter_cutoff:  # sensor.rs: zoh low-pass with its one-sample delay
-        num, den = _lowpass(sensor.velocity_filter_cutoff, ts, "zoh", continuous, delayed=True)
+        num, den = _lowpass(sensor.velocity_filter_cutoff, ts, "zoh", continuous)
         blocks.append(_first_order(num, den, [raw], "omega_meas"))
     else:
         blocks.append(_static(1.0, [raw], ["omega_meas"]))
@@ -152,20 +160,22 @@ def _blocks(config: Config, continuous: bool, delay: bool) -> Tuple[List[_Block]
         blocks.append(_static(1.0, ["i_ref"], ["i_prev"]))
     else:
         blocks.append(_first_order([0.0, 1.0], [1.0, 0.0], ["i_ref"], "i_prev"))
-    jn, ktn = _nominal(config)
-    g = obs.cutoff
-    g_r = g if obs.reaction_cutoff is None else obs.reaction_cutoff
-    b_hat = config.model.viscous
-    blocks.append(_observer("tau_dis_hat", g, obs.method, jn, ktn, 0.0, 1.0, ts, continuous))
+    jn, ktn = r["observer.nominal_inertia"], r["observer.nominal_torque_constant"]
+    g, g_r = r["observer.cutoff"], r["observer.reaction_cutoff"]
+    b_hat = r["friction_model.viscous"]
+    # the core's discrete coefficients (any cutoff: the analysis may go beyond what the core builds)
+    dob = _native.observer_coefficients(jn, g, ts, config.observer.method)
+    rtob = _native.observer_coefficients(jn, g_r, ts, config.observer.method)
+    blocks.append(_observer("tau_dis_hat", g, jn, ktn, 0.0, 1.0, dob, continuous))
     reference_rule = config.low_speed == "reference" or config.friction_from_reference
     if config.compensation == "dob_rtob" and reference_rule:
         # the RTOB removes F_hat(omega_r): -(Q(Ktn i + c omega) - c omega) + Q(B_hat omega_r)
-        blocks.append(_observer("tau_ext_meas", g_r, obs.method, jn, ktn, 0.0, -1.0, ts, continuous))
-        num, den = _lowpass(g_r, ts, obs.method, continuous, delayed=False)
+        blocks.append(_observer("tau_ext_meas", g_r, jn, ktn, 0.0, -1.0, rtob, continuous))
+        num, den = _observer_filter(g_r, rtob, continuous)
         blocks.append(_first_order(num, den, ["omega_r"], "tau_ext_ref", mix=[b_hat]))
         blocks.append(_sum(["tau_ext_meas", "tau_ext_ref"], "tau_ext_hat"))
     else:
-        blocks.append(_observer("tau_ext_hat", g_r, obs.method, jn, ktn, b_hat, -1.0, ts, continuous))
+        blocks.append(_observer("tau_ext_hat", g_r, jn, ktn, b_hat, -1.0, rtob, continuous))
 
     terms: List[str] = []
     if position:
@@ -178,8 +188,8 @@ def _blocks(config: Config, continuous: bool, delay: bool) -> Tuple[List[_Block]
         blocks.append(_sum(["omega_r", "-omega_meas"], "omega_error"))
         blocks += _pid("velocity_pid", config.velocity_pid, "omega_error", "omega_meas", "i_pid", ts, continuous)
         terms.append("i_pid")
-    elif config.controller != "none":
-        raise ValueError(f"controller = {config.controller!r} is not known: must be 'none', 'velocity' or 'position'")
+    elif config.controller not in _native.CONTROLLERS:  # no controller is built here to refuse it
+        raise ValueError(f"controller = {config.controller!r} is not known: must be one of {_native.CONTROLLERS}")
 
     comp = config.compensation
     if comp in ("model", "lugre"):
@@ -191,10 +201,8 @@ def _blocks(config: Config, continuous: bool, delay: bool) -> Tuple[List[_Block]
         blocks.append(_static(1.0 / ktn, ["tau_dis_hat"], ["i_comp"]))
     elif comp == "dob_rtob":
         blocks.append(_static([[1.0 / ktn, 1.0 / ktn]], ["tau_dis_hat", "tau_ext_hat"], ["i_comp"]))
-    elif comp != "none":
-        raise ValueError(
-            f"compensation = {comp!r} is not known: must be 'none', 'model', 'dob', 'dob_rtob' or 'lugre'"
-        )
+    elif comp not in _native.COMPENSATIONS:
+        raise ValueError(f"compensation = {comp!r} is not known: must be one of {_native.COMPENSATIONS}")
     if comp != "none":
         terms.append("i_comp")
     blocks.append(_sum(terms, "i_ref") if terms else _static(0.0, ["omega_meas"], ["i_ref"]))
