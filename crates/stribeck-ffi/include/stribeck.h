@@ -124,7 +124,9 @@ typedef struct StribeckParams {
   double nominal_torque_constant;
   // DOB cutoff, rad/s.
   double cutoff;
-  // RTOB cutoff, rad/s.
+  // RTOB cutoff, rad/s; 0: the DOB's cutoff, and the RTOB then runs
+  // through the DOB's own filter (one low-pass fewer; a cutoff equal to
+  // the DOB's builds a filter of its own, rounded differently).
   double reaction_cutoff;
   // `STRIBECK_METHOD_*`: the observers' discretisation.
   uint32_t method;
