@@ -150,40 +150,29 @@ def _parameters(cfg):
     h = ts / substeps
     j, kt = m.inertia, m.torque_constant
 
-    def neg(v, default):
-        return default if v is None else v
-
+    r = stribeck._native.resolve(cfg)  # the core's defaults (Jn, Ktn, the negative direction, ...)
     p = {}
     # plant friction (magnitudes per direction; breakaway = Coulomb)
-    p["tc_pos"] = fr.coulomb
-    p["tc_neg"] = neg(fr.coulomb_negative, fr.coulomb)
+    p["tc_pos"], p["tc_neg"] = r["friction.coulomb"], r["friction.coulomb_negative"]
     p["ts_pos"] = p["tc_pos"]
     p["ts_neg"] = p["tc_neg"]
-    b_pos, b_neg = fr.viscous, neg(fr.viscous_negative, fr.viscous)
+    b_pos, b_neg = r["friction.viscous"], r["friction.viscous_negative"]
     p["b_pos"], p["b_neg"] = b_pos, b_neg
     p["kt"] = kt
     p["forward"] = _discrete_ideal(j, kt, b_pos, h)
     p["backward"] = _discrete_ideal(j, kt, b_neg, h)
     p["substeps"] = substeps
-    # observers (dob.rs, zoh): a = exp(-g ts), b_now = 1 - a, b_prev = 0, c = Jn (exp(g ts) - 1)/ts
-    jn = neg(cfg.observer.nominal_inertia, j)
-    ktn = neg(cfg.observer.nominal_torque_constant, kt)
-
-    def observer(g):
-        x = g * ts
-        return math.exp(-x), -math.expm1(-x), 0.0, jn * math.expm1(g * ts) / ts
-
-    p["dob"] = observer(cfg.observer.cutoff)
-    p["rtob"] = observer(neg(cfg.observer.reaction_cutoff, cfg.observer.cutoff))
+    # observers (dob.rs, zoh): (a, b_now, b_prev, c) as the core discretises them
+    jn, ktn = r["observer.nominal_inertia"], r["observer.nominal_torque_constant"]
+    p["dob"] = stribeck._native.observer_coefficients(jn, r["observer.cutoff"], ts, "zoh")
+    p["rtob"] = stribeck._native.observer_coefficients(jn, r["observer.reaction_cutoff"], ts, "zoh")
     p["ktn"] = ktn
     p["inv_ktn"] = 1.0 / ktn
     # controller's friction model (friction.rs FrictionModel, no Stribeck)
-    p["m_tc_pos"] = model.coulomb
-    p["m_tc_neg"] = neg(model.coulomb_negative, model.coulomb)
-    p["m_b_pos"] = model.viscous
-    p["m_b_neg"] = neg(model.viscous_negative, model.viscous)
-    p["inv_eps"] = 1.0 / model.zero_speed_band
-    p["limit"] = math.inf if cfg.current_limit is None else cfg.current_limit
+    p["m_tc_pos"], p["m_tc_neg"] = r["friction_model.coulomb"], r["friction_model.coulomb_negative"]
+    p["m_b_pos"], p["m_b_neg"] = r["friction_model.viscous"], r["friction_model.viscous_negative"]
+    p["inv_eps"] = 1.0 / r["friction_model.zero_speed_band"]
+    p["limit"] = r["current_limit"]
     return p
 
 

@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (hand-written; keep in step with crates/stribeck-py)."""
 
-from typing import Any, Dict, List, Literal, Optional, Tuple, Union, final
+from typing import Any, Dict, List, Literal, Mapping, Optional, Tuple, Union, final
 
 from typing_extensions import Self
 
@@ -57,7 +57,7 @@ PARAMETERS: Tuple[str, ...]
 
 def resolve(
     config: Any,
-    params: Optional[Dict[str, Union[float, npt.NDArray[np.float64]]]] = None,
+    params: Optional[Mapping[str, Union[float, npt.NDArray[Any]]]] = None,
     motors: Optional[int] = None,
 ) -> Dict[str, Any]:
     """Every parameter of PARAMETERS as a run uses it: fields left None follow their defaults

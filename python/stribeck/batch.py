@@ -346,7 +346,8 @@ def simulate_batch(
             and math.isfinite(settling_band)):
         raise ValueError(f"settling_band = {settling_band!r} is out of range: must be finite and > 0")
     # the core names an unknown parameter; its defaults tell which parameters vary
-    per_motor = sum(isinstance(v, np.ndarray) for v in _native.resolve(config, arrays, motors).values())
+    per_motor = sum(isinstance(v, np.ndarray) for v in _native.resolve(
+        config, arrays, motors if any(a.ndim for a in arrays.values()) else None).values())
     noises = (config.sensor.current_noise > 0) + (config.sensor.velocity_noise > 0)
     _check_batch_memory(motors, steps, signals, per_motor, _series(tau_ext, omega_ref, theta_ref) + noises)
     arrays = _broadcast(arrays, motors)

@@ -219,6 +219,22 @@ impl Param {
         }
     }
 
+    /// The parameter's position in [`NAMES`] (the field enums list their
+    /// variants in that order; a test holds them to it).
+    pub fn index(self) -> usize {
+        match self {
+            Self::Motor(f) => f as usize,
+            Self::Friction(f) => 8 + f as usize,
+            Self::FrictionModel(f) => 16 + f as usize,
+            Self::ZeroSpeedBand => 24,
+            Self::Observer(f) => 25 + f as usize,
+            Self::VelocityPid(f) => 29 + f as usize,
+            Self::PositionPid(f) => 34 + f as usize,
+            Self::CurrentLimit => 39,
+            Self::SpeedLimit => 40,
+        }
+    }
+
     /// Whether the parameter belongs to the plant (else to the controller).
     pub fn is_plant(self) -> bool {
         matches!(self, Self::Motor(_) | Self::Friction(_))
@@ -402,8 +418,8 @@ mod tests {
 
     #[test]
     fn every_name_parses_and_nothing_else() {
-        for name in NAMES {
-            assert!(Param::parse(name).is_some(), "{name}");
+        for (k, name) in NAMES.iter().enumerate() {
+            assert_eq!(Param::parse(name).map(Param::index), Some(k), "{name}");
         }
         for bad in [
             "motor",

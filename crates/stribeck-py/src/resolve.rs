@@ -29,7 +29,10 @@ pub fn params() -> Vec<Param> {
 /// to its default.
 #[derive(Clone, Debug)]
 pub struct Raw {
-    values: Vec<(Param, Option<f64>)>,
+    /// Every parameter, in the order of [`PARAM_NAMES`] (parsed once).
+    params: Vec<Param>,
+    /// By [`Param::index`].
+    values: Vec<Option<f64>>,
     /// `Config.friction_model` is given (else the model is the true friction).
     model_given: bool,
     /// `Config.friction.zero_speed_band` (the model's when there is no model).
@@ -59,10 +62,11 @@ impl Raw {
                 } else {
                     None
                 };
-                Ok((p, value))
+                Ok(value)
             })
             .collect::<PyResult<Vec<_>>>()?;
         Ok(Self {
+            params: params(),
             values,
             model_given,
             friction_band: field(config, "friction.zero_speed_band")?,
@@ -78,20 +82,16 @@ impl Raw {
         match p {
             Param::FrictionModel(f) if !self.model_given => self.get(Param::Friction(f), over),
             Param::ZeroSpeedBand if !self.model_given => self.friction_band,
-            _ => self
-                .values
-                .iter()
-                .find(|(q, _)| *q == p)
-                .and_then(|(_, v)| *v),
+            _ => self.values.get(p.index()).copied().flatten(),
         }
     }
 
     /// Every parameter resolved, with `over` replacing fields.
     pub fn resolve(&self, over: &impl Fn(Param) -> Option<f64>) -> Vec<(Param, Option<f64>)> {
         let raw = |p: Param| self.get(p, over);
-        params()
-            .into_iter()
-            .map(|p| (p, resolved(p, &raw)))
+        self.params
+            .iter()
+            .map(|&p| (p, resolved(p, &raw)))
             .collect()
     }
 }
@@ -179,9 +179,11 @@ pub fn resolve<'py>(
             constants.insert(name, value.extract::<f64>()?);
         }
     }
-    let motors = motors
-        .or_else(|| columns.first().map(|(_, v)| v.len()))
-        .unwrap_or(1);
+    // Without arrays every motor resolves alike: one stands for them all.
+    let motors = match columns.first() {
+        Some((_, v)) => motors.unwrap_or(v.len()),
+        None => 1,
+    };
     let broadcast: Vec<(String, Vec<f64>)> = constants
         .into_iter()
         .map(|(n, v)| (n, vec![v; motors]))
@@ -206,25 +208,17 @@ pub fn resolve<'py>(
             .value(0, p)
             .map(|v| varying.value(0, p).unwrap_or(v))
     });
-    let per_motor: Vec<_> = (0..motors)
-        .map(|m| raw.resolve(&|p| overrides.value(m, p)))
-        .collect();
-    let cutoff = |m: usize| {
-        raw.get(Param::Observer(ObserverField::Cutoff), &|p| {
-            overrides.value(m, p)
-        })
-    };
     let out = PyDict::new(py);
     for (j, (p, mark)) in marked.iter().enumerate() {
         let name = PARAM_NAMES.get(j).copied().unwrap_or("?");
+        // Motor m's value alone (never a table of every motor's parameters).
         let value = |m: usize| {
-            let v = per_motor
-                .get(m)
-                .and_then(|r| r.get(j))
-                .and_then(|(_, v)| *v);
+            let field = |q: Param| raw.get(q, &|q| overrides.value(m, q));
             match p {
-                Param::Observer(ObserverField::ReactionCutoff) => v.or_else(|| cutoff(m)),
-                _ => v,
+                Param::Observer(ObserverField::ReactionCutoff) => {
+                    resolved(*p, &field).or_else(|| field(Param::Observer(ObserverField::Cutoff)))
+                }
+                _ => resolved(*p, &field),
             }
         };
         if mark.is_some_and(f64::is_nan) || (mark.is_none() && varies_with_cutoff(*p, &varying)) {

@@ -96,57 +96,38 @@ CASES = {
 }
 
 
-def _or(value, default):
-    return default if value is None else value
-
-
 def params_of(config) -> Dict[str, str]:
-    """The parameter lines for ``config``: everything the controller is built from."""
+    """The parameter lines for ``config``: everything the controller is built from,
+    with the defaults the core resolves (``stribeck._native.resolve``)."""
+    import stribeck
+
     model = config.friction_model if config.friction_model is not None else config.friction
     observer = config.observer
+    resolved = stribeck._native.resolve(config)
 
     def real(v, default=None) -> str:
         v = default if v is None else v
         return repr(float(v))
 
-    def pid(prefix: str, p) -> Dict[str, str]:
-        return {
-            f"{prefix}.kp": real(p.kp),
-            f"{prefix}.ki": real(p.ki),
-            f"{prefix}.kd": real(p.kd),
-            f"{prefix}.derivative_filter": real(p.derivative_filter),
-            f"{prefix}.integral_limit": real(p.integral_limit, math.inf),
-        }
+    def of(*paths: str) -> Dict[str, str]:
+        return {p: real(resolved[p]) for p in paths}
 
+    pid = ("kp", "ki", "kd", "derivative_filter", "integral_limit")
+    friction = ("coulomb", "static", "viscous", "coulomb_negative", "static_negative", "viscous_negative",
+                "stribeck_velocity", "stribeck_exponent", "zero_speed_band")
     out = {
         "ts": real(config.ts),
         "controller": config.controller,
         "compensation": config.compensation,
-        **pid("velocity_pid", config.velocity_pid),
-        **pid("position_pid", config.position_pid),
-        "observer.nominal_inertia": real(observer.nominal_inertia, config.motor.inertia),
-        "observer.nominal_torque_constant": real(
-            observer.nominal_torque_constant, config.motor.torque_constant
-        ),
-        "observer.cutoff": real(observer.cutoff),
+        **of(*(f"velocity_pid.{n}" for n in pid)),
+        **of(*(f"position_pid.{n}" for n in pid)),
+        **of("observer.nominal_inertia", "observer.nominal_torque_constant", "observer.cutoff"),
         # 0: None, the DOB's cutoff through the DOB's own filter (the C ABI's encoding)
         "observer.reaction_cutoff": real(observer.reaction_cutoff, 0.0),
         "observer.method": observer.method,
-        "friction_model.coulomb": real(model.coulomb),
-        "friction_model.static": real(model.static, model.coulomb),
-        "friction_model.viscous": real(model.viscous),
-        "friction_model.coulomb_negative": real(model.coulomb_negative, model.coulomb),
-        # the binding's defaults: static_negative, else static, else coulomb_negative, else coulomb
-        "friction_model.static_negative": real(
-            model.static_negative, _or(model.static, _or(model.coulomb_negative, model.coulomb))
-        ),
-        "friction_model.viscous_negative": real(model.viscous_negative, model.viscous),
-        "friction_model.stribeck_velocity": real(model.stribeck_velocity),
-        "friction_model.stribeck_exponent": real(model.stribeck_exponent),
-        "friction_model.zero_speed_band": real(model.zero_speed_band),
+        **of(*(f"friction_model.{n}" for n in friction)),
         "friction_from_reference": "true" if config.friction_from_reference else "false",
-        "current_limit": real(config.current_limit, math.inf),
-        "speed_limit": real(config.speed_limit, math.inf),
+        **of("current_limit", "speed_limit"),
         "ranges.speed": real(config.ranges.speed),
         "ranges.position": real(config.ranges.position),
     }
@@ -158,7 +139,7 @@ def params_of(config) -> Dict[str, str]:
     if config.adaptation is not None:
         a = config.adaptation
         out["adaptation.memory"] = real(a.memory)
-        out["adaptation.band"] = real(a.band, model.zero_speed_band)
+        out["adaptation.band"] = real(a.band, resolved["friction_model.zero_speed_band"])
         out["adaptation.speed"] = real(a.speed)
     if model.model != "static":
         out["friction_model.model"] = model.model
