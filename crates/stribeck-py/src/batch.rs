@@ -30,24 +30,24 @@ fn run<T: Precision + GroupScalar>(
     recording: Option<Recording<'_>>,
 ) -> PyResult<(stribeck_batch::Outcome, f64)> {
     let nominal: ClosedLoopConfig<T> = parsed.closed_loop::<T>()?;
-    // The plant is rebuilt when a plant field varies; the controller whenever
-    // anything does (its defaults may follow the plant, see `crate::resolve`).
-    let (plant, controller) = (overrides.touches_plant(), !overrides.is_empty());
+    // Each motor's fields resolved as `simulate` resolves its config's (a
+    // per-motor `motor.inertia` moves `Jn` too when the config leaves it
+    // None); a part whose parameters came out nominal is shared.
     let build = |m: usize| -> PyResult<ClosedLoopConfig<T>> {
-        if !controller {
+        if overrides.is_empty() {
             return Ok(nominal);
         }
         let mut p = parsed.clone();
         let resolved = p.raw.resolve(&|q| overrides.value(m, q));
         resolve::apply(&resolved, &mut p.motor, &mut p.controller);
         Ok(ClosedLoopConfig {
-            motor: if plant {
+            motor: if p.motor != parsed.motor {
                 MotorConfig::new(p.motor, p.ts, p.substeps).map_err(value_error)?
             } else {
                 nominal.motor
             },
             sensor: nominal.sensor,
-            controller: if controller {
+            controller: if p.controller != parsed.controller {
                 p.controller::<T>()?
             } else {
                 nominal.controller
