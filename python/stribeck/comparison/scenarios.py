@@ -22,6 +22,7 @@ from typing import Callable, Dict, Mapping, Tuple
 
 import numpy as np
 
+from .. import _native
 from .. import scenarios as signals
 from .._config import Config
 from .._simulate import SimulationResult, simulate
@@ -124,8 +125,8 @@ def _slow_sine(plant: Config, comp: Compensator) -> Outcome:
         "rms_current": metrics.control_effort(r.i_ref),
     }
     if cfg.adaptation is not None:
-        f = cfg.friction
-        true = (f.coulomb, f.coulomb if f.coulomb_negative is None else f.coulomb_negative)
+        resolved = _native.resolve(cfg)  # the plant's Coulomb torques, negative one defaulted by the core
+        true = (resolved["friction.coulomb"], resolved["friction.coulomb_negative"])
         out["coulomb_hat_error"] = max(abs(r.coulomb_hat[-1] / true[0] - 1), abs(r.coulomb_hat_negative[-1] / true[1] - 1))
     return Outcome(out, _decimate(r.t, omega_ref=ref, omega=r.omega, i_ref=r.i_ref))
 
