@@ -6,7 +6,8 @@
 //! breakaway torque, `"observer.nominal_inertia"` the `Jn` the observers use,
 //! whatever the config left to defaults. Whether one parameter follows
 //! another (e.g. `Jn = J` when the config gives no nominal inertia) is decided
-//! by the caller, which then overrides both.
+//! by the caller, which then overrides both (the Python binding resolves
+//! those defaults per motor: `crates/stribeck-py/src/resolve.rs`).
 //!
 //! Parameters of the electrical model that the config's model does not use
 //! (the armature resistance of an ideal current source, say) are ignored, as
@@ -218,6 +219,22 @@ impl Param {
         }
     }
 
+    /// The parameter's position in [`NAMES`] (the field enums list their
+    /// variants in that order; a test holds them to it).
+    pub fn index(self) -> usize {
+        match self {
+            Self::Motor(f) => f as usize,
+            Self::Friction(f) => 8 + f as usize,
+            Self::FrictionModel(f) => 16 + f as usize,
+            Self::ZeroSpeedBand => 24,
+            Self::Observer(f) => 25 + f as usize,
+            Self::VelocityPid(f) => 29 + f as usize,
+            Self::PositionPid(f) => 34 + f as usize,
+            Self::CurrentLimit => 39,
+            Self::SpeedLimit => 40,
+        }
+    }
+
     /// Whether the parameter belongs to the plant (else to the controller).
     pub fn is_plant(self) -> bool {
         matches!(self, Self::Motor(_) | Self::Friction(_))
@@ -232,7 +249,7 @@ impl Param {
             Self::ZeroSpeedBand => controller.zero_speed_band = value,
             Self::Observer(f) => match f {
                 ObserverField::Cutoff => controller.observer.cutoff = value,
-                ObserverField::ReactionCutoff => controller.reaction_cutoff = value,
+                ObserverField::ReactionCutoff => controller.reaction_cutoff = Some(value),
                 ObserverField::NominalInertia => controller.observer.nominal_inertia = value,
                 ObserverField::NominalTorqueConstant => {
                     controller.observer.nominal_torque_constant = value
@@ -364,6 +381,17 @@ impl<'a> Overrides<'a> {
         Ok(())
     }
 
+    /// Whether nothing is overridden.
+    pub fn is_empty(&self) -> bool {
+        self.entries.is_empty()
+    }
+
+    /// Motor `m`'s value of `param`, if it is overridden (the last push wins, as in [`Self::apply`]).
+    pub fn value(&self, m: usize, param: Param) -> Option<f64> {
+        let (_, values) = self.entries.iter().rev().find(|(p, _)| *p == param)?;
+        values.get(m).copied()
+    }
+
     /// Whether any plant parameter varies (else the nominal plant can be shared).
     pub fn touches_plant(&self) -> bool {
         self.entries.iter().any(|(p, _)| p.is_plant())
@@ -390,8 +418,8 @@ mod tests {
 
     #[test]
     fn every_name_parses_and_nothing_else() {
-        for name in NAMES {
-            assert!(Param::parse(name).is_some(), "{name}");
+        for (k, name) in NAMES.iter().enumerate() {
+            assert_eq!(Param::parse(name).map(Param::index), Some(k), "{name}");
         }
         for bad in [
             "motor",
@@ -403,6 +431,20 @@ mod tests {
         ] {
             assert!(Param::parse(bad).is_none(), "{bad}");
         }
+    }
+
+    #[test]
+    fn a_motor_reads_the_last_value_pushed() {
+        let (first, second) = ([1.0, 2.0], [3.0, 4.0]);
+        let mut o = Overrides::new();
+        assert!(o.is_empty());
+        o.push("motor.inertia", &first, 2).unwrap();
+        o.push("motor.inertia", &second, 2).unwrap();
+        let inertia = Param::parse("motor.inertia").unwrap();
+        assert_eq!(o.value(1, inertia), Some(4.0));
+        assert_eq!(o.value(2, inertia), None, "no motor 2");
+        assert_eq!(o.value(0, Param::CurrentLimit), None);
+        assert!(!o.is_empty());
     }
 
     #[test]
