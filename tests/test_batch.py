@@ -175,7 +175,7 @@ def test_bad_input_is_named(table1, monkeypatch):
         stribeck.simulate_batch(table1, 0.01, params={"motor.inertia": [1e-4], "observer.cutoff": [1.0, 2.0]})
     with pytest.raises(ValueError, match="motors="):
         stribeck.simulate_batch(table1, 0.01)
-    with pytest.raises(ValueError, match=r"params\['motor.inertia'\]\[1\] is NaN"):
+    with pytest.raises(ValueError, match=r'params\["motor.inertia"\]\[1\] is NaN'):
         stribeck.simulate_batch(table1, 0.01, params={"motor.inertia": [1e-4, np.nan]})
     with pytest.raises(TypeError, match="real numbers"):
         stribeck.simulate_batch(table1, 0.01, params={"motor.inertia": ["a"]})

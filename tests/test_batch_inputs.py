@@ -168,13 +168,13 @@ def test_bad_shapes_and_seeds_are_named(table1, monkeypatch):
         with pytest.raises(ValueError, match=rf"{name}\[2, 40\] = inf must be finite"):
             stribeck.simulate_batch(table1, 0.01, motors=motors, **{name: bad})
     seed = "sensor.seed"
-    with pytest.raises(TypeError, match=r"params\['sensor.seed'\] must hold integers"):
+    with pytest.raises(TypeError, match=r'params\["sensor.seed"\] must hold integers'):
         stribeck.simulate_batch(table1, 0.01, params={seed: [1.0, 2.0]})
-    with pytest.raises(ValueError, match=r"params\['sensor.seed'\]\[1\] = -2 is out of range: must be >= 0"):
+    with pytest.raises(ValueError, match=r'params\["sensor.seed"\]\[1\] = -2 is out of range: must be >= 0'):
         stribeck.simulate_batch(table1, 0.01, params={seed: [1, -2]})
-    with pytest.raises(ValueError, match=r"params\['sensor.seed'\] has 2 values: must have one per motor \(3\)"):
+    with pytest.raises(ValueError, match=r'params\["sensor.seed"\] has 2 values: must have one per motor \(3\)'):
         stribeck.simulate_batch(table1, 0.01, params={seed: [1, 2]}, motors=3)
-    with pytest.raises(ValueError, match=r"params\['motor.inertia'\] has 3 values: must have one per motor \(2\)"):
+    with pytest.raises(ValueError, match=r'params\["motor.inertia"\] has 3 values: must have one per motor \(2\)'):
         stribeck.simulate_batch(table1, 0.01, params={seed: [1, 2], "motor.inertia": [1e-4] * 3})
     with pytest.raises(ValueError, match="both choose the noise"):
         stribeck.simulate_batch(table1, 0.01, params={seed: [1, 2]}, noise="independent")

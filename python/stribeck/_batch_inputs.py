@@ -14,6 +14,7 @@ from ._simulate import ArrayLike, _noise, _signal
 NOISE = ("shared", "independent")
 
 SEED = "sensor.seed"  # the params key of the per-motor noise seeds
+_KEY = f'params["{SEED}"]'  # as the core names a parameter in its messages
 
 
 def batch_signal(name: str, value: object, motors: int, steps: int) -> ArrayLike:
@@ -45,13 +46,13 @@ def pop_seeds(params: Optional[Mapping[str, ArrayLike]]) -> Tuple[Optional[Mappi
     rest = {k: v for k, v in params.items() if k != SEED}
     seeds = np.asarray(params[SEED])
     if seeds.dtype.kind not in "iu":
-        raise TypeError(f"params[{SEED!r}] must hold integers (a noise seed per motor), got dtype {seeds.dtype}")
+        raise TypeError(f"{_KEY} must hold integers (a noise seed per motor), got dtype {seeds.dtype}")
     if seeds.ndim > 1:
-        raise ValueError(f"params[{SEED!r}] must be 1-D (one seed per motor), got shape {seeds.shape}")
+        raise ValueError(f"{_KEY} must be 1-D (one seed per motor), got shape {seeds.shape}")
     negative = np.flatnonzero(seeds.ravel() < 0)
     if negative.size:
         k = int(negative[0])
-        raise ValueError(f"params[{SEED!r}][{k}] = {seeds.ravel()[k]} is out of range: must be >= 0 "
+        raise ValueError(f"{_KEY}[{k}] = {seeds.ravel()[k]} is out of range: must be >= 0 "
                          "(a seed of numpy's default generator)")
     return rest, seeds.astype(np.int64)
 
@@ -73,12 +74,12 @@ def noise_seeds(config: Config, noise: Optional[str], given: Optional[np.ndarray
                 ) -> Optional[np.ndarray]:
     """Each motor's noise seed, or None when every motor gets the config's sequence (``"shared"``)."""
     if noise is not None and noise not in NOISE:
-        raise ValueError(f"noise = {noise!r} is not known: must be one of {NOISE} (or params[{SEED!r}])")
+        raise ValueError(f"noise = {noise!r} is not known: must be one of {NOISE} (or {_KEY})")
     if given is not None:
         if noise is not None:
-            raise ValueError(f"noise = {noise!r} and params[{SEED!r}] both choose the noise: give one of them")
+            raise ValueError(f"noise = {noise!r} and {_KEY} both choose the noise: give one of them")
         if given.ndim == 1 and given.size != motors:
-            raise ValueError(f"params[{SEED!r}] has {given.size} values: must have one per motor ({motors})")
+            raise ValueError(f"{_KEY} has {given.size} values: must have one per motor ({motors})")
         return np.broadcast_to(given, (motors,)).copy()
     if noise == "independent":
         return independent_seeds(config.sensor.seed, motors)

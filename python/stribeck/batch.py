@@ -65,9 +65,9 @@ def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) ->
             raise TypeError(f"params names must be str, got {type(name).__name__}")
         array = np.asarray(value)
         if array.dtype.kind not in "iuf" or array.dtype == np.bool_:
-            raise TypeError(f"params[{name!r}] must hold real numbers, got dtype {array.dtype}")
+            raise TypeError(f'params["{name}"] must hold real numbers, got dtype {array.dtype}')
         if array.ndim > 1:
-            raise ValueError(f"params[{name!r}] must be 1-D (one value per motor), got shape {array.shape}")
+            raise ValueError(f'params["{name}"] must be 1-D (one value per motor), got shape {array.shape}')
         arrays[name] = np.array(array, dtype=np.float64)  # a copy: the result keeps it
     lengths = {name: a.size for name, a in arrays.items() if a.ndim == 1}
     sizes = set(lengths.values())
@@ -82,7 +82,7 @@ def _check_params(params: Optional[Mapping[str, Any]], motors: Optional[int]) ->
     for name, a in arrays.items():
         if np.isnan(a).any():
             k = int(np.flatnonzero(np.isnan(a))[0]) if a.ndim else 0
-            raise ValueError(f"params[{name!r}][{k}] is NaN")
+            raise ValueError(f'params["{name}"][{k}] is NaN')
     return arrays, motors
 
 
