@@ -190,3 +190,16 @@ def test_bad_shapes_and_seeds_are_named(table1, monkeypatch):
         stribeck.simulate_batch(table1, 0.1, motors=20, tau_ext=tau, record="metrics")
     with pytest.raises(MemoryError, match=r"40 rows x 1000 steps x 2 copies x 8 bytes of per-motor inputs and noise"):
         stribeck.simulate_batch(_noisy(table1), 0.1, motors=20, noise="independent", record="metrics")
+
+
+def test_a_per_motor_input_alone_tells_the_number_of_motors(table1):
+    amplitudes = (0.005, 0.01, 0.02)
+    tau = np.stack([stribeck.scenarios.pulse(table1, 0.05, amplitude=a, start=0.01, width=0.01)
+                    for a in amplitudes])
+    batch = stribeck.simulate_batch(table1, 0.05, tau_ext=tau, signals=["tau_ext_hat"])
+    assert batch.motors == len(amplitudes)
+    for m in range(len(amplitudes)):
+        one = stribeck.simulate(table1, 0.05, tau_ext=tau[m])
+        np.testing.assert_array_equal(batch.tau_ext_hat[m], one.tau_ext_hat)
+    with pytest.raises(ValueError, match="give motors="):
+        stribeck.simulate_batch(table1, 0.05, tau_ext=tau, omega_ref=np.zeros((2, tau.shape[1])))

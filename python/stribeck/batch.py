@@ -259,7 +259,9 @@ def simulate_batch(
         own friction (after its ``"friction.*"`` replacements).
         ``"sensor.seed"`` takes integers >= 0, one noise seed per motor (see ``noise``).
     motors : int, optional
-        Number of motors; needed only when ``params`` has no array.
+        Number of motors; needed only when neither ``params`` nor
+        ``params["sensor.seed"]`` has an array and no input is a
+        ``(motors, steps)`` array.
     tau_ext, omega_ref, theta_ref : float or array
         Inputs, as for :func:`stribeck.simulate` (N*m, rad/s, rad): a float or
         a ``(steps,)`` array (one value per control period), shared by every
@@ -345,6 +347,12 @@ def simulate_batch(
     other_params, given_seeds = _inputs.pop_seeds(params)
     if motors is None and given_seeds is not None and given_seeds.ndim == 1:
         motors = given_seeds.size
+    if motors is None and not (isinstance(other_params, Mapping)
+                               and any(np.ndim(v) == 1 for v in other_params.values())):
+        # no per-motor parameter: a (motors, steps) input tells the count
+        counts = {np.shape(v)[0] for v in (tau_ext, omega_ref, theta_ref) if np.ndim(v) == 2}
+        if len(counts) == 1:
+            motors = counts.pop()
     arrays, motors = _check_params(other_params, motors)
     seeds = _inputs.noise_seeds(config, noise, given_seeds, motors)
     if on_divergence not in ("raise", "nan"):
