@@ -1,6 +1,6 @@
 """Type stubs of the Rust extension (hand-written; keep in step with crates/stribeck-py)."""
 
-from typing import Any, Dict, List, Literal, Optional, Tuple, Union, final
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, final
 
 from typing_extensions import Self
 
@@ -14,6 +14,7 @@ __all__ = [
     "__version__",
     "build_profile",
     "GROUP_SIZE",
+    "SIGNALS",
     "simulate",
     "observe",
     "simulate_batch",
@@ -29,6 +30,8 @@ __version__: str
 build_profile: Literal["debug", "release"]
 GROUP_SIZE: int
 """Motors per group of a batch worker (the lane-parallel kernel's width)."""
+SIGNALS: Tuple[str, ...]
+"""The recorded-signal table of the core (stribeck_core::Field::ALL): the names, in recording order."""
 
 def simulate(
     config: Any,
@@ -39,9 +42,11 @@ def simulate(
     current_noise: _Signal,
     velocity_noise: _Signal,
     precision: _Precision = "f64",
+    signals: Optional[Sequence[str]] = None,
 ) -> Dict[str, Any]:
-    """Run `steps` control periods; a dict of float64 arrays (the signals of
-    SimulationResult, `z` last) plus "loop_seconds". Input arrays are copied
+    """Run `steps` control periods; a dict of float64 arrays, one per name of
+    `signals` (default every one of SIGNALS, in its order) plus
+    "loop_seconds". An unknown or repeated name raises ValueError. Input arrays are copied
     before the GIL is released; Ctrl-C raises KeyboardInterrupt within ms; a
     plant state that leaves the finite range raises FloatingPointError."""
 

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import os
-from dataclasses import dataclass
-from typing import List, Literal, Optional, Tuple, Union, cast
+from dataclasses import dataclass, fields
+from typing import Any, Dict, List, Literal, Optional, Sequence, Tuple, Union, cast
 
 import numpy as np
 import numpy.typing as npt
@@ -13,7 +13,7 @@ from . import _native
 from ._config import Config
 from ._fidelity import warn_coarse_gains
 
-__all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coefficients"]
+__all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coefficients", "SIGNALS"]
 
 ArrayLike = Union[float, np.ndarray]
 #: A float64 array, the type of every signal of a result.
@@ -22,15 +22,41 @@ FloatArray = npt.NDArray[np.float64]
 #: Number type of the controller: IEEE double, single, or Q7.24 fixed point.
 Precision = Literal["f64", "f32", "q"]
 _PRECISIONS = ("f64", "f32", "q")
-_RECORDED = 20  # signals of a SimulationResult (stribeck-py's SIGNALS)
+
+#: The recorded signals, in recording order: the core's table
+#: (``stribeck_core::Field``), the array attributes of :class:`SimulationResult`
+#: besides ``t``, and what ``signals=`` of :func:`simulate` and
+#: :func:`stribeck.simulate_batch` chooses from.
+SIGNALS: Tuple[str, ...] = _native.SIGNALS
 
 
-@dataclass(frozen=True, eq=False)
+def _check_signals(signals: Optional[Sequence[str]]) -> Tuple[str, ...]:
+    """``signals`` as a tuple of known names, each once, in the order given (None: all)."""
+    if signals is None:
+        return SIGNALS
+    if isinstance(signals, (str, bytes)):
+        raise TypeError(f"signals must be a sequence of signal names, got a {type(signals).__name__} "
+                        f"({signals!r}); e.g. signals=[{signals!r}]")
+    try:
+        names = tuple(signals)
+    except TypeError:
+        raise TypeError(f"signals must be a sequence of signal names, got {type(signals).__name__}") from None
+    for s in names:
+        if not isinstance(s, str):
+            raise TypeError(f"signals must hold signal names (str), got {s!r} ({type(s).__name__})")
+        if s not in SIGNALS:
+            raise ValueError(f"signals has an unknown signal {s!r}: must be among {', '.join(SIGNALS)}")
+    return tuple(dict.fromkeys(names))
+
+
+@dataclass(frozen=True, eq=False, repr=False)
 class SimulationResult:
     """One run of :func:`simulate`: equal-length 1-D float64 arrays, one value per control period.
 
     Sample ``k`` holds the plant's state at ``t[k] = k*ts`` and what was
-    applied over the period that starts there.
+    applied over the period that starts there. A run with ``signals=[...]``
+    holds only those (see :attr:`signals`); reading another raises an
+    ``AttributeError`` that names it and how to record it.
 
     Attributes
     ----------
@@ -101,6 +127,34 @@ class SimulationResult:
 
     def __len__(self) -> int:
         return len(self.t)
+
+    @property
+    def signals(self) -> Tuple[str, ...]:
+        """The recorded signals, in the order of :data:`SIGNALS`."""
+        return tuple(s for s in SIGNALS if s in self.__dict__)
+
+    def __getattr__(self, name: str) -> Any:
+        # Only reached for an attribute the instance lacks: a signal left out by signals=[...].
+        if name in SIGNALS:
+            raise AttributeError(
+                f"{name!r} was not recorded: this run kept signals={list(self.signals)!r}; "
+                f"record it with stribeck.simulate(..., signals=[..., {name!r}]) (or signals=None for all)"
+            )
+        raise AttributeError(f"{type(self).__name__!r} object has no attribute {name!r}")
+
+    def __repr__(self) -> str:
+        shown = ", ".join(f"{f.name}={self.__dict__[f.name]!r}" for f in fields(self) if f.name in self.__dict__)
+        return f"{type(self).__name__}({shown})"
+
+    @classmethod
+    def _recorded(cls, traces: Dict[str, FloatArray], **rest: Any) -> "SimulationResult":
+        """A result holding only the signals in ``traces`` (the others raise on access)."""
+        if set(traces) == set(SIGNALS):
+            return cls(**traces, **rest)
+        result = object.__new__(cls)
+        for name, value in {**traces, **rest}.items():
+            object.__setattr__(result, name, value)
+        return result
 
 
 def _check_config(config: object) -> Config:
@@ -214,6 +268,7 @@ def simulate(
     omega_ref: ArrayLike = 0.0,
     theta_ref: ArrayLike = 0.0,
     precision: Precision = "f64",
+    signals: Optional[Sequence[str]] = None,
 ) -> SimulationResult:
     """Simulate the motor under its controller for ``duration`` seconds.
 
@@ -237,6 +292,12 @@ def simulate(
         Number type the controller runs in (the plant is always f64): IEEE
         double, single, or Q7.24 fixed point (i32, saturating) on per-unit
         signals scaled by ``config.ranges`` and ``config.current_limit``.
+    signals : sequence of str, optional
+        The signals to record (names of :data:`SIGNALS`); default all. The
+        loop writes each one straight into its array, so memory and the cost
+        of recording grow with the number asked for; ``signals=[]`` records
+        nothing but the time grid. The others are absent from the result
+        (reading one raises ``AttributeError``).
 
     Returns
     -------
@@ -246,7 +307,10 @@ def simulate(
     ------
     ValueError
         A parameter out of range (named, with its range; the plant's
-        physical range is in :class:`Motor`), or more than 2**53 periods.
+        physical range is in :class:`Motor`), more than 2**53 periods, or
+        an unknown signal name (the message lists the known ones).
+    TypeError
+        ``signals`` is a str, or holds something other than names.
     MemoryError
         Before anything is allocated, when the run would need more memory
         than the system reports available, or than the environment variable
@@ -277,17 +341,18 @@ def simulate(
     """
     config = _check_config(config)
     precision = _check_precision(precision)
+    recorded = _check_signals(signals)
     warn_coarse_gains(config, precision)
     steps = config.steps(duration)
     sensor = config.sensor
     # Per step: the recorded signals and the time grid, and for each input
     # array (noise included) the conversion and the native copy.
     noises = (sensor.current_noise > 0) + (sensor.velocity_noise > 0)
-    arrays = _RECORDED + 1 + 2 * (_series(tau_ext, omega_ref, theta_ref) + noises)
+    arrays = len(recorded) + 1 + 2 * (_series(tau_ext, omega_ref, theta_ref) + noises)
     _check_memory(
         "simulate", steps * arrays * 8, f"duration = {duration} s is {steps} steps x {arrays} arrays x 8 bytes",
-        "shorten duration (or run stribeck.simulate_batch with record='metrics', whose memory does not grow "
-        "with steps but for the time grid)",
+        "shorten duration, record fewer signals (signals=[...]), or run stribeck.simulate_batch with "
+        "record='metrics' (memory independent of steps but for the time grid)",
     )
     out = _native.simulate(
         config,
@@ -298,14 +363,15 @@ def simulate(
         _noise(sensor.current_noise, sensor.seed, 0, steps),
         _noise(sensor.velocity_noise, sensor.seed, 1, steps),
         precision,
+        recorded,
     )
     loop_seconds = out.pop("loop_seconds")
-    return SimulationResult(
+    return SimulationResult._recorded(
+        out,
         t=np.arange(steps, dtype=np.float64) * config.ts,
         config=config,
         precision=precision,
         loop_seconds=loop_seconds,
-        **out,
     )
 
 

@@ -24,20 +24,17 @@ import numpy as np
 
 from . import _native
 from ._config import Config, real_number
+from ._simulate import SIGNALS as _SIGNALS
 from ._simulate import (
-    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_memory, _check_precision, _noise,
-    _series, _signal, _size,
+    ArrayLike, FloatArray, Precision, SimulationResult, _check_config, _check_memory, _check_precision,
+    _check_signals, _noise, _series, _signal, _size,
 )
 
 __all__ = ["BatchResult", "simulate_batch", "PARAMETERS", "SIGNALS", "METRICS"]
 
-#: Signals ``record="full"`` can keep (those of :class:`stribeck.SimulationResult`).
-SIGNALS = (
-    "theta", "omega", "theta_meas", "omega_meas", "i_ref", "current", "tau_dis_hat", "tau_ext_hat",
-    "tau_fric", "tau_ext", "p", "i", "d", "compensation", "omega_ref",
-    "coulomb_hat", "coulomb_hat_negative", "viscous_hat", "viscous_hat_negative",
-    "z",
-)
+#: Signals ``record="full"`` can keep (those of :class:`stribeck.SimulationResult`,
+#: from the core's table: ``stribeck._native.SIGNALS``).
+SIGNALS = _SIGNALS
 
 #: Per-motor metrics, computed online (see :func:`simulate_batch`).
 METRICS = (
@@ -400,12 +397,7 @@ def simulate_batch(
     if signals is None:
         signals = SIGNALS if record == "full" else ()
     else:
-        if isinstance(signals, str):
-            raise TypeError("signals must be a sequence of signal names, got a str")
-        signals = tuple(signals)
-        for s in signals:
-            if s not in SIGNALS:
-                raise ValueError(f"signals has an unknown signal {s!r}: must be among {', '.join(SIGNALS)}")
+        signals = _check_signals(signals)
         if record == "metrics" and signals:
             raise ValueError("signals is only used with record='full'")
     if threads is not None and (isinstance(threads, bool) or not isinstance(threads, (int, np.integer))

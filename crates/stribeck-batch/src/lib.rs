@@ -46,119 +46,20 @@ pub mod kernel;
 mod lanes;
 pub mod metrics;
 pub mod params;
+pub mod record;
 
 use rayon::prelude::*;
-use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q24};
+use record::{Rows, SampleRecorder};
+use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Scalar, Q24};
 
 pub use guard::{Cancel, Stop};
 pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
+/// The recorded-signal table is the core's (`Field::ALL`, `Field::name`).
+pub use stribeck_core::Field;
 
 /// Motors stepped in lock-step by one worker (the lanes of [`kernel`]).
 pub const GROUP_SIZE: usize = kernel::GROUP_SIZE;
-
-/// A recorded signal of [`Sample`].
-#[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub enum Field {
-    /// True angle, rad.
-    Theta,
-    /// True speed, rad/s.
-    Omega,
-    /// Measured angle, rad.
-    ThetaMeas,
-    /// Measured speed, rad/s.
-    OmegaMeas,
-    /// Current command, A.
-    IRef,
-    /// Armature current, A.
-    Current,
-    /// DOB estimate, N*m.
-    TauDisHat,
-    /// RTOB estimate, N*m.
-    TauExtHat,
-    /// True friction, N*m.
-    TauFric,
-    /// Applied external torque, N*m.
-    TauExt,
-    /// Velocity PID proportional part, A.
-    P,
-    /// Integral part, A.
-    I,
-    /// Derivative part, A.
-    D,
-    /// Compensation current, A.
-    Compensation,
-    /// Speed reference followed, rad/s.
-    OmegaRef,
-    /// The controller's Coulomb friction, `omega > 0`, N*m.
-    CoulombHat,
-    /// The same, `omega < 0`.
-    CoulombHatNegative,
-    /// The controller's viscous coefficient, `omega > 0`, N*m*s/rad.
-    ViscousHat,
-    /// The same, `omega < 0`.
-    ViscousHatNegative,
-    /// LuGre bristle deflection, rad.
-    Z,
-}
-
-/// Every field with its name (the names of `stribeck.SimulationResult`).
-pub const FIELDS: [(&str, Field); 20] = [
-    ("theta", Field::Theta),
-    ("omega", Field::Omega),
-    ("theta_meas", Field::ThetaMeas),
-    ("omega_meas", Field::OmegaMeas),
-    ("i_ref", Field::IRef),
-    ("current", Field::Current),
-    ("tau_dis_hat", Field::TauDisHat),
-    ("tau_ext_hat", Field::TauExtHat),
-    ("tau_fric", Field::TauFric),
-    ("tau_ext", Field::TauExt),
-    ("p", Field::P),
-    ("i", Field::I),
-    ("d", Field::D),
-    ("compensation", Field::Compensation),
-    ("omega_ref", Field::OmegaRef),
-    ("coulomb_hat", Field::CoulombHat),
-    ("coulomb_hat_negative", Field::CoulombHatNegative),
-    ("viscous_hat", Field::ViscousHat),
-    ("viscous_hat_negative", Field::ViscousHatNegative),
-    ("z", Field::Z),
-];
-
-impl Field {
-    /// The field called `name`.
-    pub fn parse(name: &str) -> Option<Self> {
-        FIELDS.iter().find(|(n, _)| *n == name).map(|(_, f)| *f)
-    }
-
-    /// Its value in a sample.
-    #[inline(always)]
-    pub fn of(self, s: &Sample) -> f64 {
-        match self {
-            Field::Theta => s.theta,
-            Field::Omega => s.omega,
-            Field::ThetaMeas => s.theta_meas,
-            Field::OmegaMeas => s.omega_meas,
-            Field::IRef => s.i_ref,
-            Field::Current => s.current,
-            Field::TauDisHat => s.tau_dis_hat,
-            Field::TauExtHat => s.tau_ext_hat,
-            Field::TauFric => s.tau_fric,
-            Field::TauExt => s.tau_ext,
-            Field::P => s.p,
-            Field::I => s.i,
-            Field::D => s.d,
-            Field::Compensation => s.compensation,
-            Field::OmegaRef => s.omega_ref,
-            Field::CoulombHat => s.coulomb_hat,
-            Field::CoulombHatNegative => s.coulomb_hat_negative,
-            Field::ViscousHat => s.viscous_hat,
-            Field::ViscousHatNegative => s.viscous_hat_negative,
-            Field::Z => s.z,
-        }
-    }
-}
 
 /// Signals to record and where: `rows[j]` holds `fields[j]` as a row-major
 /// `motors x steps` array.
@@ -514,11 +415,14 @@ fn run_group<T: Scalar>(
         .max()
         .unwrap_or(1);
     let chunk = guard::chunk(substeps, configs.len());
+    let mut recorder = SampleRecorder::new(Rows::new(fields, rows, configs.len(), steps));
+    let recording = recorder.is_recording();
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
         for k in from..to {
             let input = job.inputs.at(k);
+            let slot = if recording { recorder.next() } else { 0 };
             for (lane, ((config, state), acc)) in configs
                 .iter()
                 .zip(states.iter_mut())
@@ -527,12 +431,13 @@ fn run_group<T: Scalar>(
             {
                 let sample = config.step(state, &input);
                 acc.record(k, &sample);
-                for (row, field) in rows.iter_mut().zip(fields) {
-                    if let Some(slot) = row.get_mut(lane * steps + k) {
-                        *slot = field.of(&sample);
-                    }
+                if recording {
+                    recorder.put(slot, lane, &sample);
                 }
             }
+        }
+        if recording {
+            recorder.flush();
         }
         let lanes = states.iter().take(configs.len());
         if let Some(lane) = lanes.map(|s| guard::finite(&s.motor)).position(|ok| !ok) {

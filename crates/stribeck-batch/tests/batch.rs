@@ -2,9 +2,7 @@
 //! metrics, whatever the thread count.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing)]
 
-use stribeck_batch::{
-    simulate, BatchError, Field, Job, MetricOptions, Overrides, Recording, FIELDS,
-};
+use stribeck_batch::{simulate, BatchError, Field, Job, MetricOptions, Overrides, Recording};
 use stribeck_core::*;
 
 const TS: f64 = 1e-4;
@@ -68,7 +66,7 @@ fn every_motor_matches_its_single_run_on_any_thread_count() {
         tau_ext: Signal::Series(&tau),
         ..Inputs::default()
     };
-    let fields: Vec<Field> = FIELDS.iter().map(|(_, f)| *f).collect();
+    let fields: Vec<Field> = Field::ALL.to_vec();
     let mut previous: Option<Vec<Vec<f64>>> = None;
     for threads in [1, 2, 3] {
         let job = Job {
@@ -103,7 +101,7 @@ fn every_motor_matches_its_single_run_on_any_thread_count() {
                 .unwrap();
             let row = |j: usize| &out[j][m * steps..(m + 1) * steps];
             for (j, field) in fields.iter().enumerate() {
-                let single: Vec<f64> = all.iter().map(|s| field.of(s)).collect();
+                let single: Vec<f64> = all.iter().map(|s| s.get(*field)).collect();
                 assert_eq!(row(j), single.as_slice(), "motor {m} field {field:?}");
             }
             let metrics = outcome.metrics[m];

@@ -16,7 +16,7 @@
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
 
 use stribeck_batch::{
-    kernel, simulate, Accumulator, Field, Job, MetricOptions, Recording, Reference, FIELDS,
+    kernel, simulate, Accumulator, Field, Job, MetricOptions, Recording, Reference,
 };
 use stribeck_core::*;
 
@@ -276,7 +276,7 @@ fn check(seed: u64) -> (usize, usize) {
         at: Some(rng.next() as usize % steps),
         settling_band: 0.02,
     };
-    let fields: Vec<Field> = FIELDS.iter().map(|(_, f)| *f).collect();
+    let fields: Vec<Field> = Field::ALL.to_vec();
     // the singles, and how many groups the kernel takes
     let mut singles = Vec::new();
     for m in 0..motors {
@@ -316,7 +316,7 @@ fn check(seed: u64) -> (usize, usize) {
             for (j, field) in fields.iter().enumerate() {
                 let row = &out[j][m * steps..(m + 1) * steps];
                 for (k, (got, x)) in row.iter().zip(samples).enumerate() {
-                    let want = field.of(x);
+                    let want = x.get(*field);
                     assert!(
                         got.to_bits() == want.to_bits(),
                         "seed {seed} motor {m} {field:?} step {k}: {got:e} != {want:e} ({s:?}, {:?})",
@@ -423,7 +423,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
         at: None,
         settling_band: 0.02,
     };
-    let fields: Vec<Field> = FIELDS.iter().map(|(_, f)| *f).collect();
+    let fields: Vec<Field> = Field::ALL.to_vec();
     let motors = params.len();
     let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
     let recording = Recording {
@@ -452,7 +452,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
             for (k, (got, x)) in row.iter().zip(&samples).enumerate() {
                 assert_eq!(
                     got.to_bits(),
-                    field.of(x).to_bits(),
+                    x.get(*field).to_bits(),
                     "motor {m} {field:?} step {k}"
                 );
             }

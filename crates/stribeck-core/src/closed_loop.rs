@@ -16,6 +16,7 @@
 
 use crate::compensator::{ControllerConfig, ControllerState};
 use crate::motor::{MotorConfig, MotorState};
+pub use crate::sample::Sample;
 use crate::scalar::Scalar;
 use crate::sensor::{SensorConfig, SensorState};
 
@@ -56,64 +57,6 @@ pub struct StepInput {
     pub current_noise: f64,
     /// Noise added to the measured speed, rad/s.
     pub velocity_noise: f64,
-}
-
-/// Everything recorded for one control period, SI units.
-#[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Sample {
-    /// True angle, rad.
-    pub theta: f64,
-    /// True speed, rad/s.
-    pub omega: f64,
-    /// Measured angle, rad.
-    pub theta_meas: f64,
-    /// Measured speed, rad/s.
-    pub omega_meas: f64,
-    /// Current command after saturation, A.
-    pub i_ref: f64,
-    /// Armature current at `t`, A.
-    pub current: f64,
-    /// DOB estimate, N*m.
-    pub tau_dis_hat: f64,
-    /// RTOB estimate, N*m.
-    pub tau_ext_hat: f64,
-    /// True friction torque at `t`, N*m.
-    pub tau_fric: f64,
-    /// Applied external torque, N*m.
-    pub tau_ext: f64,
-    /// Velocity PID parts and compensation, A.
-    pub p: f64,
-    /// Integral part, A.
-    pub i: f64,
-    /// Derivative part, A.
-    pub d: f64,
-    /// Compensation current, A.
-    pub compensation: f64,
-    /// Speed reference the velocity loop followed, rad/s.
-    pub omega_ref: f64,
-    /// The controller's Coulomb friction for `omega > 0`, N*m (adapted, or the model's).
-    pub coulomb_hat: f64,
-    /// The same for `omega < 0` (magnitude), N*m.
-    pub coulomb_hat_negative: f64,
-    /// The controller's viscous coefficient for `omega > 0`, N*m*s/rad.
-    pub viscous_hat: f64,
-    /// The same for `omega < 0`, N*m*s/rad.
-    pub viscous_hat_negative: f64,
-    /// LuGre bristle deflection at `t`, rad (0 for the static friction law).
-    pub z: f64,
-}
-
-impl Sample {
-    /// Sets the controller's friction estimate fields.
-    #[inline(always)]
-    pub fn with_friction_estimate(mut self, f: &crate::adaptation::AdaptedFriction) -> Self {
-        let ([cp, cn], [vp, vn]) = (f.coulomb, f.viscous);
-        self.coulomb_hat = cp;
-        self.coulomb_hat_negative = cn;
-        self.viscous_hat = vp;
-        self.viscous_hat_negative = vn;
-        self
-    }
 }
 
 /// One input signal over a run: a constant or one value per control period.

@@ -10,7 +10,7 @@ use pyo3::exceptions::PyValueError;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_batch::{
-    BatchError, Field, GroupScalar, Job, MetricOptions, OnDivergence, Overrides, Recording, FIELDS,
+    BatchError, Field, GroupScalar, Job, MetricOptions, OnDivergence, Overrides, Recording,
     METRIC_NAMES,
 };
 use stribeck_core::{ClosedLoopConfig, MotorConfig, Q24};
@@ -143,13 +143,7 @@ pub fn simulate_batch<'py>(
     let mut guards = Vec::new();
     for (name, array) in out.iter() {
         let name: String = name.extract()?;
-        let field = Field::parse(&name).ok_or_else(|| {
-            let allowed: Vec<&str> = FIELDS.iter().map(|(n, _)| *n).collect();
-            PyValueError::new_err(format!(
-                "signal {name:?} is not known: must be one of {}",
-                allowed.join(", ")
-            ))
-        })?;
+        let field = Field::parse(&name).ok_or_else(|| crate::unknown_signal(&name))?;
         let array = array.cast_into::<PyArray2<f64>>()?;
         if array.shape() != [motors, steps] {
             return Err(PyValueError::new_err(format!(

@@ -7,8 +7,9 @@ use numpy::{IntoPyArray, PyArray1, PyArrayMethods, PyReadonlyArray1};
 use pyo3::exceptions::{PyKeyboardInterrupt, PyValueError};
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
+use stribeck_batch::record::{Rows, SampleRecorder};
 use stribeck_batch::{guard, Cancel, Stop};
-use stribeck_core::{ControllerConfig, ControllerState, Inputs, Sample, Signal, Q24};
+use stribeck_core::{ControllerConfig, ControllerState, Field, Inputs, Signal, Q24};
 
 mod batch;
 mod config;
@@ -109,63 +110,16 @@ impl RunInputs {
     }
 }
 
-/// Names and order of the recorded signals.
-const SIGNALS: [&str; 20] = [
-    "theta",
-    "omega",
-    "theta_meas",
-    "omega_meas",
-    "i_ref",
-    "current",
-    "tau_dis_hat",
-    "tau_ext_hat",
-    "tau_fric",
-    "tau_ext",
-    "p",
-    "i",
-    "d",
-    "compensation",
-    "omega_ref",
-    "coulomb_hat",
-    "coulomb_hat_negative",
-    "viscous_hat",
-    "viscous_hat_negative",
-    "z",
-];
-
-fn fields(s: &Sample) -> [f64; 20] {
-    [
-        s.theta,
-        s.omega,
-        s.theta_meas,
-        s.omega_meas,
-        s.i_ref,
-        s.current,
-        s.tau_dis_hat,
-        s.tau_ext_hat,
-        s.tau_fric,
-        s.tau_ext,
-        s.p,
-        s.i,
-        s.d,
-        s.compensation,
-        s.omega_ref,
-        s.coulomb_hat,
-        s.coulomb_hat_negative,
-        s.viscous_hat,
-        s.viscous_hat_negative,
-        s.z,
-    ]
-}
-
 /// Runs the loop with the GIL released (interruptible, see [`interrupt`]),
-/// writing each sample straight into the numpy arrays `traces` (one per
-/// entry of [`SIGNALS`], `steps` long).
+/// writing the signals `fields` straight into the numpy arrays `traces`
+/// (one per field, `steps` long), a block of samples at a time
+/// ([`stribeck_batch::record`]).
 fn run<T: Precision>(
     py: Python<'_>,
     parsed: &Parsed,
     steps: usize,
     inputs: &Inputs<'_>,
+    fields: &[Field],
     traces: &mut [&mut [f64]],
 ) -> PyResult<f64> {
     let config = parsed.closed_loop::<T>()?;
@@ -176,17 +130,43 @@ fn run<T: Precision>(
     }
     let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();
-        let result = guard::run(&config, steps, inputs, cancel, |k, sample| {
-            for (trace, value) in traces.iter_mut().zip(fields(sample)) {
-                if let Some(slot) = trace.get_mut(k) {
-                    *slot = value;
-                }
-            }
+        let mut recorder = SampleRecorder::new(Rows::new(fields, traces, 1, steps));
+        let result = guard::run(&config, steps, inputs, cancel, |_, sample| {
+            recorder.push(sample);
         });
+        recorder.flush();
         (result, start.elapsed().as_secs_f64())
     })?;
     result.map_err(|stop| stopped(stop, parsed, None))?;
     Ok(seconds)
+}
+
+/// The signals called `names` (`None`: every one, in table order); a
+/// `ValueError` lists the known names for an unknown one.
+pub(crate) fn fields(names: Option<Vec<String>>) -> PyResult<Vec<Field>> {
+    let Some(names) = names else {
+        return Ok(Field::ALL.to_vec());
+    };
+    let mut fields = Vec::with_capacity(names.len());
+    for name in names {
+        let field = Field::parse(&name).ok_or_else(|| unknown_signal(&name))?;
+        if fields.contains(&field) {
+            return Err(PyValueError::new_err(format!(
+                "signals names {name:?} twice: each signal is recorded once"
+            )));
+        }
+        fields.push(field);
+    }
+    Ok(fields)
+}
+
+/// The `ValueError` of a signal name that is not in the table.
+pub(crate) fn unknown_signal(name: &str) -> PyErr {
+    let allowed: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
+    PyValueError::new_err(format!(
+        "signal {name:?} is not known: must be one of {}",
+        allowed.join(", ")
+    ))
 }
 
 /// The Python error of a run that stopped early (`motor`: its index in a batch).
@@ -200,9 +180,10 @@ fn stopped(stop: Stop, parsed: &Parsed, motor: Option<(usize, usize)>) -> PyErr 
     }
 }
 
-/// Simulates `steps` control periods of `config`; returns a dict of arrays.
+/// Simulates `steps` control periods of `config`; returns a dict of arrays,
+/// one per recorded signal (`signals`: names, default every one).
 #[pyfunction]
-#[pyo3(signature = (config, steps, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, precision = "f64"))]
+#[pyo3(signature = (config, steps, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, precision = "f64", signals = None))]
 #[allow(clippy::too_many_arguments)]
 fn simulate<'py>(
     py: Python<'py>,
@@ -214,7 +195,9 @@ fn simulate<'py>(
     current_noise: &Bound<'py, PyAny>,
     velocity_noise: &Bound<'py, PyAny>,
     precision: &str,
+    signals: Option<Vec<String>>,
 ) -> PyResult<Bound<'py, PyDict>> {
+    let fields = fields(signals)?;
     let parsed = parse(config)?;
     let inputs = RunInputs::read(
         [tau_ext, omega_ref, theta_ref, current_noise, velocity_noise],
@@ -224,7 +207,7 @@ fn simulate<'py>(
     // numpy.empty: no zero-fill (every sample is written), and numpy asks for
     // transparent huge pages on large arrays.
     let empty = py.import("numpy")?.getattr("empty")?;
-    let arrays = SIGNALS
+    let arrays = fields
         .iter()
         .map(|_| Ok(empty.call1((steps,))?.cast_into::<PyArray1<f64>>()?))
         .collect::<PyResult<Vec<_>>>()?;
@@ -238,16 +221,16 @@ fn simulate<'py>(
         .map(|g| g.as_slice_mut())
         .collect::<Result<Vec<_>, _>>()?;
     let seconds = match precision {
-        "f64" => run::<f64>(py, &parsed, steps, &signals, &mut traces)?,
-        "f32" => run::<f32>(py, &parsed, steps, &signals, &mut traces)?,
-        "q" => run::<Q24>(py, &parsed, steps, &signals, &mut traces)?,
+        "f64" => run::<f64>(py, &parsed, steps, &signals, &fields, &mut traces)?,
+        "f32" => run::<f32>(py, &parsed, steps, &signals, &fields, &mut traces)?,
+        "q" => run::<Q24>(py, &parsed, steps, &signals, &fields, &mut traces)?,
         other => return Err(unknown_precision(other)),
     };
     drop(traces);
     drop(guards);
     let out = PyDict::new(py);
-    for (name, array) in SIGNALS.iter().zip(arrays) {
-        out.set_item(*name, array)?;
+    for (field, array) in fields.iter().zip(arrays) {
+        out.set_item(field.name(), array)?;
     }
     out.set_item("loop_seconds", seconds)?;
     Ok(out)
@@ -402,6 +385,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     // Motors per group of a batch worker (the lane-parallel kernel's width).
     m.add("GROUP_SIZE", stribeck_batch::GROUP_SIZE)?;
+    // The recorded-signal table (names in recording order), the one of the core.
+    let signals: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
+    m.add("SIGNALS", pyo3::types::PyTuple::new(m.py(), signals)?)?;
     m.add_function(wrap_pyfunction!(simulate, m)?)?;
     m.add_function(wrap_pyfunction!(observe, m)?)?;
     m.add_function(wrap_pyfunction!(batch::simulate_batch, m)?)?;

@@ -3,17 +3,18 @@
 //! core's (see the parent module's docs for what it mirrors).
 
 use pulp::x86::V3;
-use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample, StepInput};
+use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, StepInput};
 
 use super::{
-    Coefficients, Dir, RegisterValues, Shape, Signals, State, GROUP_SIZE, MOTORS_PER_REGISTER,
-    REGISTERS_PER_GROUP,
+    constant, Coefficients, Dir, Out, RegisterValues, Shape, Signals, Source, State, GROUP_SIZE,
+    MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::lanes::{Load, X, XM};
 
 // The kernel's quads are the lanes' registers.
 const _: () = assert!(crate::lanes::MOTORS_PER_REGISTER == MOTORS_PER_REGISTER);
 use crate::metrics::{LaneAccumulator, Reference};
+use crate::record::{ColumnRecorder, Rows};
 use crate::{Cancel, Field, GroupStop, Job};
 
 #[inline(always)]
@@ -161,6 +162,11 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
         .max()
         .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
+    let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f)).collect();
+    let mut recorder =
+        ColumnRecorder::new(Rows::new(fields, rows, configs.len(), steps), |_, field| {
+            constant(configs, field)
+        });
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -196,8 +202,11 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
                 fall_back(configs, &mut state, &mut signals, &input, need);
             }
             if RECORD {
-                record(&signals, &input, fields, rows, steps, n, configs);
+                record(&mut recorder, &sources, &signals, &input);
             }
+        }
+        if RECORD {
+            recorder.flush();
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
@@ -302,9 +311,9 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
         s.derivative = d.get();
         s.measurement = w.get();
         if RECORD {
-            out.p = p.get();
-            out.i = i.get();
-            out.d = d.get();
+            out.set(Out::P, p.get());
+            out.set(Out::I, i.get());
+            out.set(Out::D, d.get());
         }
         X::select(winding_up, held_total, total)
     } else {
@@ -368,15 +377,16 @@ fn step<const VELOCITY: bool, const RECORD: bool>(
     s.omega = X::select(slides, omega_next, X::select(stuck, zero, omega)).get();
     s.current = cmd.get();
     if RECORD {
-        out.tau_fric = X::select(slides, kinetic + viscous * omega, drive).get();
-        out.theta = theta.get();
-        out.omega = omega.get();
-        out.omega_meas = w.get();
-        out.i_ref = cmd.get();
-        out.current = i.get();
-        out.tau_dis_hat = dis.get();
-        out.tau_ext_hat = ext.get();
-        out.compensation = comp.get();
+        let friction = X::select(slides, kinetic + viscous * omega, drive);
+        out.set(Out::TauFric, friction.get());
+        out.set(Out::Theta, theta.get());
+        out.set(Out::Omega, omega.get());
+        out.set(Out::OmegaMeas, w.get());
+        out.set(Out::IRef, cmd.get());
+        out.set(Out::Current, i.get());
+        out.set(Out::TauDisHat, dis.get());
+        out.set(Out::TauExtHat, ext.get());
+        out.set(Out::Compensation, comp.get());
     }
     (!(slides | stuck)).bits()
 }
@@ -412,51 +422,39 @@ fn fall_back(
         let plant = config.motor.step(&mut motor, applied, input.tau_ext);
         s.theta[j] = motor.theta;
         s.omega[j] = motor.omega;
-        out.tau_fric[j] = plant.friction;
+        if let Some(friction) = out
+            .0
+            .get_mut(Out::TauFric as usize)
+            .and_then(|r| r.get_mut(j))
+        {
+            *friction = plant.friction;
+        }
     }
 }
 
-/// Writes sample `n` of the group's real lanes into the recording.
+/// Buffers the recorded signals of the step just taken: per signal, the
+/// group's real lanes, quad by quad.
+#[inline(always)]
 fn record(
+    recorder: &mut ColumnRecorder<'_, '_>,
+    sources: &[Source],
     signals: &[Signals; REGISTERS_PER_GROUP],
     input: &StepInput,
-    fields: &[Field],
-    rows: &mut [&mut [f64]],
-    steps: usize,
-    n: usize,
-    configs: &[ClosedLoopConfig<f64>],
 ) {
-    for (l, config) in configs.iter().enumerate().take(GROUP_SIZE) {
-        let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
-        let Some(sig) = signals.get(q) else {
-            continue;
-        };
-        let lane = l;
-        let l = j;
-        let sample = Sample {
-            theta: sig.theta[l],
-            omega: sig.omega[l],
-            theta_meas: sig.theta[l],
-            omega_meas: sig.omega_meas[l],
-            i_ref: sig.i_ref[l],
-            current: sig.current[l],
-            tau_dis_hat: sig.tau_dis_hat[l],
-            tau_ext_hat: sig.tau_ext_hat[l],
-            tau_fric: sig.tau_fric[l],
-            tau_ext: input.tau_ext,
-            p: sig.p[l],
-            i: sig.i[l],
-            d: sig.d[l],
-            compensation: sig.compensation[l],
-            omega_ref: input.omega_ref,
-            ..Sample::default()
-        }
-        // a kernel lane adapts nothing: the model's own terms
-        .with_friction_estimate(&config.controller.friction_estimate(&Default::default()));
-        for (row, field) in rows.iter_mut().zip(fields) {
-            if let Some(slot) = row.get_mut(lane * steps + n) {
-                *slot = field.of(&sample);
+    let slot = recorder.next();
+    for (c, source) in sources.iter().enumerate() {
+        let lanes = recorder.lanes_mut(c, slot, 0);
+        match *source {
+            Source::Out(out) => {
+                for (quad, sig) in lanes.chunks_mut(MOTORS_PER_REGISTER).zip(signals) {
+                    for (slot, v) in quad.iter_mut().zip(sig.get(out)) {
+                        *slot = *v;
+                    }
+                }
             }
+            Source::TauExt => lanes.fill(input.tau_ext),
+            Source::OmegaRef => lanes.fill(input.omega_ref),
+            Source::Constant => {}
         }
     }
 }

@@ -307,21 +307,90 @@ struct State {
     measurement: RegisterValues,
 }
 
-/// A step's signals, for the recording.
+/// A kernel output recorded per step: an index into [`Signals`].
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Out {
+    Theta,
+    Omega,
+    OmegaMeas,
+    IRef,
+    Current,
+    TauDisHat,
+    TauExtHat,
+    TauFric,
+    P,
+    I,
+    D,
+    Compensation,
+}
+
+/// A step's outputs, for the recording: one register of lanes per [`Out`].
 #[derive(Clone, Copy, Debug, Default)]
-struct Signals {
-    theta: RegisterValues,
-    omega: RegisterValues,
-    omega_meas: RegisterValues,
-    i_ref: RegisterValues,
-    current: RegisterValues,
-    tau_dis_hat: RegisterValues,
-    tau_ext_hat: RegisterValues,
-    tau_fric: RegisterValues,
-    p: RegisterValues,
-    i: RegisterValues,
-    d: RegisterValues,
-    compensation: RegisterValues,
+struct Signals([RegisterValues; 12]);
+
+impl Signals {
+    #[inline(always)]
+    fn set(&mut self, out: Out, values: RegisterValues) {
+        self.0[out as usize] = values;
+    }
+
+    #[inline(always)]
+    fn get(&self, out: Out) -> &RegisterValues {
+        &self.0[out as usize]
+    }
+}
+
+/// Where the kernel finds a recorded signal.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Source {
+    /// An output of the step.
+    Out(Out),
+    /// An input of the step, the same for every lane.
+    TauExt,
+    /// See [`Source::TauExt`].
+    OmegaRef,
+    /// A value each lane keeps over the run (see [`constant`]).
+    Constant,
+}
+
+impl Source {
+    fn of(field: Field) -> Self {
+        match field {
+            // an exact sensor: the measured angle is the angle
+            Field::Theta | Field::ThetaMeas => Source::Out(Out::Theta),
+            Field::Omega => Source::Out(Out::Omega),
+            Field::OmegaMeas => Source::Out(Out::OmegaMeas),
+            Field::IRef => Source::Out(Out::IRef),
+            Field::Current => Source::Out(Out::Current),
+            Field::TauDisHat => Source::Out(Out::TauDisHat),
+            Field::TauExtHat => Source::Out(Out::TauExtHat),
+            Field::TauFric => Source::Out(Out::TauFric),
+            Field::P => Source::Out(Out::P),
+            Field::I => Source::Out(Out::I),
+            Field::D => Source::Out(Out::D),
+            Field::Compensation => Source::Out(Out::Compensation),
+            // the velocity loop follows the reference as given
+            Field::TauExt => Source::TauExt,
+            Field::OmegaRef => Source::OmegaRef,
+            Field::CoulombHat
+            | Field::CoulombHatNegative
+            | Field::ViscousHat
+            | Field::ViscousHatNegative
+            | Field::Z => Source::Constant,
+        }
+    }
+}
+
+/// The per-lane values of a [`Source::Constant`] signal: a kernel lane
+/// adapts nothing (its friction estimate is the model's own terms) and its
+/// plant has no LuGre state.
+fn constant(configs: &[ClosedLoopConfig<f64>], field: Field) -> Option<Vec<f64>> {
+    let estimate = |c: &ClosedLoopConfig<f64>| {
+        let sample = stribeck_core::Sample::default()
+            .with_friction_estimate(&c.controller.friction_estimate(&Default::default()));
+        sample.get(field)
+    };
+    (Source::of(field) == Source::Constant).then(|| configs.iter().map(estimate).collect())
 }
 
 /// Whether a group of these configs (at most [`GROUP_SIZE`]) is taken
