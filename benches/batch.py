@@ -3,6 +3,7 @@
 Usage::
 
     python benches/batch.py [--motors M] [--steps N] [--repeat R] [--no-memory]
+                            [--record-motors M] [--record-steps N] [--record-repeat R] [--no-record]
 
 Scenario (no transcendental functions in a step): ``paper_table1()`` as it
 comes (free inertia, ideal current source, controller ``"none"`` with
@@ -29,7 +30,13 @@ steps, ``record="metrics"``.
    takes substeps in those periods instead, so speeds agree to rounding
    (printed), not bit for bit. The metrics kept online are the same few
    (final and peak speed, RTOB error sum of squares and peak, peak current).
-4. Memory of ``record="metrics"`` for two step counts, each in a fresh
+4. Recording at memory speed (``benches/_recording.py``): on
+   ``--record-motors`` x ``--record-steps`` (default 1000 x 1e4), one
+   thread, the batch with ``record="metrics"``, with 4 signals and with
+   every signal recorded, against ``np.copyto`` writing as many bytes into
+   fresh arrays, rounds interleaved; the ratio (recording - metrics) /
+   copyto (target <= 1.5).
+5. Memory of ``record="metrics"`` for two step counts, each in a fresh
    process: the growth of its peak RSS over the call (Linux: the peak is
    reset through ``/proc/self/clear_refs`` just before, read from ``VmHWM``
    after) and the peak traced by ``tracemalloc`` (numpy's allocations).
@@ -49,6 +56,9 @@ import time
 import numpy as np
 
 import stribeck
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _recording  # noqa: E402  (benches/_recording.py, shared with simulate.py)
 
 try:
     import numba
@@ -200,12 +210,34 @@ def _memory(motors, steps):
     return base * 1024, peak * 1024, traced
 
 
+def recording(motors, steps, repeat):
+    """Section 4: the cost of recording against np.copyto (see benches/_recording.py)."""
+    cfg, inertia, tau = _setup(motors, steps)
+
+    def run(signals):
+        record = "full" if signals else "metrics"
+        r = stribeck.simulate_batch(cfg, steps * cfg.ts, params={"motor.inertia": inertia}, tau_ext=tau,
+                                    record=record, signals=list(signals) if signals else None, threads=1)
+        return r.loop_seconds
+
+    print()
+    print(f"Recording, {motors} motors x {steps} steps, 1 thread (`loop_seconds`; fresh numpy.empty arrays, "
+          f"first touched in the loop):")
+    print()
+    times = _recording.measure(run, (motors, steps), repeat)
+    _recording.report(times, motors * steps, "motor-step", "record='metrics'")
+
+
 def main(argv=None):
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--motors", type=int, default=4000)
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--no-memory", action="store_true")
+    ap.add_argument("--record-motors", type=int, default=1000)
+    ap.add_argument("--record-steps", type=int, default=10_000)
+    ap.add_argument("--record-repeat", type=int, default=5)
+    ap.add_argument("--no-record", action="store_true")
     args = ap.parse_args(argv)
     motors, steps, repeat = args.motors, args.steps, max(1, args.repeat)
     cfg, inertia, tau = _setup(motors, steps)
@@ -265,6 +297,9 @@ def main(argv=None):
     for name, diff in checks.items():
         rel = np.max(np.abs(diff) / np.abs(reference["final_omega"][:diff.size]))
         print(f"{name} final speed vs simulate_batch: max relative difference {rel:.2g}")
+
+    if not args.no_record:
+        recording(args.record_motors, args.record_steps, max(1, args.record_repeat))
 
     if not args.no_memory:
         print()

@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/simulate.py [--steps N] [--repeat R] [--python-steps M]
+    python benches/simulate.py [--steps N] [--repeat R] [--python-steps M] [--no-record]
 
 Scenario: ``paper_table1()`` as it comes (free inertia: controller ``"none"``,
 compensation ``"dob_rtob"``, ideal current source, ts = 1e-4 s, 10 plant
@@ -11,8 +11,8 @@ for 0.1 s), ``N`` control steps (default 1e6, i.e. 100 s).
 
 1. ``stribeck.simulate`` is timed with ``time.perf_counter`` (median over
    ``R`` repeats after one warm-up). ``result.loop_seconds`` is the wall time
-   of the Rust loop alone, measured inside the extension (it includes pushing
-   the 15 recorded signals); ``total - loop`` is the cost of the Python call
+   of the Rust loop alone, measured inside the extension (it includes writing
+   the 20 recorded signals); ``total - loop`` is the cost of the Python call
    (argument checks, config parsing, array conversion, the result dataclass).
 2. The same loop written in plain Python (floats only, no numpy inside the
    loop) runs ``M`` steps (default 20000); its time is scaled per step. It
@@ -22,6 +22,10 @@ for 0.1 s), ``N`` control steps (default 1e6, i.e. 100 s).
    motor.rs (exact ZOH of the linear part via the same scaled Taylor series,
    Coulomb held per substep, stick / stop-at-zero rule). Its omega trajectory
    is compared with stribeck's.
+3. Recording at memory speed (``benches/_recording.py``): the loop with
+   ``signals=[]``, with 4 signals and with all of them, against
+   ``np.copyto`` writing as many bytes into fresh arrays, rounds
+   interleaved; the ratio (recording - no record) / copyto (target <= 1.5).
 """
 
 from __future__ import annotations
@@ -35,6 +39,9 @@ import sys
 import time
 
 import stribeck
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+import _recording  # noqa: E402  (benches/_recording.py, shared with batch.py)
 
 try:
     import resource
@@ -334,6 +341,7 @@ def main(argv=None):
     ap.add_argument("--steps", type=float, default=1e6, help="control steps for stribeck.simulate (default 1e6)")
     ap.add_argument("--repeat", type=int, default=5, help="timed repeats after one warm-up (default 5)")
     ap.add_argument("--python-steps", type=int, default=20_000, help="control steps of the plain-Python loop")
+    ap.add_argument("--no-record", action="store_true", help="skip section 3 (recording against np.copyto)")
     args = ap.parse_args(argv)
     steps = int(args.steps)
     py_steps = min(args.python_steps, steps)
@@ -426,7 +434,7 @@ def main(argv=None):
     if resource:
         print(f"minor page faults per simulate call: {statistics.median(faults):.0f} "
               f"({statistics.median(faults) / steps:.3f} per step). Whether the cost of first touching "
-              f"the {15 * 8 * steps / 1e6:.0f} MB of output lands inside loop_seconds (page faults) or "
+              f"the {len(stribeck.batch.SIGNALS) * 8 * steps / 1e6:.0f} MB of output lands inside loop_seconds (page faults) or "
               f"outside it (zero-filling reused memory) depends on the allocator's state: compare totals.")
     print()
     print(f"Check over the first {py_steps} steps (omega peaks at {scale:.6g} rad/s; "
@@ -436,6 +444,16 @@ def main(argv=None):
     for name, (d, s) in others.items():
         print(f"- {name}: max abs diff {d:.3g} (scale {s:.3g})")
     print(f"- ZOH matrices, Taylor series (as motor.rs) vs closed form: max rel diff {zoh_err:.2g}")
+
+    # ---- 3. recording ----
+    if not args.no_record:
+        def record(signals):
+            return stribeck.simulate(cfg, duration, tau_ext=tau, signals=signals).loop_seconds
+
+        print()
+        print(f"Recording, {steps} steps (`loop_seconds`; fresh numpy.empty arrays, first touched in the loop):")
+        print()
+        _recording.report(_recording.measure(record, (steps,), repeat), steps, "step", "signals=[] (no record)")
     return 0
 
 

@@ -1,18 +1,21 @@
-//! ns per motor-step of a metrics-only batch, outside criterion (for
-//! profiling, e.g. under `perf` or callgrind):
+//! ns per motor-step of a batch, outside criterion (for profiling, e.g.
+//! under `perf` or callgrind):
 //!
 //! ```text
-//! cargo run --release -p stribeck-benches --example batch_throughput -- [motors] [steps] [threads]
+//! cargo run --release -p stribeck-benches --example batch_throughput -- [motors] [steps] [threads] [signals]
 //! ```
 //!
-//! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps, 1 thread).
+//! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps,
+//! 1 thread, metrics only). With `signals` > 0 the first `signals` of
+//! `Field::ALL` are also recorded, into fresh zeroed `motors x steps` arrays
+//! (their pages are first touched by the loop, as numpy.empty's are).
 
 #[path = "../benches/common/mod.rs"]
 mod common;
 
 use std::process::ExitCode;
 
-use stribeck_batch::simulate;
+use stribeck_batch::{simulate, Field, Recording};
 
 fn main() -> ExitCode {
     let args: Vec<usize> = std::env::args()
@@ -22,20 +25,26 @@ fn main() -> ExitCode {
     let motors = args.first().copied().unwrap_or(1000);
     let steps = args.get(1).copied().unwrap_or(10_000);
     let threads = args.get(2).copied().unwrap_or(1);
+    let signals = args.get(3).copied().unwrap_or(0).min(Field::COUNT);
     let scenario = common::BatchScenario::new(motors, steps);
     let overrides = scenario.overrides();
+    let mut out: Vec<Vec<f64>> = (0..signals).map(|_| vec![0.0; motors * steps]).collect();
+    let recording = (signals > 0).then(|| Recording {
+        fields: Field::ALL.iter().take(signals).copied().collect(),
+        rows: out.iter_mut().map(|r| r.as_mut_slice()).collect(),
+    });
     let start = std::time::Instant::now();
     match simulate(
         &scenario.job(threads),
         |m| scenario.build(&overrides, m),
-        None,
+        recording,
     ) {
         Ok(outcome) => {
             let seconds = start.elapsed().as_secs_f64();
             let mean = outcome.metrics.iter().map(|m| m.final_omega).sum::<f64>() / motors as f64;
             println!(
-                "{motors} motors x {steps} steps on {} threads: {seconds:.3} s, {:.2} ns per \
-                 motor-step (mean final speed {mean:.4} rad/s)",
+                "{motors} motors x {steps} steps on {} threads, {signals} signals recorded: \
+                 {seconds:.3} s, {:.2} ns per motor-step (mean final speed {mean:.4} rad/s)",
                 outcome.threads,
                 seconds * 1e9 / (motors * steps) as f64
             );

@@ -13,7 +13,7 @@ from . import _native
 from ._config import Config
 from ._fidelity import warn_coarse_gains
 
-__all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coefficients", "SIGNALS"]
+__all__ = ["SimulationResult", "simulate", "observe", "validate", "lowpass_coefficients"]
 
 ArrayLike = Union[float, np.ndarray]
 #: A float64 array, the type of every signal of a result.
@@ -130,7 +130,7 @@ class SimulationResult:
 
     @property
     def signals(self) -> Tuple[str, ...]:
-        """The recorded signals, in the order of :data:`SIGNALS`."""
+        """The recorded signals, in the order of :data:`stribeck.batch.SIGNALS`."""
         return tuple(s for s in SIGNALS if s in self.__dict__)
 
     def __getattr__(self, name: str) -> Any:
@@ -293,7 +293,7 @@ def simulate(
         double, single, or Q7.24 fixed point (i32, saturating) on per-unit
         signals scaled by ``config.ranges`` and ``config.current_limit``.
     signals : sequence of str, optional
-        The signals to record (names of :data:`SIGNALS`); default all. The
+        The signals to record (names of :data:`stribeck.batch.SIGNALS`); default all. The
         loop writes each one straight into its array, so memory and the cost
         of recording grow with the number asked for; ``signals=[]`` records
         nothing but the time grid. The others are absent from the result

@@ -213,13 +213,15 @@ def traces(
         One per signal.
     title : str or None
     """
-    if hasattr(results, "t") and hasattr(results, "omega"):  # one SimulationResult, unlabelled
+    if hasattr(results, "t") and not isinstance(results, Mapping):  # one SimulationResult, unlabelled
         results = {"": results}
     if not results:
         raise ValueError("results must hold at least one SimulationResult")
     unknown = [s for s in signals if s not in LABELS or s == "t"]
     if unknown or not signals:
         raise ValueError(f"signals = {list(signals)!r}: each must be one of {sorted(set(LABELS) - {'t'})}")
+    for r in results.values():
+        _need(r, signals)
     fig, axes = _axes(ax, len(signals), (7.0, 2.4 * len(signals) + 0.6))
     artists: List[Any] = []
     for a, name in zip(axes, signals):
@@ -236,6 +238,13 @@ def traces(
     return fig, artists
 
 
+def _need(result: Any, signals: Sequence[str]) -> None:
+    """Reads each signal once, before any figure is made: a run that did not record one
+    (``simulate(..., signals=[...])``) raises its ``AttributeError`` naming it and how to record it."""
+    for name in signals:
+        getattr(result, name)
+
+
 def observers(result: Any, *, ax: Any = None) -> Tuple[Any, List[Any]]:
     """DOB and RTOB estimates against the truth of one simulation.
 
@@ -243,6 +252,7 @@ def observers(result: Any, *, ax: Any = None) -> Tuple[Any, List[Any]]:
     domega/dt + (Ktn - Kt) i_ref``; bottom: ``tau_ext_hat`` against
     ``tau_ext``. Both in N*m.
     """
+    _need(result, ("omega", "tau_fric", "tau_ext", "i_ref", "tau_dis_hat", "tau_ext_hat"))
     cfg = result.config
     obs, motor = cfg.observer, cfg.motor
     jn = motor.inertia if obs.nominal_inertia is None else obs.nominal_inertia

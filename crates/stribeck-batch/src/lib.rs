@@ -415,7 +415,8 @@ fn run_group<T: Scalar>(
         .max()
         .unwrap_or(1);
     let chunk = guard::chunk(substeps, configs.len());
-    let mut recorder = SampleRecorder::new(Rows::new(fields, rows, configs.len(), steps));
+    let mut recorder =
+        SampleRecorder::<GROUP_SIZE>::new(Rows::new(fields, rows, configs.len(), steps));
     let recording = recorder.is_recording();
     let mut from = 0;
     while from < steps {

@@ -15,14 +15,16 @@
 
 use stribeck_core::{Accessor, Field, Sample};
 
-/// Bytes a recorder's buffer aims at (a quarter of a 32 KiB L1 data cache,
-/// or so: the loop's own state shares it).
-const BUFFER_BYTES: usize = 16 << 10;
+/// Bytes a recorder's buffer aims at: about an L1 data cache (32-48 KiB),
+/// shared with the loop's own state, so the values written per step stay
+/// there until they go out.
+const BUFFER_BYTES: usize = 32 << 10;
 
-/// Steps per block: fit `bytes_per_step` into [`BUFFER_BYTES`], at least 8
-/// (a 64-byte line per motor and signal) and at most 256.
+/// Steps per block: fit `bytes_per_step` into [`BUFFER_BYTES`], at least
+/// 16 (a run of two 64-byte lines per motor and signal: runs much shorter
+/// than that turn the write-out into scattered partial lines) and at most 256.
 fn block_steps(bytes_per_step: usize) -> usize {
-    (BUFFER_BYTES / bytes_per_step.max(1)).clamp(8, 256)
+    (BUFFER_BYTES / bytes_per_step.max(1)).clamp(16, 256)
 }
 
 /// Where recorded values go: `rows[c]` receives signal `fields[c]` of `lanes`
@@ -78,50 +80,61 @@ impl<'w, 'r> Rows<'w, 'r> {
     }
 }
 
-/// Copies one lane's values of one signal out of a block of samples
-/// (`block[b * lanes + lane]` is step `b`'s), for [`Field::accessor`].
-struct Column<'a> {
-    block: &'a [Sample],
-    lanes: usize,
+/// `out[b] = get(&block[b][lane])`: one lane's run of values out of a block
+/// of steps (a strided read from L1, a contiguous write).
+#[inline(always)]
+fn gather<T, const LANES: usize>(
+    out: &mut [f64],
+    block: &[[T; LANES]],
+    lane: usize,
+    get: impl Fn(&T) -> f64,
+) {
+    if lane >= LANES {
+        return; // (never: lets the loop index without a check)
+    }
+    for (slot, step) in out.iter_mut().zip(block) {
+        *slot = get(&step[lane]);
+    }
+}
+
+/// [`gather`] of one signal out of a block of samples, for [`Field::accessor`].
+struct Column<'a, const LANES: usize> {
+    block: &'a [[Sample; LANES]],
     lane: usize,
     out: &'a mut [f64],
 }
 
-impl Accessor for Column<'_> {
+impl<const LANES: usize> Accessor for Column<'_, LANES> {
     type Output = ();
 
     #[inline(always)]
     fn with<G: Fn(&Sample) -> f64 + Copy>(self, get: G) {
-        let samples = self.block.iter().skip(self.lane).step_by(self.lanes.max(1));
-        for (slot, sample) in self.out.iter_mut().zip(samples) {
-            *slot = get(sample);
-        }
+        gather(self.out, self.block, self.lane, get);
     }
 }
 
-/// Records whole [`Sample`]s of up to `lanes` motors (the scalar loops):
+/// Records whole [`Sample`]s of up to `LANES` motors (the scalar loops):
 /// per step each lane's sample is copied into the block, and a full block
 /// goes out signal by signal.
 #[derive(Debug)]
-pub struct SampleRecorder<'w, 'r> {
+pub struct SampleRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
-    block: Vec<Sample>,
+    block: Vec<[Sample; LANES]>,
     block_steps: usize,
     start: usize,
     filled: usize,
 }
 
-impl<'w, 'r> SampleRecorder<'w, 'r> {
-    /// A recorder of the steps `0..` into `rows`.
+impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
+    /// A recorder of the steps `0..` into `rows` (of at most `LANES` lanes).
     pub fn new(rows: Rows<'w, 'r>) -> Self {
-        let lanes = rows.lanes.max(1);
         let block_steps = if rows.is_empty() {
             0
         } else {
-            block_steps(lanes * core::mem::size_of::<Sample>())
+            block_steps(LANES * core::mem::size_of::<Sample>())
         };
         Self {
-            block: vec![Sample::default(); block_steps * lanes],
+            block: vec![[Sample::default(); LANES]; block_steps],
             rows,
             block_steps,
             start: 0,
@@ -149,12 +162,12 @@ impl<'w, 'r> SampleRecorder<'w, 'r> {
     /// Stores lane `lane`'s sample of the step whose slot is `slot`.
     #[inline(always)]
     pub fn put(&mut self, slot: usize, lane: usize, sample: &Sample) {
-        if let Some(s) = self.block.get_mut(slot * self.rows.lanes + lane) {
+        if let Some(s) = self.block.get_mut(slot).and_then(|b| b.get_mut(lane)) {
             *s = *sample;
         }
     }
 
-    /// [`Self::next`] and [`Self::put`] for a single motor.
+    /// [`Self::next`] and [`Self::put`] for lane 0 (a single motor).
     #[inline(always)]
     pub fn push(&mut self, sample: &Sample) {
         if self.is_recording() {
@@ -166,16 +179,11 @@ impl<'w, 'r> SampleRecorder<'w, 'r> {
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let (count, lanes) = (self.filled, self.rows.lanes);
-        let block = self.block.get(..count * lanes).unwrap_or_default();
+        let count = self.filled;
+        let block = self.block.get(..count).unwrap_or_default();
         self.rows
             .each_run(self.start, count, |_, field, lane, out| {
-                field.accessor(Column {
-                    block,
-                    lanes,
-                    lane,
-                    out,
-                })
+                field.accessor(Column { block, lane, out })
             });
         self.start += count;
         self.filled = 0;
@@ -183,34 +191,28 @@ impl<'w, 'r> SampleRecorder<'w, 'r> {
 }
 
 /// Records per-lane values produced column by column (the kernel): column
-/// `c` is either buffered, `lanes` values per step, or constant per lane.
+/// `c` is either buffered, `LANES` values per step, or constant per lane.
 #[derive(Debug)]
-pub struct ColumnRecorder<'w, 'r> {
+pub struct ColumnRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
     /// Per column, `Some(values)` if it is constant (`values[lane]`).
     constants: Vec<Option<Vec<f64>>>,
-    /// `buffer[(c * block_steps + b) * lanes + lane]`.
-    buffer: Vec<f64>,
+    /// `buffer[c * block_steps + slot]`: column `c`'s lanes at a step.
+    buffer: Vec<[f64; LANES]>,
     block_steps: usize,
     start: usize,
     filled: usize,
 }
 
-impl<'w, 'r> ColumnRecorder<'w, 'r> {
-    /// A recorder of steps `0..` into `rows`; `constant(c)` is `Some`
-    /// per-lane values for a column that does not change over the run.
-    pub fn new(rows: Rows<'w, 'r>, constant: impl Fn(usize, Field) -> Option<Vec<f64>>) -> Self {
-        let constants: Vec<_> = rows
-            .fields
-            .iter()
-            .enumerate()
-            .map(|(c, f)| constant(c, *f))
-            .collect();
-        let lanes = rows.lanes.max(1);
-        let buffered = constants.len();
-        let block_steps = block_steps(buffered * lanes * 8);
+impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
+    /// A recorder of steps `0..` into `rows` (of at most `LANES` lanes);
+    /// `constant(field)` is `Some` per-lane values for a signal that does
+    /// not change over the run.
+    pub fn new(rows: Rows<'w, 'r>, constant: impl Fn(Field) -> Option<Vec<f64>>) -> Self {
+        let constants: Vec<_> = rows.fields.iter().map(|f| constant(*f)).collect();
+        let block_steps = block_steps(constants.len() * LANES * 8);
         Self {
-            buffer: vec![0.0; buffered * block_steps * lanes],
+            buffer: vec![[0.0; LANES]; constants.len() * block_steps],
             constants,
             rows,
             block_steps,
@@ -229,34 +231,24 @@ impl<'w, 'r> ColumnRecorder<'w, 'r> {
         self.filled - 1
     }
 
-    /// The slots of column `c` at step slot `slot`, lanes `first..`.
+    /// Column `c`'s lanes at step slot `slot`, to fill.
     #[inline(always)]
-    pub fn lanes_mut(&mut self, c: usize, slot: usize, first: usize) -> &mut [f64] {
-        let lanes = self.rows.lanes;
-        let at = (c * self.block_steps + slot) * lanes;
-        self.buffer
-            .get_mut(at + first..at + lanes)
-            .unwrap_or_default()
+    pub fn lanes_mut(&mut self, c: usize, slot: usize) -> Option<&mut [f64; LANES]> {
+        self.buffer.get_mut(c * self.block_steps + slot)
     }
 
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let (count, lanes, block_steps) = (self.filled, self.rows.lanes, self.block_steps);
+        let (count, block_steps) = (self.filled, self.block_steps);
         let (buffer, constants) = (&self.buffer, &self.constants);
         self.rows.each_run(self.start, count, |c, _, lane, out| {
             match constants.get(c) {
                 Some(Some(values)) => out.fill(values.get(lane).copied().unwrap_or(f64::NAN)),
                 _ => {
-                    let block = buffer
-                        .get(c * block_steps * lanes..)
-                        .unwrap_or_default()
-                        .iter()
-                        .skip(lane)
-                        .step_by(lanes.max(1));
-                    for (slot, v) in out.iter_mut().zip(block) {
-                        *slot = *v;
-                    }
+                    let from = c * block_steps;
+                    let block = buffer.get(from..from + count).unwrap_or_default();
+                    gather(out, block, lane, |v| *v);
                 }
             }
         });

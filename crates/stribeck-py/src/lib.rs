@@ -130,7 +130,7 @@ fn run<T: Precision>(
     }
     let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();
-        let mut recorder = SampleRecorder::new(Rows::new(fields, traces, 1, steps));
+        let mut recorder = SampleRecorder::<1>::new(Rows::new(fields, traces, 1, steps));
         let result = guard::run(&config, steps, inputs, cancel, |_, sample| {
             recorder.push(sample);
         });

@@ -163,10 +163,8 @@ fn steps<const VELOCITY: bool, const RECORD: bool>(
         .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
     let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f)).collect();
-    let mut recorder =
-        ColumnRecorder::new(Rows::new(fields, rows, configs.len(), steps), |_, field| {
-            constant(configs, field)
-        });
+    let rows = Rows::new(fields, rows, configs.len(), steps);
+    let mut recorder = ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field));
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -432,28 +430,28 @@ fn fall_back(
     }
 }
 
-/// Buffers the recorded signals of the step just taken: per signal, the
-/// group's real lanes, quad by quad.
+/// Buffers the recorded signals of the step just taken: per signal, a
+/// register per quad (lanes beyond the group's motors are not written out).
 #[inline(always)]
 fn record(
-    recorder: &mut ColumnRecorder<'_, '_>,
+    recorder: &mut ColumnRecorder<'_, '_, GROUP_SIZE>,
     sources: &[Source],
     signals: &[Signals; REGISTERS_PER_GROUP],
     input: &StepInput,
 ) {
     let slot = recorder.next();
     for (c, source) in sources.iter().enumerate() {
-        let lanes = recorder.lanes_mut(c, slot, 0);
+        let Some(lanes) = recorder.lanes_mut(c, slot) else {
+            continue;
+        };
         match *source {
             Source::Out(out) => {
-                for (quad, sig) in lanes.chunks_mut(MOTORS_PER_REGISTER).zip(signals) {
-                    for (slot, v) in quad.iter_mut().zip(sig.get(out)) {
-                        *slot = *v;
-                    }
+                for (quad, sig) in lanes.chunks_exact_mut(MOTORS_PER_REGISTER).zip(signals) {
+                    quad.copy_from_slice(sig.get(out));
                 }
             }
-            Source::TauExt => lanes.fill(input.tau_ext),
-            Source::OmegaRef => lanes.fill(input.omega_ref),
+            Source::TauExt => *lanes = [input.tau_ext; GROUP_SIZE],
+            Source::OmegaRef => *lanes = [input.omega_ref; GROUP_SIZE],
             Source::Constant => {}
         }
     }
