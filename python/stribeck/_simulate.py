@@ -150,7 +150,7 @@ class SimulationResult:
     def _recorded(cls, traces: Dict[str, FloatArray], **rest: Any) -> "SimulationResult":
         """A result holding only the signals in ``traces`` (the others raise on access)."""
         if set(traces) == set(SIGNALS):
-            return cls(**traces, **rest)
+            return cls(**{**traces, **rest})
         result = object.__new__(cls)
         for name, value in {**traces, **rest}.items():
             object.__setattr__(result, name, value)

@@ -423,7 +423,7 @@ fn run_group<T: Scalar>(
         let to = steps.min(from.saturating_add(chunk));
         for k in from..to {
             let input = job.inputs.at(k);
-            let slot = if recording { recorder.next() } else { 0 };
+            let slot = if recording { recorder.open_step() } else { 0 };
             for (lane, ((config, state), acc)) in configs
                 .iter()
                 .zip(states.iter_mut())

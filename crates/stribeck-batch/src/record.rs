@@ -151,7 +151,7 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
     /// Opens the next step's slot (writing out the block first if it is
     /// full); returns its index, for [`Self::put`].
     #[inline(always)]
-    pub fn next(&mut self) -> usize {
+    pub fn open_step(&mut self) -> usize {
         if self.filled == self.block_steps {
             self.flush();
         }
@@ -167,11 +167,11 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
         }
     }
 
-    /// [`Self::next`] and [`Self::put`] for lane 0 (a single motor).
+    /// [`Self::open_step`] and [`Self::put`] for lane 0 (a single motor).
     #[inline(always)]
     pub fn push(&mut self, sample: &Sample) {
         if self.is_recording() {
-            let slot = self.next();
+            let slot = self.open_step();
             self.put(slot, 0, sample);
         }
     }
@@ -223,7 +223,7 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
 
     /// Opens the next step's slot (writing out the block first if it is full).
     #[inline(always)]
-    pub fn next(&mut self) -> usize {
+    pub fn open_step(&mut self) -> usize {
         if self.filled == self.block_steps {
             self.flush();
         }
@@ -254,5 +254,105 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
         });
         self.start += count;
         self.filled = 0;
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// Sample `k` of lane `l`: every signal holds a value unique to (signal, lane, step).
+    fn sample(l: usize, k: usize) -> Sample {
+        let mut s = Sample::default();
+        for f in Field::ALL {
+            let v = (f.index() * 1_000_000 + l * 10_000 + k) as f64;
+            match f {
+                Field::Omega => s.omega = v,
+                Field::Z => s.z = v,
+                Field::TauExt => s.tau_ext = v,
+                Field::Theta => s.theta = v,
+                _ => {}
+            }
+        }
+        s
+    }
+
+    /// Rows as a direct write of every value would leave them (the oracle).
+    fn direct(fields: &[Field], lanes: usize, steps: usize) -> Vec<Vec<f64>> {
+        fields
+            .iter()
+            .map(|f| {
+                (0..lanes * steps)
+                    .map(|j| sample(j / steps, j % steps).get(*f))
+                    .collect()
+            })
+            .collect()
+    }
+
+    #[test]
+    fn samples_go_out_as_a_direct_write_would_leave_them() {
+        let fields = [Field::Z, Field::Omega, Field::TauExt, Field::Theta];
+        // steps: shorter than a block, a block's worth, one more, several blocks and a part
+        for (lanes, steps) in [(1, 5), (1, 256), (3, 257), (16, 1000), (13, 37)] {
+            let mut out = vec![vec![f64::NAN; lanes * steps]; fields.len()];
+            let mut rows: Vec<&mut [f64]> = out.iter_mut().map(|r| r.as_mut_slice()).collect();
+            let mut recorder =
+                SampleRecorder::<16>::new(Rows::new(&fields, &mut rows, lanes, steps));
+            assert!(recorder.is_recording());
+            for k in 0..steps {
+                let slot = recorder.open_step();
+                for l in 0..lanes {
+                    recorder.put(slot, l, &sample(l, k));
+                }
+                if k % 97 == 96 {
+                    recorder.flush(); // a chunk ends: flushing mid-block changes nothing
+                }
+            }
+            recorder.flush();
+            assert_eq!(
+                out,
+                direct(&fields, lanes, steps),
+                "{lanes} lanes, {steps} steps"
+            );
+        }
+    }
+
+    #[test]
+    fn columns_and_constants_go_out_as_a_direct_write_would_leave_them() {
+        let fields = [Field::Omega, Field::Z, Field::Theta];
+        let (lanes, steps) = (13, 301);
+        let mut out = vec![vec![f64::NAN; lanes * steps]; fields.len()];
+        let mut rows: Vec<&mut [f64]> = out.iter_mut().map(|r| r.as_mut_slice()).collect();
+        let z: Vec<f64> = (0..lanes).map(|l| sample(l, 0).z).collect();
+        let mut recorder =
+            ColumnRecorder::<16>::new(Rows::new(&fields, &mut rows, lanes, steps), |f| {
+                (f == Field::Z).then(|| z.clone())
+            });
+        for k in 0..steps {
+            let slot = recorder.open_step();
+            for (c, f) in fields.iter().enumerate() {
+                if let Some(values) = recorder.lanes_mut(c, slot) {
+                    for (l, v) in values.iter_mut().enumerate() {
+                        *v = sample(l, k).get(*f);
+                    }
+                }
+            }
+        }
+        recorder.flush();
+        let mut want = direct(&fields, lanes, steps);
+        // Z is constant per lane: the value of step 0
+        for (j, v) in want[1].iter_mut().enumerate() {
+            *v = sample(j / steps, 0).z;
+        }
+        assert_eq!(out, want);
+    }
+
+    #[test]
+    fn nothing_to_record_records_nothing() {
+        let mut rows: Vec<&mut [f64]> = Vec::new();
+        let mut recorder = SampleRecorder::<1>::new(Rows::new(&[], &mut rows, 1, 10));
+        assert!(!recorder.is_recording());
+        recorder.push(&sample(0, 0));
+        recorder.flush();
     }
 }

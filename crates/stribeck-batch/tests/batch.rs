@@ -191,3 +191,63 @@ fn inputs_and_recordings_of_the_wrong_size_are_refused() {
         })
     ));
 }
+
+/// Records `fields` of `motors` Table I motors (inertia spread) over the pulse.
+fn recorded(fields: &[Field], motors: usize, steps: usize) -> Vec<Vec<f64>> {
+    let inertia: Vec<f64> = (0..motors).map(|m| 6e-5 + 3e-6 * m as f64).collect();
+    let mut overrides = Overrides::new();
+    overrides.push("motor.inertia", &inertia, motors).unwrap();
+    let (motor, controller) = params();
+    let tau = pulse(steps);
+    let job = Job {
+        motors,
+        steps,
+        inputs: Inputs {
+            tau_ext: Signal::Series(&tau),
+            ..Inputs::default()
+        },
+        metrics: MetricOptions {
+            ts: TS,
+            at: None,
+            settling_band: 0.02,
+        },
+        threads: 1,
+        on_divergence: stribeck_batch::OnDivergence::Stop,
+    };
+    let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
+    let recording = Recording {
+        fields: fields.to_vec(),
+        rows: out.iter_mut().map(|v| v.as_mut_slice()).collect(),
+    };
+    let configure = |m: usize| {
+        let (mut mp, mut cp) = (motor, controller);
+        overrides.apply(m, &mut mp, &mut cp);
+        build(&mp, &cp)
+    };
+    simulate(&job, configure, Some(recording)).unwrap();
+    out
+}
+
+#[test]
+fn a_subset_of_signals_is_bit_identical_to_the_same_signals_of_a_full_recording() {
+    // 19 motors: a full group and a part one; 2345 steps: not a whole number of blocks
+    let (motors, steps) = (19, 2345);
+    let all = recorded(&Field::ALL, motors, steps);
+    let subset = [
+        Field::Z,
+        Field::CoulombHat,
+        Field::TauExt,
+        Field::Omega,
+        Field::ThetaMeas,
+        Field::TauFric,
+    ];
+    let part = recorded(&subset, motors, steps);
+    for (row, field) in part.iter().zip(subset) {
+        let want = &all[field.index()];
+        let same = row
+            .iter()
+            .zip(want)
+            .all(|(a, b)| a.to_bits() == b.to_bits());
+        assert!(same, "{}", field.name());
+    }
+}

@@ -439,7 +439,7 @@ fn record(
     signals: &[Signals; REGISTERS_PER_GROUP],
     input: &StepInput,
 ) {
-    let slot = recorder.next();
+    let slot = recorder.open_step();
     for (c, source) in sources.iter().enumerate() {
         let Some(lanes) = recorder.lanes_mut(c, slot) else {
             continue;
