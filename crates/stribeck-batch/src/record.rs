@@ -11,9 +11,9 @@
 //! [`Sample`]s for the scalar loops, the recorded lanes' values for the
 //! kernel) and every block the buffer is copied out column by column: per
 //! signal and motor one run of consecutive values, the signal chosen once
-//! per run ([`Field::accessor`] gives each signal a loop of its own).
+//! per run, not per value.
 
-use stribeck_core::{Accessor, Field, Sample};
+use stribeck_core::{Field, Sample};
 
 /// Bytes a recorder's buffer aims at: about an L1 data cache (32-48 KiB),
 /// shared with the loop's own state, so the values written per step stay
@@ -97,29 +97,15 @@ fn gather<T, const LANES: usize>(
     }
 }
 
-/// [`gather`] of one signal out of a block of samples, for [`Field::accessor`].
-struct Column<'a, const LANES: usize> {
-    block: &'a [[Sample; LANES]],
-    lane: usize,
-    out: &'a mut [f64],
-}
-
-impl<const LANES: usize> Accessor for Column<'_, LANES> {
-    type Output = ();
-
-    #[inline(always)]
-    fn with<G: Fn(&Sample) -> f64 + Copy>(self, get: G) {
-        gather(self.out, self.block, self.lane, get);
-    }
-}
-
 /// Records whole [`Sample`]s of up to `LANES` motors (the scalar loops):
-/// per step each lane's sample is copied into the block, and a full block
-/// goes out signal by signal.
+/// per step each lane's sample is copied into the block as its array of
+/// values ([`Sample::values`]: stored field by field, where a copy of the
+/// 160-byte struct would be a call to `memcpy` per sample), and a full
+/// block goes out signal by signal.
 #[derive(Debug)]
 pub struct SampleRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
-    block: Vec<[Sample; LANES]>,
+    block: Vec<[[f64; Field::COUNT]; LANES]>,
     block_steps: usize,
     start: usize,
     filled: usize,
@@ -134,7 +120,7 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
             block_steps(LANES * core::mem::size_of::<Sample>())
         };
         Self {
-            block: vec![[Sample::default(); LANES]; block_steps],
+            block: vec![[[0.0; Field::COUNT]; LANES]; block_steps],
             rows,
             block_steps,
             start: 0,
@@ -163,7 +149,7 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
     #[inline(always)]
     pub fn put(&mut self, slot: usize, lane: usize, sample: &Sample) {
         if let Some(s) = self.block.get_mut(slot).and_then(|b| b.get_mut(lane)) {
-            *s = *sample;
+            *s = sample.values();
         }
     }
 
@@ -183,7 +169,10 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
         let block = self.block.get(..count).unwrap_or_default();
         self.rows
             .each_run(self.start, count, |_, field, lane, out| {
-                field.accessor(Column { block, lane, out })
+                let j = field.index();
+                gather(out, block, lane, |values| {
+                    values.get(j).copied().unwrap_or(f64::NAN)
+                });
             });
         self.start += count;
         self.filled = 0;

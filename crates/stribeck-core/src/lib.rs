@@ -40,7 +40,7 @@ pub use lowpass::{LowpassConfig, LowpassState, Method};
 pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};
 pub use pid::{PidConfig, PidParams, PidState};
 pub use rtob::RtobConfig;
-pub use sample::{Accessor, Field};
+pub use sample::Field;
 pub use scalar::Scalar;
 pub use scaling::Scaling;
 pub use sensor::{SensorConfig, SensorParams, SensorState, VelocitySource};

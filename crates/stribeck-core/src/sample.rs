@@ -64,18 +64,6 @@ macro_rules! signals {
                 [$(self.$field),*]
             }
         }
-
-        impl Field {
-            /// Hands `visitor` this signal's accessor as a closure of its own
-            /// type, so that a loop over many samples compiled inside
-            /// [`Accessor::with`] reads one field directly, with no match per sample.
-            #[inline(always)]
-            pub fn accessor<A: Accessor>(self, visitor: A) -> A::Output {
-                match self {
-                    $(Field::$variant => visitor.with(|s: &Sample| s.$field),)*
-                }
-            }
-        }
     };
 }
 
@@ -120,14 +108,6 @@ signals! {
     ViscousHatNegative => viscous_hat_negative ["N*m*s/rad"];
     /// LuGre bristle deflection at `t` (0 for the static friction law).
     Z => z ["rad"];
-}
-
-/// What [`Field::accessor`] calls with a signal's accessor.
-pub trait Accessor {
-    /// What the visit returns.
-    type Output;
-    /// Called once, with `get(&sample)` returning the signal's value.
-    fn with<G: Fn(&Sample) -> f64 + Copy>(self, get: G) -> Self::Output;
 }
 
 impl Field {
@@ -200,21 +180,6 @@ mod tests {
             assert_eq!(f.index(), j);
             assert_eq!(s.get(f), (j + 1) as f64, "{}", f.name());
             assert_eq!(values[j], s.get(f));
-        }
-    }
-
-    #[test]
-    fn accessor_reads_the_signal() {
-        struct Read<'a>(&'a Sample);
-        impl Accessor for Read<'_> {
-            type Output = f64;
-            fn with<G: Fn(&Sample) -> f64 + Copy>(self, get: G) -> f64 {
-                get(self.0)
-            }
-        }
-        let s = numbered();
-        for f in Field::ALL {
-            assert_eq!(f.accessor(Read(&s)), s.get(f), "{}", f.name());
         }
     }
 
