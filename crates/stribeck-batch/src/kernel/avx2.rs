@@ -3,18 +3,19 @@
 //! core's (see the parent module's docs for what it mirrors).
 
 use pulp::x86::V3;
-use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, Sample};
+use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
-    Coefficients, Dir, RegisterValues, Shape, Signals, State, GROUP_SIZE, MOTORS_PER_REGISTER,
-    REGISTERS_PER_GROUP,
+    constant, Coefficients, Dir, Out, RegisterValues, Shape, Signals, Source, State, GROUP_SIZE,
+    MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::lanes::{Load, X, XM};
 
 // The kernel's quads are the lanes' registers.
 const _: () = assert!(crate::lanes::MOTORS_PER_REGISTER == MOTORS_PER_REGISTER);
 use crate::metrics::{LaneAccumulator, Reference};
+use crate::record::{ColumnRecorder, Rows};
 use crate::{Cancel, Field, GroupStop, Job};
 
 #[inline(always)]
@@ -181,6 +182,9 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         .max()
         .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
+    let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f)).collect();
+    let rows = Rows::new(fields, rows, configs.len(), steps);
+    let mut recorder = ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field));
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -223,8 +227,11 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                 fall_back(configs, &mut state, &mut signals, &feed, need);
             }
             if RECORD {
-                record(&signals, &feed, fields, rows, steps, n, configs);
+                record(&mut recorder, &sources, &signals, &feed);
             }
+        }
+        if RECORD {
+            recorder.flush();
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
@@ -329,9 +336,9 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         s.derivative = d.get();
         s.measurement = w.get();
         if RECORD {
-            out.p = p.get();
-            out.i = i.get();
-            out.d = d.get();
+            out.set(Out::P, p.get());
+            out.set(Out::I, i.get());
+            out.set(Out::D, d.get());
         }
         X::select(winding_up, held_total, total)
     } else {
@@ -400,15 +407,16 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     s.omega = X::select(slides, omega_next, X::select(stuck, zero, omega)).get();
     s.current = cmd.get();
     if RECORD {
-        out.tau_fric = X::select(slides, kinetic + viscous * omega, drive).get();
-        out.theta = theta.get();
-        out.omega = omega.get();
-        out.omega_meas = w.get();
-        out.i_ref = cmd.get();
-        out.current = i.get();
-        out.tau_dis_hat = dis.get();
-        out.tau_ext_hat = ext.get();
-        out.compensation = comp.get();
+        let friction = X::select(slides, kinetic + viscous * omega, drive);
+        out.set(Out::TauFric, friction.get());
+        out.set(Out::Theta, theta.get());
+        out.set(Out::Omega, omega.get());
+        out.set(Out::OmegaMeas, w.get());
+        out.set(Out::IRef, cmd.get());
+        out.set(Out::Current, i.get());
+        out.set(Out::TauDisHat, dis.get());
+        out.set(Out::TauExtHat, ext.get());
+        out.set(Out::Compensation, comp.get());
     }
     (!(slides | stuck)).bits()
 }
@@ -445,52 +453,51 @@ fn fall_back(
         let plant = config.motor.step(&mut motor, applied, input.tau_ext);
         s.theta[j] = motor.theta;
         s.omega[j] = motor.omega;
-        out.tau_fric[j] = plant.friction;
+        if let Some(friction) = out
+            .0
+            .get_mut(Out::TauFric as usize)
+            .and_then(|r| r.get_mut(j))
+        {
+            *friction = plant.friction;
+        }
     }
 }
 
-/// Writes sample `n` of the group's real lanes into the recording.
+/// Buffers the recorded signals of the step just taken: per signal, a
+/// register per quad (lanes beyond the group's motors are not written out).
+#[inline(always)]
 fn record(
+    recorder: &mut ColumnRecorder<'_, '_, GROUP_SIZE>,
+    sources: &[Source],
     signals: &[Signals; REGISTERS_PER_GROUP],
     feed: &impl Feed,
-    fields: &[Field],
-    rows: &mut [&mut [f64]],
-    steps: usize,
-    n: usize,
-    configs: &[ClosedLoopConfig<f64>],
 ) {
-    for (l, config) in configs.iter().enumerate().take(GROUP_SIZE) {
-        let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
-        let Some(sig) = signals.get(q) else {
+    let slot = recorder.open_step();
+    for (c, source) in sources.iter().enumerate() {
+        let Some(lanes) = recorder.lanes_mut(c, slot) else {
             continue;
         };
-        let lane = l;
-        let input = feed.lane(lane);
-        let l = j;
-        let sample = Sample {
-            theta: sig.theta[l],
-            omega: sig.omega[l],
-            theta_meas: sig.theta[l],
-            omega_meas: sig.omega_meas[l],
-            i_ref: sig.i_ref[l],
-            current: sig.current[l],
-            tau_dis_hat: sig.tau_dis_hat[l],
-            tau_ext_hat: sig.tau_ext_hat[l],
-            tau_fric: sig.tau_fric[l],
-            tau_ext: input.tau_ext,
-            p: sig.p[l],
-            i: sig.i[l],
-            d: sig.d[l],
-            compensation: sig.compensation[l],
-            omega_ref: input.omega_ref,
-            ..Sample::default()
-        }
-        // a kernel lane adapts nothing: the model's own terms
-        .with_friction_estimate(&config.controller.friction_estimate(&Default::default()));
-        for (row, field) in rows.iter_mut().zip(fields) {
-            if let Some(slot) = row.get_mut(lane * steps + n) {
-                *slot = field.of(&sample);
+        match *source {
+            Source::Out(out) => {
+                for (quad, sig) in lanes.chunks_exact_mut(MOTORS_PER_REGISTER).zip(signals) {
+                    quad.copy_from_slice(sig.get(out));
+                }
             }
+            Source::TauExt => fill(lanes, feed, |i| i.tau_ext),
+            Source::OmegaRef => fill(lanes, feed, |i| i.omega_ref),
+            Source::Constant => {}
         }
+    }
+}
+
+/// An input as a recorded signal: each lane's own, or the shared value once.
+#[inline(always)]
+fn fill<F: Feed>(lanes: &mut [f64; GROUP_SIZE], feed: &F, of: impl Fn(&StepInput) -> f64) {
+    if F::PER_LANE {
+        for (l, value) in lanes.iter_mut().enumerate() {
+            *value = of(&feed.lane(l));
+        }
+    } else {
+        *lanes = [of(&feed.lane(0)); GROUP_SIZE];
     }
 }
