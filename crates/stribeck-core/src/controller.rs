@@ -30,7 +30,7 @@
 
 use crate::adaptation::{AdaptationConfig, AdaptationParams, AdaptationState, AdaptedFriction};
 use crate::dob::{DobConfig, DobState, ObserverParams};
-use crate::error::{limit, ConfigError};
+use crate::error::{coefficient, limit, ConfigError};
 use crate::friction::{DirectionModel, FrictionModel, FrictionParams};
 use crate::low_speed::{DemandRule, LowSpeed};
 use crate::lugre_observer::{LugreObserverConfig, LugreObserverState};
@@ -272,6 +272,26 @@ pub(crate) const POSITION_NAMES: PidNames = PidNames {
     integral_limit: "position_pid.integral_limit",
 };
 
+/// `1/Ktn` in the controller's units (torque to current), refused where it
+/// is beyond the number type's signal limit: a positive but tiny `Ktn`
+/// passes the observer's own check, and its inverse would turn every
+/// compensation current into `inf`.
+fn inverse_torque_constant<T: Scalar>(ktn: f64, s: &Scaling) -> Result<T, ConfigError> {
+    coefficient::<T>(
+        "observer.nominal_torque_constant",
+        s.torque / (ktn * s.current),
+        "",
+    )
+    .map_err(|_| {
+        ConfigError::new(
+            "observer.nominal_torque_constant",
+            ktn,
+            "large enough that 1/Ktn is within +-2^256 (f64), +-2^32 (f32) or +-128 (Q7.24) \
+             in the controller's units",
+        )
+    })
+}
+
 impl<T: Scalar> ControllerConfig<T> {
     /// Builds the controller for control period `ts` (s), signals in SI units.
     pub fn new(params: &ControllerParams, ts: f64) -> Result<Self, ConfigError> {
@@ -371,7 +391,7 @@ impl<T: Scalar> ControllerConfig<T> {
             friction: model,
             rtob_shares_dob_filter: params.reaction_cutoff.is_none(),
             compensates_all_but_external: params.compensation == Compensation::DobRtob,
-            inv_torque_constant: T::from_f64(s.torque / (ktn * s.current)),
+            inv_torque_constant: inverse_torque_constant(ktn, s)?,
             friction_from_reference: low_speed == LowSpeed::Reference,
             low_speed,
             demand,

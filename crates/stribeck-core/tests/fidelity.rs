@@ -292,3 +292,35 @@ fn gains_beyond_the_signal_limit_fail_at_config_time() {
     gains_at_the_bound::<f32>();
     gains_at_the_bound::<f64>();
 }
+
+/// A positive but tiny nominal torque constant (found by the config fuzzer:
+/// 6.5e-125 in f32 gave a NaN current from rest): its inverse, the
+/// compensation's torque-to-current factor, is a coefficient like any other.
+fn tiny_torque_constant<T: Scalar>() {
+    let limit = T::SIGNAL_LIMIT;
+    let mut p = table1_controller(ControlMode::Position, Compensation::DobRtob);
+    p.observer.nominal_torque_constant = 1.0 / (1.01 * limit);
+    let err = ControllerConfig::<T>::new(&p, TS).unwrap_err();
+    assert_eq!(err.parameter, "observer.nominal_torque_constant", "{err}");
+    assert_eq!(err.value, p.observer.nominal_torque_constant, "{err}");
+    assert!(
+        err.allowed.contains("1/Ktn") && err.allowed.contains("2^32"),
+        "{err}"
+    );
+    p.observer.nominal_torque_constant = 1.0 / (0.99 * limit);
+    let c = ControllerConfig::<T>::new(&p, TS).unwrap();
+    let out = c.step(
+        &mut ControllerState::default(),
+        &c.input_from_si(0.0, 0.0, 0.0, 0.0),
+    );
+    assert!(
+        out.current.to_f64().is_finite() && out.compensation.to_f64().is_finite(),
+        "{out:?}"
+    );
+}
+
+#[test]
+fn a_torque_constant_whose_inverse_overflows_fails_at_config_time() {
+    tiny_torque_constant::<f32>();
+    tiny_torque_constant::<f64>();
+}
