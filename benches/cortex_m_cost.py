@@ -92,7 +92,7 @@ def pack_params(w: dict) -> bytes:
         INERTIA,
         TORQUE_CONSTANT,
         CUTOFF,
-        CUTOFF,
+        0.0,  # reaction cutoff 0: None, the DOB's filter (Table I's)
         0,  # zoh
         *friction,
         ZERO_SPEED_BAND,
