@@ -7,13 +7,14 @@
 use core::ffi::c_char;
 
 use stribeck_core::{
-    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerOutput,
-    ControllerParams, DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams,
-    PidParams, Scaling, Q24,
+    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput,
+    ControllerOutput, ControllerParams, ControllerState, DirectionFriction, FrictionParams,
+    LowSpeed, Lugre, Method, ObserverParams, PidParams, Scaling, Q24,
 };
 
 use crate::storage::{
-    input_f32, input_q24, StribeckConfigF32, StribeckConfigQ24, StribeckStateF32, StribeckStateQ24,
+    input_f32, input_q24, ConfigBlock, StribeckConfigF32, StribeckConfigQ24, StribeckStateF32,
+    StribeckStateQ24,
 };
 
 /// Success.
@@ -504,46 +505,7 @@ pub extern "C" fn stribeck_step_f32(
     input: &StribeckInputF32,
     output: &mut StribeckOutputF32,
 ) {
-    // The lean config (the common one) in line, every other case one call.
-    match config.lean() {
-        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| write_f32(output, o)),
-        None => step_f32_other(config, state, input, output),
-    }
-}
-
-/// [`stribeck_step_f32`] on a config that is not lean, or not ready.
-#[inline(never)]
-fn step_f32_other(
-    config: &StribeckConfigF32,
-    state: &mut StribeckStateF32,
-    input: &StribeckInputF32,
-    output: &mut StribeckOutputF32,
-) {
-    match config.other() {
-        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| write_f32(output, o)),
-        None => {
-            *output = StribeckOutputF32 {
-                held: NOT_READY,
-                ..StribeckOutputF32::default()
-            }
-        }
-    }
-}
-
-/// A step's output as the C struct.
-#[inline(always)]
-fn write_f32(output: &mut StribeckOutputF32, o: ControllerOutput<f32>) {
-    *output = StribeckOutputF32 {
-        current: o.current,
-        p: o.p,
-        i: o.i,
-        d: o.d,
-        compensation: o.compensation,
-        tau_dis_hat: o.tau_dis_hat,
-        tau_ext_hat: o.tau_ext_hat,
-        omega_ref: o.omega_ref,
-        held: o.held as u8,
-    }
+    step(config, state.get_mut(), input_f32(input), output)
 }
 
 /// One control period of the Q7.24 controller (raw bits, per unit).
@@ -554,44 +516,74 @@ pub extern "C" fn stribeck_step_q24(
     input: &StribeckInputQ24,
     output: &mut StribeckOutputQ24,
 ) {
-    // The lean config (the common one) in line, every other case one call.
+    step(config, state.get_mut(), input_q24(input), output)
+}
+
+/// A step of either precision: the lean config (the common one) in line,
+/// every other case one call.
+#[inline(always)]
+fn step<B: ConfigBlock, O: COutput<B::Number>>(
+    config: &B,
+    state: &mut ControllerState<B::Number>,
+    input: &ControllerInput<B::Number>,
+    output: &mut O,
+) {
     match config.lean() {
-        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| write_q24(output, o)),
-        None => step_q24_other(config, state, input, output),
+        Some(c) => c.step_with(state, input, |o| *output = O::from_step(o)),
+        None => step_other(config, state, input, output),
     }
 }
 
-/// [`stribeck_step_q24`] on a config that is not lean, or not ready.
+/// [`step`] on a config that is not lean, or not ready.
 #[inline(never)]
-fn step_q24_other(
-    config: &StribeckConfigQ24,
-    state: &mut StribeckStateQ24,
-    input: &StribeckInputQ24,
-    output: &mut StribeckOutputQ24,
+fn step_other<B: ConfigBlock, O: COutput<B::Number>>(
+    config: &B,
+    state: &mut ControllerState<B::Number>,
+    input: &ControllerInput<B::Number>,
+    output: &mut O,
 ) {
     match config.other() {
-        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| write_q24(output, o)),
-        None => {
-            *output = StribeckOutputQ24 {
-                held: NOT_READY,
-                ..StribeckOutputQ24::default()
-            }
-        }
+        Some(c) => c.step_with(state, input, |o| *output = O::from_step(o)),
+        None => *output = O::not_ready(),
     }
 }
 
-/// A step's output as the C struct.
-#[inline(always)]
-fn write_q24(output: &mut StribeckOutputQ24, o: ControllerOutput<Q24>) {
-    *output = StribeckOutputQ24 {
-        current: o.current.to_bits(),
-        p: o.p.to_bits(),
-        i: o.i.to_bits(),
-        d: o.d.to_bits(),
-        compensation: o.compensation.to_bits(),
-        tau_dis_hat: o.tau_dis_hat.to_bits(),
-        tau_ext_hat: o.tau_ext_hat.to_bits(),
-        omega_ref: o.omega_ref.to_bits(),
-        held: o.held as u8,
-    }
+/// A C output struct: a step's output in the C types.
+trait COutput<T> {
+    fn from_step(o: ControllerOutput<T>) -> Self;
+    /// The output of a step on a config that no init wrote.
+    fn not_ready() -> Self;
 }
+
+// The field list once for both precisions; `$c` turns a core number into
+// its C field (f32 as it is, Q7.24 as its raw bits).
+macro_rules! c_output {
+    ($out:ty, $t:ty, $c:expr) => {
+        impl COutput<$t> for $out {
+            #[inline(always)]
+            fn from_step(o: ControllerOutput<$t>) -> Self {
+                Self {
+                    current: $c(o.current),
+                    p: $c(o.p),
+                    i: $c(o.i),
+                    d: $c(o.d),
+                    compensation: $c(o.compensation),
+                    tau_dis_hat: $c(o.tau_dis_hat),
+                    tau_ext_hat: $c(o.tau_ext_hat),
+                    omega_ref: $c(o.omega_ref),
+                    held: o.held as u8,
+                }
+            }
+
+            fn not_ready() -> Self {
+                Self {
+                    held: NOT_READY,
+                    ..Self::default()
+                }
+            }
+        }
+    };
+}
+
+c_output!(StribeckOutputF32, f32, |x: f32| x);
+c_output!(StribeckOutputQ24, Q24, Q24::to_bits);

@@ -10,7 +10,7 @@
 
 use core::mem::{align_of, offset_of, size_of};
 
-use stribeck_core::{ControllerConfig, ControllerInput, ControllerState, Q24};
+use stribeck_core::{ControllerConfig, ControllerInput, ControllerState, Scalar, Q24};
 
 use crate::abi::{StribeckInputF32, StribeckInputQ24};
 
@@ -61,6 +61,18 @@ pub struct StribeckStateQ24 {
     pub opaque: [u64; STRIBECK_STATE_WORDS],
 }
 
+/// A config block of one precision, as the step reads it.
+pub(crate) trait ConfigBlock {
+    /// The controller's number type.
+    type Number: Scalar;
+    /// The config an init call wrote if it takes the lean step; the step
+    /// then compiles to that path alone.
+    fn lean(&self) -> Option<&ControllerConfig<Self::Number>>;
+    /// The config an init call wrote if it does not take the lean step (the
+    /// step's other case).
+    fn other(&self) -> Option<&ControllerConfig<Self::Number>>;
+}
+
 // The structs are written out, not made by the macro: cbindgen reads them
 // from the source and does not expand macros.
 macro_rules! storage {
@@ -85,11 +97,13 @@ macro_rules! storage {
                 (self.ready == READY || self.ready == READY_LEAN)
                     .then(|| unsafe { &*self.opaque.as_ptr().cast::<ControllerConfig<$t>>() })
             }
+        }
 
-            /// The config an init call wrote if it takes the lean step;
-            /// the step then compiles to that path alone.
+        impl ConfigBlock for $config {
+            type Number = $t;
+
             #[inline(always)]
-            pub(crate) fn lean(&self) -> Option<&ControllerConfig<$t>> {
+            fn lean(&self) -> Option<&ControllerConfig<$t>> {
                 if self.ready != READY_LEAN {
                     return None;
                 }
@@ -104,10 +118,8 @@ macro_rules! storage {
                 Some(config)
             }
 
-            /// The config an init call wrote if it does not take the lean
-            /// step (the step's other case).
             #[inline(always)]
-            pub(crate) fn other(&self) -> Option<&ControllerConfig<$t>> {
+            fn other(&self) -> Option<&ControllerConfig<$t>> {
                 if self.ready != READY {
                     return None;
                 }
@@ -120,7 +132,9 @@ macro_rules! storage {
                 }
                 Some(config)
             }
+        }
 
+        impl $config {
             /// Stores `config` and marks the block ready.
             pub(crate) fn set(&mut self, config: ControllerConfig<$t>) {
                 let config_is_lean = config.is_lean();
