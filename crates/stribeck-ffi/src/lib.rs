@@ -18,9 +18,11 @@
 #![cfg_attr(not(test), no_std)]
 
 mod abi;
+mod io;
 mod storage;
 
 pub use abi::*;
+pub use io::*;
 pub use storage::*;
 
 #[cfg(not(test))]

@@ -8,11 +8,9 @@
 //! whether the config takes the core's lean step, so that one compare
 //! picks it (the word comes first: a load without an offset to build).
 
-use core::mem::{align_of, offset_of, size_of};
+use core::mem::{align_of, size_of};
 
-use stribeck_core::{ControllerConfig, ControllerInput, ControllerState, Scalar, Q24};
-
-use crate::abi::{StribeckInputF32, StribeckInputQ24};
+use stribeck_core::{ControllerConfig, ControllerState, Scalar, Q24};
 
 /// Size of a config block in 64-bit words (room for fields still to come).
 pub const STRIBECK_CONFIG_WORDS: usize = 1024;
@@ -178,31 +176,3 @@ macro_rules! storage {
 
 storage!(StribeckConfigF32, StribeckStateF32, f32);
 storage!(StribeckConfigQ24, StribeckStateQ24, Q24);
-
-// The C inputs are read in place as the core's input (repr(C), the same four
-// fields in the same order; Q24 is a repr(transparent) i32): no copy, so the
-// step can hand them on without a frame of its own.
-macro_rules! input_view {
-    ($name:ident, $c:ty, $t:ty) => {
-        const _: () = assert!(
-            size_of::<$c>() == size_of::<ControllerInput<$t>>()
-                && align_of::<$c>() == align_of::<ControllerInput<$t>>()
-                && offset_of!($c, omega) == offset_of!(ControllerInput<$t>, omega)
-                && offset_of!($c, theta) == offset_of!(ControllerInput<$t>, theta)
-                && offset_of!($c, omega_ref) == offset_of!(ControllerInput<$t>, omega_ref)
-                && offset_of!($c, theta_ref) == offset_of!(ControllerInput<$t>, theta_ref)
-                && size_of::<$t>() == 4,
-            "the C input and the core's input differ in layout"
-        );
-
-        /// The C input as the core's input.
-        pub(crate) fn $name(input: &$c) -> &ControllerInput<$t> {
-            // SAFETY: the same layout (asserted above), and every bit
-            // pattern is a valid f32 / i32.
-            unsafe { &*(input as *const $c).cast::<ControllerInput<$t>>() }
-        }
-    };
-}
-
-input_view!(input_f32, StribeckInputF32, f32);
-input_view!(input_q24, StribeckInputQ24, Q24);
