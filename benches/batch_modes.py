@@ -17,7 +17,8 @@ in the machine's load touches every row alike; the table gives the median of
 Issue #13's targets, one core, 4000 motors x 1e4 steps: the common case at
 most 6 ns (AVX2) or 3 ns (AVX-512); every other mode at most 2x the common
 case; f32 lanes at most 0.6x the f64 time. The "target" column says whether
-each row meets its own.
+each row meets its own; "path" says whether the motors ran in the lane-parallel
+kernel (``BatchResult.lane_parallel_motors``) or in the scalar group loop.
 """
 
 from __future__ import annotations
@@ -96,14 +97,16 @@ def main(argv=None):
         kw = {} if kind is None else {f"{kind}_ref": references[kind]}
         r = stribeck.simulate_batch(config, duration, params={"motor.inertia": inertia}, tau_ext=tau,
                                     record="metrics", threads=1, precision=precision, **kw)
-        return r.loop_seconds
+        return r.loop_seconds, r.lane_parallel_motors
 
     for _, config, precision, kind in modes:  # warm-up, and a bad mode fails before any timing
         run(config, precision, kind)
     seconds = {name: [] for name, *_ in modes}
+    lanes = {}
     for _ in range(repeat):
         for name, config, precision, kind in modes:
-            seconds[name].append(run(config, precision, kind))
+            s, lanes[name] = run(config, precision, kind)
+            seconds[name].append(s)
 
     work = motors * steps
     print(f"# simulate_batch per mode: {motors} motors x {steps} steps, record='metrics', 1 thread")
@@ -113,11 +116,14 @@ def main(argv=None):
     print(f"- median of {repeat} interleaved rounds after a warm-up; ns per motor-step = loop_seconds / (motors x steps)")
     print()
     common = statistics.median(seconds[modes[0][0]]) / work * 1e9
-    print("| mode | precision | ns / motor-step (median) | / common case | target |")
-    print("|---|---|---:|---:|---|")
+    simd = stribeck._native.SIMD_KERNEL or "none"
+    print(f"| mode | precision | path (lane-parallel kernel: {simd}) | ns / motor-step (median) | / common case "
+          "| target |")
+    print("|---|---|---|---:|---:|---|")
     for name, _, precision, _ in modes:
         ns = statistics.median(seconds[name]) / work * 1e9
-        print(f"| {name} | {precision} | {ns:.2f} | {ns / common:.2f}x | {_target(name, precision, ns, common)} |")
+        path = "kernel" if lanes[name] == motors else "scalar" if lanes[name] == 0 else f"{lanes[name]} in kernel"
+        print(f"| {name} | {precision} | {path} | {ns:.2f} | {ns / common:.2f}x | {_target(name, precision, ns, common)} |")
     return 0
 
 

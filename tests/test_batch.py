@@ -11,6 +11,8 @@ from hypothesis import strategies as st
 import stribeck
 from stribeck import batch, scenarios
 
+KERNEL = stribeck._native.SIMD_KERNEL is not None
+
 
 def _configure(config, values):
     """``config`` with dotted-path fields replaced, as dataclasses.replace does it."""
@@ -238,4 +240,21 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
         "observer.cutoff": rng.uniform(80.0, 900.0, motors),
     }
     result = stribeck.simulate_batch(cfg, duration, params=params, tau_ext=tau, omega_ref=ref, threads=2)
+    # the kernel did run (else this would compare the scalar loop with itself)
+    assert result.lane_parallel_motors == (motors if KERNEL else 0)
     _assert_identical(cfg, duration, params, result, range(motors), tau_ext=tau, omega_ref=ref)
+
+
+def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
+    """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel), the second with one
+    (scalar loop), the last partial one without; f32 and a Stribeck config run no motor in the kernel."""
+    size = stribeck._native.GROUP_SIZE
+    motors = 2 * size + 3
+    static = np.full(motors, table1.friction.coulomb)
+    static[size:2 * size] *= 1.5
+    params = {"friction.static": static}
+    result = stribeck.simulate_batch(table1, 0.01, params=params, record="metrics")
+    assert result.lane_parallel_motors == ((size + 3) if KERNEL else 0)
+    assert stribeck.simulate_batch(table1, 0.01, motors=motors, precision="f32").lane_parallel_motors == 0
+    bump = replace(table1, friction=replace(table1.friction, static=1.5 * table1.friction.coulomb))
+    assert stribeck.simulate_batch(bump, 0.01, motors=motors).lane_parallel_motors == 0

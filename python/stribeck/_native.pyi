@@ -14,6 +14,7 @@ __all__ = [
     "__version__",
     "build_profile",
     "GROUP_SIZE",
+    "SIMD_KERNEL",
     "SIGNALS",
     "simulate",
     "observe",
@@ -41,6 +42,8 @@ __version__: str
 build_profile: Literal["debug", "release"]
 GROUP_SIZE: int
 """Motors per group of a batch worker (the lane-parallel kernel's width)."""
+SIMD_KERNEL: Optional[str]
+"""The instruction set the lane-parallel batch kernel runs on with this CPU ("avx2"), or None (every group in the scalar loop)."""
 PRECISIONS: Tuple[str, ...]
 """The `precision=` names, "f64", "f32", "q"."""
 CONTROLLERS: Tuple[str, ...]

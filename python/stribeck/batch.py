@@ -166,6 +166,11 @@ class BatchResult:
         Worker threads the Rust pool ran.
     loop_seconds : float
         Wall time of the Rust loops, s (summed over chunks).
+    lane_parallel_motors : int
+        Motors that ran in the lane-parallel SIMD kernel (see
+        ``stribeck._native.SIMD_KERNEL``); the others ran in the scalar group
+        loop, several times slower, with the same bits. A mode the kernel does
+        not cover yet shows here as 0.
     """
 
     t: FloatArray
@@ -177,6 +182,7 @@ class BatchResult:
     record: str
     threads: int
     loop_seconds: float
+    lane_parallel_motors: int = 0
 
     @property
     def motors(self) -> int:
@@ -401,7 +407,7 @@ def simulate_batch(
 
     bar = _Progress(motors) if progress else None
     columns: Dict[str, List[np.ndarray]] = {name: [] for name in METRICS}
-    loop_seconds, used_threads = 0.0, 0
+    loop_seconds, used_threads, lane_parallel = 0.0, 0, 0
     for a in range(0, motors, chunk):
         b = min(motors, a + chunk)
         current, velocity = shared_noise or _inputs.noise_inputs(
@@ -415,6 +421,7 @@ def simulate_batch(
         )
         loop_seconds += out.pop("loop_seconds")
         used_threads = out.pop("threads")
+        lane_parallel += out.pop("lane_parallel_motors")
         for name in METRICS:
             columns[name].append(out[name])
         if bar is not None:
@@ -430,4 +437,5 @@ def simulate_batch(
         record=record,
         threads=used_threads,
         loop_seconds=loop_seconds,
+        lane_parallel_motors=lane_parallel,
     )

@@ -180,6 +180,9 @@ pub struct Outcome {
     pub metrics: Vec<Metrics>,
     /// Threads of the pool.
     pub threads: usize,
+    /// Motors whose group ran in the lane-parallel kernel (the others ran in
+    /// the scalar group loop; the results are the same bits either way).
+    pub lane_parallel_motors: usize,
 }
 
 /// Runs `job.motors` closed loops, motor `m` built by `build(m)`.
@@ -254,7 +257,7 @@ where
     let reference = Reference::of(&job.inputs, steps);
     let fields = &fields;
     let build = &build;
-    let results: Vec<Result<[Metrics; GROUP_SIZE], Failure<E>>> = pool.install(|| {
+    let results: Vec<Result<([Metrics; GROUP_SIZE], bool), Failure<E>>> = pool.install(|| {
         parts
             .into_par_iter()
             .enumerate()
@@ -270,6 +273,7 @@ where
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
                 }
+                let lane_parallel = T::lane_parallel(&configs);
                 let run = T::run_group(job, reference, &configs, fields, &mut rows, cancel);
                 match (run, job.on_divergence) {
                     (Err(GroupStop::Diverged { .. }), OnDivergence::Nan) => {
@@ -277,6 +281,7 @@ where
                     }
                     (run, _) => run,
                 }
+                .map(|metrics| (metrics, lane_parallel))
                 .map_err(|stop| {
                     Failure::Stop(match stop {
                         GroupStop::Cancelled => BatchError::Cancelled,
@@ -298,17 +303,20 @@ where
         return Err(BatchError::Cancelled);
     }
     let mut metrics = Vec::with_capacity(motors);
+    let mut lane_parallel_motors = 0;
     for (g, result) in results.into_iter().enumerate() {
-        let group = result.map_err(|f| match f {
+        let (group, lane_parallel) = result.map_err(|f| match f {
             Failure::Build(motor, error) => BatchError::Motor { motor, error },
             Failure::Stop(e) => e,
         })?;
         let lanes = GROUP_SIZE.min(motors - g * GROUP_SIZE);
         metrics.extend(group.iter().take(lanes).copied());
+        lane_parallel_motors += if lane_parallel { lanes } else { 0 };
     }
     Ok(Outcome {
         metrics,
         threads: pool.current_num_threads(),
+        lane_parallel_motors,
     })
 }
 
@@ -373,13 +381,22 @@ pub trait GroupScalar: Scalar + Send + Sync {
         rows: &mut [&mut [f64]],
         cancel: &Cancel,
     ) -> Result<[Metrics; GROUP_SIZE], GroupStop>;
+
+    /// Whether [`Self::run_group`] runs these configs in the lane-parallel
+    /// kernel on this CPU.
+    fn lane_parallel(configs: &[ClosedLoopConfig<Self>]) -> bool;
 }
 
 /// `impl Lane` for a number type whose group loop is `$run` (called with
-/// the trait method's arguments).
+/// the trait method's arguments) and which runs in the lane-parallel kernel
+/// when `$kernel` says so.
 macro_rules! lane {
-    ($t:ty, $run:expr) => {
+    ($t:ty, $run:expr, $kernel:expr) => {
         impl GroupScalar for $t {
+            fn lane_parallel(configs: &[ClosedLoopConfig<Self>]) -> bool {
+                $kernel(configs)
+            }
+
             #[inline(never)]
             fn run_group(
                 job: &Job<'_>,
@@ -409,9 +426,9 @@ fn run_group_f64(
         .unwrap_or_else(|| run_group(job, reference, configs, fields, rows, cancel))
 }
 
-lane!(f64, run_group_f64);
-lane!(f32, run_group);
-lane!(Q24, run_group);
+lane!(f64, run_group_f64, kernel::takes);
+lane!(f32, run_group, |_| false);
+lane!(Q24, run_group, |_| false);
 
 #[inline(always)]
 fn run_group<T: Scalar>(

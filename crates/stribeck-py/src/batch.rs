@@ -134,7 +134,7 @@ fn run<T: Precision + GroupScalar>(
 }
 
 /// Simulates `motors` closed loops of `steps` periods; returns a dict of
-/// per-motor metric arrays plus "loop_seconds" and "threads". `params` maps
+/// per-motor metric arrays plus "loop_seconds", "threads" and "lane_parallel_motors". `params` maps
 /// config fields (dotted paths) to one float64 value per motor, replacing the
 /// field before its defaults are resolved (as `dataclasses.replace` of the
 /// config would); each input is a float, a `(steps,)` float64 array shared by
@@ -279,5 +279,6 @@ pub fn simulate_batch<'py>(
     }
     result.set_item("loop_seconds", seconds)?;
     result.set_item("threads", outcome.threads)?;
+    result.set_item("lane_parallel_motors", outcome.lane_parallel_motors)?;
     Ok(result)
 }

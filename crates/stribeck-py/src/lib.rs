@@ -380,6 +380,9 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     // Motors per group of a batch worker (the lane-parallel kernel's width).
     m.add("GROUP_SIZE", stribeck_batch::GROUP_SIZE)?;
+    // The instruction set of the lane-parallel kernel on this CPU, if any.
+    let simd = stribeck_batch::kernel::available().then_some("avx2");
+    m.add("SIMD_KERNEL", simd)?;
     // The recorded-signal table (names in recording order), the one of the core.
     let signals: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
     m.add("SIGNALS", pyo3::types::PyTuple::new(m.py(), signals)?)?;
