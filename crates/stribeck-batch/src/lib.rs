@@ -167,13 +167,17 @@ pub enum GroupStop {
     },
 }
 
+/// A group's metrics and whether it ran in the lane-parallel kernel, or why it has none.
+type GroupResult<E> = Result<([Metrics; GROUP_SIZE], bool), Failure<E>>;
+
 /// Why a group did not finish: its builder failed or it stopped.
 enum Failure<E> {
     Build(usize, E),
     Stop(BatchError<E>),
 }
 
-/// The metrics of every motor, and how many threads ran them.
+/// The metrics of every motor, how many threads ran them, and how many
+/// motors ran in the lane-parallel kernel.
 #[derive(Clone, Debug)]
 pub struct Outcome {
     /// `metrics[m]` is motor `m`'s.
@@ -257,7 +261,7 @@ where
     let reference = Reference::of(&job.inputs, steps);
     let fields = &fields;
     let build = &build;
-    let results: Vec<Result<([Metrics; GROUP_SIZE], bool), Failure<E>>> = pool.install(|| {
+    let results: Vec<GroupResult<E>> = pool.install(|| {
         parts
             .into_par_iter()
             .enumerate()
