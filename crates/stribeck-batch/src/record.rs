@@ -7,25 +7,46 @@
 //! belongs would write, per step, `lanes x signals` values each into a
 //! different cache line and page (rows of a group are `steps * 8` bytes
 //! apart), with a choice of signal per value. Instead the hot loop keeps
-//! the last few steps in a small buffer that stays in L1 (whole
-//! [`Sample`]s for the scalar loops, the recorded lanes' values for the
-//! kernel) and every block the buffer is copied out column by column: per
-//! signal and motor one run of consecutive values, the signal chosen once
-//! per run, not per value.
+//! the last steps in a buffer (whole [`Sample`]s for the scalar loops, the
+//! recorded lanes' values for the kernel) and every block the buffer is
+//! copied out column by column: per signal and motor one run of consecutive
+//! values, the signal chosen once per run, not per value.
 
 use stribeck_core::{Field, Sample};
 
-/// Bytes a recorder's buffer aims at: about an L1 data cache (32-48 KiB),
-/// shared with the loop's own state, so the values written per step stay
-/// there until they go out.
-const BUFFER_BYTES: usize = 32 << 10;
+/// Bytes of a scalar recorder's buffer ([`SampleRecorder`]): about an L1
+/// data cache, as each step writes a whole sample per lane into it and
+/// the write-out reads it back once per recorded signal.
+const SAMPLE_BUFFER_BYTES: usize = 32 << 10;
 
-/// Steps per block: fit `bytes_per_step` into [`BUFFER_BYTES`], at least
-/// 16 (a run of two 64-byte lines per motor and signal: runs much shorter
-/// than that turn the write-out into scattered partial lines) and at most 256.
-fn block_steps(bytes_per_step: usize) -> usize {
-    (BUFFER_BYTES / bytes_per_step.max(1)).clamp(16, 256)
+/// Bytes of the kernel's buffer ([`ColumnRecorder`]): an L2 cache (1-2 MiB
+/// a core on current x86), not an L1. A step writes one value per run, so
+/// what has to stay in L1 is a line per run, not the buffer; the longer the
+/// block, the longer the runs the write-out writes. An L1-sized buffer held
+/// 16 steps of 20 signals of 16 lanes: per block 320 scattered 128-byte
+/// pieces, most of them partial lines, which made recording every signal
+/// cost 2.2 times what NumPy needs to write the same bytes; 408 steps
+/// (3.3 KiB runs) bring it to about 1.2 (`benches/batch.py`).
+const COLUMN_BUFFER_BYTES: usize = 1 << 20;
+
+/// Values of a 64-byte cache line: blocks are a whole number of lines long,
+/// so a row that starts on a line is written in whole lines.
+const LINE: usize = 8;
+
+/// Steps per block: `bytes_per_step` fitted into `budget`, a multiple of
+/// [`LINE`], at least 2 lines (shorter runs turn the write-out into
+/// scattered partial lines) and at most 512.
+fn block_steps(bytes_per_step: usize, budget: usize) -> usize {
+    let steps = budget / bytes_per_step.max(1);
+    (steps / LINE * LINE).clamp(2 * LINE, 64 * LINE)
 }
+
+/// Steps of a block the kernel's write-out takes per pass over its lanes:
+/// 32 slots of 16 lanes are 4 KiB of buffer, read from L1 by every lane
+/// after the first (a whole column of a 408-step block, 51 KiB, would be
+/// read from L2 once per lane), while the lanes' rows are written 256
+/// bytes (4 lines) at a time, in ascending order.
+const TILE_STEPS: usize = 4 * LINE;
 
 /// Where recorded values go: `rows[c]` receives signal `fields[c]` of `lanes`
 /// motors, `steps` values each, motor after motor (the group's part of a
@@ -60,24 +81,85 @@ impl<'w, 'r> Rows<'w, 'r> {
         self.fields.is_empty() || self.rows.is_empty()
     }
 
-    /// For every column `c` and lane `l`, `fill(c, field, l, values)` with
-    /// `values` the `count` slots of steps `start..start + count` of lane `l`.
-    fn each_run(
+    /// Writes steps `start..start + count` out: column after column, and in
+    /// each, `tile` steps of every lane at a time (`tile >= count`: a lane's
+    /// whole run at once), so that few rows are written at a time and each
+    /// row in ascending order. `fill(c, field, lane, from, values)` fills
+    /// `values`, the slots `from..from + values.len()` of column `c` (signal
+    /// `field`) and lane `lane`.
+    fn write_out(
         &mut self,
-        start: usize,
-        count: usize,
-        mut fill: impl FnMut(usize, Field, usize, &mut [f64]),
+        (start, count): (usize, usize),
+        tile: usize,
+        mut fill: impl FnMut(usize, Field, usize, usize, &mut [f64]),
     ) {
-        let (lanes, steps) = (self.lanes, self.steps);
+        let (lanes, steps, tile) = (self.lanes, self.steps, tile.max(1));
         for (c, (row, &field)) in self.rows.iter_mut().zip(self.fields).enumerate() {
-            for lane in 0..lanes {
-                let from = lane * steps + start;
-                if let Some(run) = row.get_mut(from..from + count) {
-                    fill(c, field, lane, run);
+            for from in (0..count).step_by(tile) {
+                let len = tile.min(count - from);
+                for lane in 0..lanes {
+                    let at = lane * steps + start + from;
+                    if let Some(run) = row.get_mut(at..at + len) {
+                        fill(c, field, lane, from, run);
+                    }
                 }
             }
         }
     }
+}
+
+/// The steps a recorder holds: slots `0..filled` of a block of
+/// `block_steps` hold steps `start..start + filled` of the trace.
+#[derive(Debug)]
+struct Cursor {
+    block_steps: usize,
+    start: usize,
+    filled: usize,
+}
+
+impl Cursor {
+    fn new(block_steps: usize) -> Self {
+        Self {
+            block_steps,
+            start: 0,
+            filled: 0,
+        }
+    }
+
+    /// Whether the block has no free slot (it must be written out first).
+    #[inline(always)]
+    fn is_full(&self) -> bool {
+        self.filled == self.block_steps
+    }
+
+    /// Takes the next free slot.
+    #[inline(always)]
+    fn take(&mut self) -> usize {
+        self.filled += 1;
+        self.filled - 1
+    }
+
+    /// Empties the block; returns the `(start, count)` of the steps it held.
+    fn drain(&mut self) -> (usize, usize) {
+        let held = (self.start, self.filled);
+        self.start += self.filled;
+        self.filled = 0;
+        held
+    }
+}
+
+/// Opens the next step's slot of `recorder` (its block is `cursor(recorder)`),
+/// writing the block out with `flush` first if it is full.
+#[inline(always)]
+fn open_step<R>(
+    recorder: &mut R,
+    cursor: impl Fn(&mut R) -> &mut Cursor,
+    flush: impl FnOnce(&mut R),
+) -> usize {
+    if cursor(recorder).is_full() {
+        flush(recorder);
+    }
+    cursor(recorder).take()
 }
 
 /// `out[b] = get(&block[b][lane])`: one lane's run of values out of a block
@@ -106,9 +188,7 @@ fn gather<T, const LANES: usize>(
 pub struct SampleRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
     block: Vec<[[f64; Field::COUNT]; LANES]>,
-    block_steps: usize,
-    start: usize,
-    filled: usize,
+    cursor: Cursor,
 }
 
 impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
@@ -117,32 +197,26 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
         let block_steps = if rows.is_empty() {
             0
         } else {
-            block_steps(LANES * core::mem::size_of::<Sample>())
+            block_steps(LANES * core::mem::size_of::<Sample>(), SAMPLE_BUFFER_BYTES)
         };
         Self {
             block: vec![[[0.0; Field::COUNT]; LANES]; block_steps],
             rows,
-            block_steps,
-            start: 0,
-            filled: 0,
+            cursor: Cursor::new(block_steps),
         }
     }
 
     /// Whether anything is recorded (if not, [`Self::put`] does nothing).
     #[inline(always)]
     pub fn is_recording(&self) -> bool {
-        self.block_steps != 0
+        self.cursor.block_steps != 0
     }
 
     /// Opens the next step's slot (writing out the block first if it is
     /// full); returns its index, for [`Self::put`].
     #[inline(always)]
     pub fn open_step(&mut self) -> usize {
-        if self.filled == self.block_steps {
-            self.flush();
-        }
-        self.filled += 1;
-        self.filled - 1
+        open_step(self, |r| &mut r.cursor, Self::flush)
     }
 
     /// Stores lane `lane`'s sample of the step whose slot is `slot`.
@@ -165,17 +239,18 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let count = self.filled;
-        let block = self.block.get(..count).unwrap_or_default();
-        self.rows
-            .each_run(self.start, count, |_, field, lane, out| {
+        let block = &self.block;
+        self.rows.write_out(
+            self.cursor.drain(),
+            usize::MAX,
+            |_, field, lane, from, out| {
                 let j = field.index();
+                let block = block.get(from..).unwrap_or_default();
                 gather(out, block, lane, |values| {
                     values.get(j).copied().unwrap_or(f64::NAN)
                 });
-            });
-        self.start += count;
-        self.filled = 0;
+            },
+        );
     }
 }
 
@@ -188,9 +263,7 @@ pub struct ColumnRecorder<'w, 'r, const LANES: usize> {
     constants: Vec<Option<Vec<f64>>>,
     /// `buffer[c * block_steps + slot]`: column `c`'s lanes at a step.
     buffer: Vec<[f64; LANES]>,
-    block_steps: usize,
-    start: usize,
-    filled: usize,
+    cursor: Cursor,
 }
 
 impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
@@ -199,50 +272,44 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
     /// not change over the run.
     pub fn new(rows: Rows<'w, 'r>, constant: impl Fn(Field) -> Option<Vec<f64>>) -> Self {
         let constants: Vec<_> = rows.fields.iter().map(|f| constant(*f)).collect();
-        let block_steps = block_steps(constants.len() * LANES * 8);
+        let block_steps = block_steps(constants.len() * LANES * 8, COLUMN_BUFFER_BYTES);
         Self {
             buffer: vec![[0.0; LANES]; constants.len() * block_steps],
             constants,
             rows,
-            block_steps,
-            start: 0,
-            filled: 0,
+            cursor: Cursor::new(block_steps),
         }
     }
 
     /// Opens the next step's slot (writing out the block first if it is full).
     #[inline(always)]
     pub fn open_step(&mut self) -> usize {
-        if self.filled == self.block_steps {
-            self.flush();
-        }
-        self.filled += 1;
-        self.filled - 1
+        open_step(self, |r| &mut r.cursor, Self::flush)
     }
 
     /// Column `c`'s lanes at step slot `slot`, to fill.
     #[inline(always)]
     pub fn lanes_mut(&mut self, c: usize, slot: usize) -> Option<&mut [f64; LANES]> {
-        self.buffer.get_mut(c * self.block_steps + slot)
+        self.buffer.get_mut(c * self.cursor.block_steps + slot)
     }
 
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let (count, block_steps) = (self.filled, self.block_steps);
+        let block_steps = self.cursor.block_steps;
         let (buffer, constants) = (&self.buffer, &self.constants);
-        self.rows.each_run(self.start, count, |c, _, lane, out| {
-            match constants.get(c) {
+        self.rows.write_out(
+            self.cursor.drain(),
+            TILE_STEPS,
+            |c, _, lane, from, out| match constants.get(c) {
                 Some(Some(values)) => out.fill(values.get(lane).copied().unwrap_or(f64::NAN)),
                 _ => {
-                    let from = c * block_steps;
-                    let block = buffer.get(from..from + count).unwrap_or_default();
+                    let at = c * block_steps + from;
+                    let block = buffer.get(at..at + out.len()).unwrap_or_default();
                     gather(out, block, lane, |v| *v);
                 }
-            }
-        });
-        self.start += count;
-        self.filled = 0;
+            },
+        );
     }
 }
 
@@ -309,7 +376,10 @@ mod tests {
     #[test]
     fn columns_and_constants_go_out_as_a_direct_write_would_leave_them() {
         let fields = [Field::Omega, Field::Z, Field::Theta];
-        let (lanes, steps) = (13, 301);
+        // a full block (512 steps), a block cut short by a flush at step 700
+        // (the kernel flushes after each chunk of steps) and the rest, each
+        // written out in tiles of 32 steps and a shorter last one
+        let (lanes, steps) = (13, 1100);
         let mut out = vec![vec![f64::NAN; lanes * steps]; fields.len()];
         let mut rows: Vec<&mut [f64]> = out.iter_mut().map(|r| r.as_mut_slice()).collect();
         let z: Vec<f64> = (0..lanes).map(|l| sample(l, 0).z).collect();
@@ -325,6 +395,9 @@ mod tests {
                         *v = sample(l, k).get(*f);
                     }
                 }
+            }
+            if k == 699 {
+                recorder.flush();
             }
         }
         recorder.flush();
