@@ -25,28 +25,26 @@ const SAMPLE_BUFFER_BYTES: usize = 32 << 10;
 /// block, the longer the runs the write-out writes. An L1-sized buffer held
 /// 16 steps of 20 signals of 16 lanes: per block 320 scattered 128-byte
 /// pieces, most of them partial lines, which made recording every signal
-/// cost 2.2 times what NumPy needs to write the same bytes; 408 steps
-/// (3.3 KiB runs) bring it to about 1.2 (`benches/batch.py`).
+/// cost 2.2 times what NumPy needs to write the same bytes. 1 MiB holds
+/// 409 steps of them (3.2 KiB runs), a whole chunk of the kernel's (16
+/// lanes of 10 plant substeps, [`crate::guard::chunk`]), which writes its
+/// block out after each chunk.
 const COLUMN_BUFFER_BYTES: usize = 1 << 20;
 
-/// Values of a 64-byte cache line: blocks are a whole number of lines long,
-/// so a row that starts on a line is written in whole lines.
-const LINE: usize = 8;
-
-/// Steps per block: `bytes_per_step` fitted into `budget`, a multiple of
-/// [`LINE`], at least 2 lines (shorter runs turn the write-out into
-/// scattered partial lines) and at most 512.
+/// Steps per block: `bytes_per_step` fitted into `budget`, at least 16 (a
+/// run of two 64-byte lines: shorter runs turn the write-out into scattered
+/// partial lines) and at most 512. (Rows start wherever the caller's array
+/// puts them, so a block of whole lines would not make whole-line runs.)
 fn block_steps(bytes_per_step: usize, budget: usize) -> usize {
-    let steps = budget / bytes_per_step.max(1);
-    (steps / LINE * LINE).clamp(2 * LINE, 64 * LINE)
+    (budget / bytes_per_step.max(1)).clamp(16, 512)
 }
 
 /// Steps of a block the kernel's write-out takes per pass over its lanes:
 /// 32 slots of 16 lanes are 4 KiB of buffer, read from L1 by every lane
-/// after the first (a whole column of a 408-step block, 51 KiB, would be
+/// after the first (a whole column of a 409-step block, 51 KiB, would be
 /// read from L2 once per lane), while the lanes' rows are written 256
 /// bytes (4 lines) at a time, in ascending order.
-const TILE_STEPS: usize = 4 * LINE;
+const TILE_STEPS: usize = 32;
 
 /// Where recorded values go: `rows[c]` receives signal `fields[c]` of `lanes`
 /// motors, `steps` values each, motor after motor (the group's part of a
