@@ -42,7 +42,7 @@ use core::f64::consts::TAU;
 use stribeck_core::presets::{self, INERTIA, TORQUE_CONSTANT};
 use stribeck_core::{
     Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput, ControllerParams,
-    ControllerState, MotorConfig, MotorState, PidParams, Scalar, Scaling, Q24,
+    ControllerState, MotorConfig, MotorState, Number, PidParams, Scalar, Scaling, Q24,
 };
 
 // ---------------------------------------------------------------------------

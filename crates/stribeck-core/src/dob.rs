@@ -32,8 +32,9 @@
 //! ranges the number type can hold.
 
 use crate::error::{coefficient, positive, ConfigError, COEFFICIENT_RANGE};
+use crate::lanes::Lanes;
 use crate::lowpass::{coefficients, Method};
-use crate::scalar::Scalar;
+use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
 /// Physical parameters of an observer.
@@ -63,7 +64,7 @@ pub fn discretise(nominal_inertia: f64, g: f64, ts: f64, method: Method) -> (f64
 
 /// The observer built for a control period.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DobConfig<T: Scalar> {
+pub struct DobConfig<T: Number> {
     /// Pole of the low-pass.
     pub a: T,
     /// Weight of `u[k]`.
@@ -90,7 +91,7 @@ pub struct DobState<T> {
     pub u: T,
 }
 
-impl<T: Scalar> DobState<T> {
+impl<T: Number> DobState<T> {
     /// Back to rest (zeros).
     pub fn reset(&mut self) {
         *self = Self::default();
@@ -154,6 +155,41 @@ impl<T: Scalar> DobConfig<T> {
         })
     }
 
+    /// The observer over logged arrays: `current[k]` is the command applied
+    /// from sample `k` to `k+1`, so `tau_dis_hat[k]` uses `current[k-1]`
+    /// (zero before the log starts). The shortest slice sets the length.
+    pub fn block(&self, state: &mut DobState<T>, current: &[T], omega: &[T], out: &mut [T]) {
+        let previous = core::iter::once(T::ZERO).chain(current.iter().copied());
+        for ((o, i), &w) in out.iter_mut().zip(previous).zip(omega) {
+            *o = self.step(state, i, w);
+        }
+    }
+}
+
+impl<const N: usize> DobConfig<Lanes<N>> {
+    /// The observers of `N` motors side by side, lane `l` that of `each[l]`
+    /// (for the batch kernel; their `uses_previous_input` must agree, the
+    /// lanes take the first's).
+    pub fn lanes(each: &[&DobConfig<f64>; N]) -> Self {
+        let (a, b_now) = (
+            Lanes::gather(each, |c| c.a),
+            Lanes::gather(each, |c| c.b_now),
+        );
+        Self {
+            a,
+            b_now,
+            b_prev: Lanes::gather(each, |c| c.b_prev),
+            torque_constant: Lanes::gather(each, |c| c.torque_constant),
+            pseudo_gain: Lanes::gather(each, |c| c.pseudo_gain),
+            uses_previous_input: each.first().is_some_and(|c| c.uses_previous_input),
+            // an f64 unit gain is the value itself
+            pair: [a, b_now],
+        }
+    }
+}
+
+// The step, written once for scalars and lanes.
+impl<T: Number> DobConfig<T> {
     /// The observer's low-pass alone, `a*y[k-1] + b_now*x[k] + b_prev*x[k-1]`
     /// (the last term only for `"bilinear"`, the one method with `b_prev != 0`).
     #[inline(always)]
@@ -220,16 +256,6 @@ impl<T: Scalar> DobConfig<T> {
         previous: bool,
     ) -> T {
         self.filter_shaped(state, current, omega, T::ZERO, previous)
-    }
-
-    /// The observer over logged arrays: `current[k]` is the command applied
-    /// from sample `k` to `k+1`, so `tau_dis_hat[k]` uses `current[k-1]`
-    /// (zero before the log starts). The shortest slice sets the length.
-    pub fn block(&self, state: &mut DobState<T>, current: &[T], omega: &[T], out: &mut [T]) {
-        let previous = core::iter::once(T::ZERO).chain(current.iter().copied());
-        for ((o, i), &w) in out.iter_mut().zip(previous).zip(omega) {
-            *o = self.step(state, i, w);
-        }
     }
 }
 

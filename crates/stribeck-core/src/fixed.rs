@@ -30,7 +30,7 @@
 use core::fmt;
 use core::ops::{Add, Mul, Neg, Sub};
 
-use crate::scalar::{unlikely, Scalar};
+use crate::scalar::{unlikely, Number, Scalar};
 
 /// A Q(31-F).F fixed-point number (`repr(transparent)`: an `i32` in C).
 #[repr(transparent)]
@@ -321,24 +321,10 @@ pub struct FixedIndexScale {
     shift: u32,
 }
 
-impl<const F: u32> Scalar for Fixed<F> {
+impl<const F: u32> Number for Fixed<F> {
+    type Mask = bool;
     const ZERO: Self = Self(0);
     const ONE: Self = Self(1 << F);
-    const MAX: f64 = i32::MAX as f64 / (1u64 << F) as f64;
-
-    fn from_f64(value: f64) -> Self {
-        if value.is_nan() {
-            return Self(0);
-        }
-        let scaled = value * Self::SCALE;
-        // `as` saturates float-to-int conversions.
-        Self(libm::round(scaled) as i32)
-    }
-
-    #[inline(always)]
-    fn to_f64(self) -> f64 {
-        self.0 as f64 / Self::SCALE
-    }
 
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
@@ -394,29 +380,8 @@ impl<const F: u32> Scalar for Fixed<F> {
         Self(sum.0.max(lo.0 as i64).min(hi.0 as i64) as i32)
     }
 
-    const SIGNAL_LIMIT: f64 = Self::MAX;
-
-    #[inline(always)]
-    fn is_ordinary(self) -> bool {
-        true
-    }
-
-    #[inline(always)]
-    fn saturate_signal(self) -> Self {
-        // Every i32 is within the range: nothing to limit.
-        self
-    }
-
     type Integral = FixedIntegral<F>;
     type IntegralGain = FixedGain<F>;
-
-    fn integral_gain(value: f64) -> FixedGain<F> {
-        FixedGain::from_f64(value)
-    }
-
-    fn integral_gain_to_f64(gain: FixedGain<F>) -> f64 {
-        gain.to_f64()
-    }
 
     #[inline(always)]
     fn integrate(
@@ -448,11 +413,6 @@ impl<const F: u32> Scalar for Fixed<F> {
     }
 
     #[inline(always)]
-    fn integral_from(value: Self) -> FixedIntegral<F> {
-        FixedIntegral((value.0 as i64) << F)
-    }
-
-    #[inline(always)]
     fn clamp_symmetric(self, limit: Self) -> Self {
         // Negating a limit >= 0 cannot overflow; a negative limit (outside
         // the contract) wraps at worst, it never panics.
@@ -460,6 +420,63 @@ impl<const F: u32> Scalar for Fixed<F> {
     }
 
     type UnitGain = FixedUnitGain;
+
+    #[inline(always)]
+    fn filter_pair(a: FixedUnitGain, x: Self, b: FixedUnitGain, y: Self) -> Self {
+        if cfg!(target_arch = "arm") {
+            Self(a.product(x.0).saturating_add(b.product(y.0)))
+        } else {
+            // x86-64 has no SMMULR or QADD: the i64 sum is cheaper there
+            // (the same bits).
+            Self::settle(a.value().mul_acc(x) + b.value().mul_acc(y))
+        }
+    }
+
+    crate::scalar::one_lane!();
+}
+
+impl<const F: u32> Scalar for Fixed<F> {
+    const MAX: f64 = i32::MAX as f64 / (1u64 << F) as f64;
+
+    fn from_f64(value: f64) -> Self {
+        if value.is_nan() {
+            return Self(0);
+        }
+        let scaled = value * Self::SCALE;
+        // `as` saturates float-to-int conversions.
+        Self(libm::round(scaled) as i32)
+    }
+
+    #[inline(always)]
+    fn to_f64(self) -> f64 {
+        self.0 as f64 / Self::SCALE
+    }
+
+    const SIGNAL_LIMIT: f64 = Self::MAX;
+
+    #[inline(always)]
+    fn is_ordinary(self) -> bool {
+        true
+    }
+
+    #[inline(always)]
+    fn saturate_signal(self) -> Self {
+        // Every i32 is within the range: nothing to limit.
+        self
+    }
+
+    fn integral_gain(value: f64) -> FixedGain<F> {
+        FixedGain::from_f64(value)
+    }
+
+    fn integral_gain_to_f64(gain: FixedGain<F>) -> f64 {
+        gain.to_f64()
+    }
+
+    #[inline(always)]
+    fn integral_from(value: Self) -> FixedIntegral<F> {
+        FixedIntegral((value.0 as i64) << F)
+    }
 
     fn unit_gain(value: Self) -> FixedUnitGain {
         let () = Self::VALID;
@@ -471,17 +488,6 @@ impl<const F: u32> Scalar for Fixed<F> {
         FixedUnitGain {
             whole: whole as i32,
             fraction: (f << (32 - F)) as i32,
-        }
-    }
-
-    #[inline(always)]
-    fn filter_pair(a: FixedUnitGain, x: Self, b: FixedUnitGain, y: Self) -> Self {
-        if cfg!(target_arch = "arm") {
-            Self(a.product(x.0).saturating_add(b.product(y.0)))
-        } else {
-            // x86-64 has no SMMULR or QADD: the i64 sum is cheaper there
-            // (the same bits).
-            Self::settle(a.value().mul_acc(x) + b.value().mul_acc(y))
         }
     }
 

@@ -16,7 +16,8 @@
 
 use crate::error::{coefficient, non_negative, positive, ConfigError, COEFFICIENT_RANGE};
 use crate::interpolant::Table;
-use crate::scalar::Scalar;
+use crate::lanes::Lanes;
+use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
 /// Friction magnitudes in one direction of motion (all `>= 0`).
@@ -301,6 +302,97 @@ impl<T: Scalar> DirectionModel<T> {
     }
 }
 
+impl<T: Number> DirectionModel<T> {
+    /// `positive` where `x >= 0`, else `negative` (lane by lane: a select
+    /// per field).
+    #[inline(always)]
+    pub fn of_sign(positive: &Self, negative: &Self, x: T) -> Self {
+        let m = x.cmp_ge(T::ZERO);
+        Self {
+            coulomb: T::select(m, positive.coulomb, negative.coulomb),
+            stribeck_excess: T::select(m, positive.stribeck_excess, negative.stribeck_excess),
+            viscous: T::select(m, positive.viscous, negative.viscous),
+        }
+    }
+}
+
+/// The zero-speed ramp `sat((omega * g0) * g1)` in [-1, 1] (see
+/// [`FrictionModel::ramp_gain`]); saturating fixed point keeps the sign when
+/// the product overflows.
+#[inline(always)]
+pub fn ramp<T: Number>(gain: &[T; 2], omega: T) -> T {
+    let [g0, g1] = *gain;
+    T::clamp_acc((omega * g0).mul_acc(g1), T::ONE)
+}
+
+/// `F_hat(omega) = ramp(omega) * g(d) + B_d*omega` with `d` the direction of
+/// `omega` and `g` its magnitude (`Tc_d`, or with the Stribeck bump): the
+/// model's torque, written once for scalars and lanes.
+#[inline(always)]
+fn model_torque<T: Number>(
+    directions: [&DirectionModel<T>; 2],
+    gain: &[T; 2],
+    omega: T,
+    magnitude: impl FnOnce(&DirectionModel<T>) -> T,
+) -> T {
+    let [positive, negative] = directions;
+    let d = DirectionModel::of_sign(positive, negative, omega);
+    signed_torque(ramp(gain, omega), magnitude(&d), d.viscous, omega)
+}
+
+/// `sign * magnitude + viscous*omega`, saturated once.
+#[inline(always)]
+fn signed_torque<T: Number>(sign: T, magnitude: T, viscous: T, omega: T) -> T {
+    T::settle(sign.mul_acc(magnitude) + viscous.mul_acc(omega))
+}
+
+/// The controller's friction model without a Stribeck bump (Coulomb +
+/// viscous with the zero-speed ramp), in any [`Number`]: what the batch
+/// kernel evaluates for `N` motors at once ([`Self::lanes`]).
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct CoulombViscous<T: Number> {
+    /// For `omega >= 0`.
+    pub positive: DirectionModel<T>,
+    /// For `omega < 0` (magnitudes).
+    pub negative: DirectionModel<T>,
+    /// See [`FrictionModel::ramp_gain`].
+    pub ramp_gain: [T; 2],
+}
+
+impl<T: Number> CoulombViscous<T> {
+    /// `F_hat(omega) = sat(omega/omega_eps)*Tc_d + B_d*omega`, N*m:
+    /// [`FrictionModel::torque`] of a model without a Stribeck bump, to the bit.
+    #[inline(always)]
+    pub fn torque(&self, omega: T) -> T {
+        model_torque(
+            [&self.positive, &self.negative],
+            &self.ramp_gain,
+            omega,
+            |d| d.coulomb,
+        )
+    }
+}
+
+impl<const N: usize> CoulombViscous<Lanes<N>> {
+    /// The models of `N` motors side by side, lane `l` that of `each[l]`
+    /// (whose Stribeck bump, if any, is left out: check `has_stribeck`).
+    pub fn lanes(each: &[&FrictionModel<f64>; N]) -> Self {
+        let dir = |d: fn(&FrictionModel<f64>) -> &DirectionModel<f64>| DirectionModel {
+            coulomb: Lanes::gather(each, |m| d(m).coulomb),
+            stribeck_excess: Lanes::gather(each, |m| d(m).stribeck_excess),
+            viscous: Lanes::gather(each, |m| d(m).viscous),
+        };
+        Self {
+            positive: dir(|m| &m.positive),
+            negative: dir(|m| &m.negative),
+            ramp_gain: [
+                Lanes::gather(each, |m| m.ramp_gain[0]),
+                Lanes::gather(each, |m| m.ramp_gain[1]),
+            ],
+        }
+    }
+}
+
 /// The controller's friction model `F_hat(omega)`: add, multiply, compare only.
 ///
 /// ```text
@@ -426,9 +518,7 @@ impl<T: Scalar> FrictionModel<T> {
     /// The zero-speed ramp `sat(omega/omega_eps)` in [-1, 1].
     #[inline(always)]
     pub fn ramp(&self, omega: T) -> T {
-        let [g0, g1] = self.ramp_gain;
-        // Saturating fixed point keeps the sign when omega*g0*g1 overflows.
-        T::clamp_acc((omega * g0).mul_acc(g1), T::ONE)
+        ramp(&self.ramp_gain, omega)
     }
 
     /// `g_hat(omega) = Tc + (Ts - Tc)*phi(|omega|)` of direction `d`, N*m (>= 0).
@@ -445,13 +535,16 @@ impl<T: Scalar> FrictionModel<T> {
     /// with its sign function replaced by `sign` (in [-1, 1]).
     #[inline(always)]
     pub fn torque_with(&self, d: &DirectionModel<T>, sign: T, omega: T) -> T {
-        T::settle(sign.mul_acc(self.magnitude(d, omega)) + d.viscous.mul_acc(omega))
+        signed_torque(sign, self.magnitude(d, omega), d.viscous, omega)
     }
 
     /// `F_hat(omega)`, N*m, with the same sign as `omega`.
     #[inline(always)]
     pub fn torque(&self, omega: T) -> T {
-        self.torque_with(self.direction(omega), self.ramp(omega), omega)
+        let directions = [&self.positive, &self.negative];
+        model_torque(directions, &self.ramp_gain, omega, |d| {
+            self.magnitude(d, omega)
+        })
     }
 
     /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.

@@ -3,6 +3,7 @@
 #![doc = include_str!("../README.md")]
 
 pub mod adaptation;
+pub mod blocks;
 pub mod closed_loop;
 pub mod controller;
 pub mod dob;
@@ -10,6 +11,7 @@ pub mod error;
 pub mod fixed;
 pub mod friction;
 pub mod interpolant;
+pub mod lanes;
 pub mod low_speed;
 pub mod lowpass;
 pub mod lugre_observer;
@@ -35,12 +37,13 @@ pub use dob::{DobConfig, DobState, ObserverParams};
 pub use error::ConfigError;
 pub use fixed::{Fixed, Q24};
 pub use friction::{DirectionFriction, FrictionModel, FrictionParams, Lugre};
+pub use lanes::{LaneMask, Lanes};
 pub use low_speed::LowSpeed;
 pub use lowpass::{LowpassConfig, LowpassState, Method};
 pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};
 pub use pid::{PidConfig, PidParams, PidState};
 pub use rtob::RtobConfig;
 pub use sample::Field;
-pub use scalar::Scalar;
+pub use scalar::{Number, Scalar};
 pub use scaling::Scaling;
 pub use sensor::{SensorConfig, SensorParams, SensorState, VelocitySource};

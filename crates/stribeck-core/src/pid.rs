@@ -21,7 +21,8 @@
 //! saturates them first).
 
 use crate::error::{coefficient, limit, non_negative, ConfigError, COEFFICIENT_RANGE};
-use crate::scalar::Scalar;
+use crate::lanes::Lanes;
+use crate::scalar::{Number, Scalar};
 
 /// PID gains in SI units of the loop they close.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -74,7 +75,7 @@ pub struct PidNames {
 // then needs no address computed for each coefficient.
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(align(8))]
-pub struct PidConfig<T: Scalar> {
+pub struct PidConfig<T: Number> {
     /// `Kp`.
     pub kp: T,
     /// `Ki*ts`.
@@ -94,7 +95,7 @@ pub struct PidConfig<T: Scalar> {
 
 /// A PID's memory.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct PidState<T: Scalar> {
+pub struct PidState<T: Number> {
     /// Integral part `i[k-1]` (fixed point: with extra fraction bits).
     pub integral: T::Integral,
     /// Derivative part `d[k-1]`.
@@ -105,7 +106,7 @@ pub struct PidState<T: Scalar> {
     pub primed: bool,
 }
 
-impl<T: Scalar> PidState<T> {
+impl<T: Number> PidState<T> {
     /// Back to rest.
     pub fn reset(&mut self) {
         *self = Self::default();
@@ -178,7 +179,27 @@ impl<T: Scalar> PidConfig<T> {
             has_derivative: tau != 0.0 || kd != 0.0,
         })
     }
+}
 
+impl<const N: usize> PidConfig<Lanes<N>> {
+    /// The PIDs of `N` motors side by side, lane `l` that of `each[l]` (for
+    /// the batch kernel). The derivative is computed if any lane has one:
+    /// with `alpha = beta = 0` the formula gives the skipped `+0` (tested).
+    pub fn lanes(each: &[&PidConfig<f64>; N]) -> Self {
+        Self {
+            kp: Lanes::gather(each, |c| c.kp),
+            ki_ts: Lanes::gather(each, |c| c.ki_ts),
+            alpha: Lanes::gather(each, |c| c.alpha),
+            beta: Lanes::gather(each, |c| c.beta),
+            integral_limit: Lanes::gather(each, |c| c.integral_limit),
+            integral_floor: Lanes::gather(each, |c| c.integral_floor),
+            has_derivative: each.iter().any(|c| c.has_derivative),
+        }
+    }
+}
+
+// The step, written once for scalars and lanes.
+impl<T: Number> PidConfig<T> {
     /// One step; `offset` is added before the symmetric output limit `limit` (> 0).
     #[inline(always)]
     pub fn step(
@@ -247,9 +268,9 @@ impl<T: Scalar> PidConfig<T> {
         // anti-windup test sees the true excess.
         let sum = |i: T| p.acc() + i.acc() + d.acc() + offset.acc();
         let unsaturated = sum(candidate);
-        let (i, total) = if T::acc_within(unsaturated, limit) {
-            // Not limited, so nothing winds up: clamp_acc would return the
-            // settled sum.
+        let (i, total) = if T::all(T::acc_within(unsaturated, limit)) {
+            // Not limited (in every lane), so nothing winds up: clamp_acc
+            // would return the settled sum.
             state.integral = integral;
             (candidate, T::settle(unsaturated))
         } else {
@@ -263,8 +284,9 @@ impl<T: Scalar> PidConfig<T> {
     }
 
     /// The output and integral of a step whose output `unsaturated` is
-    /// beyond `limit` (or NaN): limited, and the integrator held when the
-    /// error pushes further into the limit (clamping anti-windup).
+    /// beyond `limit` (or NaN) in some lane: limited, and the integrator
+    /// held in each lane where the error pushes further into the limit
+    /// (clamping anti-windup).
     #[inline(always)]
     #[allow(clippy::too_many_arguments)]
     fn limited(
@@ -278,14 +300,20 @@ impl<T: Scalar> PidConfig<T> {
         sum: impl Fn(T) -> T::Acc,
     ) -> (T, T) {
         let total = T::clamp_acc(unsaturated, limit);
-        let winding_up = (unsaturated > total.acc() && error > T::ZERO)
-            || (unsaturated < total.acc() && error < T::ZERO);
-        if winding_up {
-            let i = T::integral_value(state.integral);
-            (i, T::clamp_acc(sum(i), limit))
-        } else {
+        let winding_up = (T::acc_gt(unsaturated, total.acc()) & error.cmp_gt(T::ZERO))
+            | (T::acc_lt(unsaturated, total.acc()) & error.cmp_lt(T::ZERO));
+        if T::all(!winding_up) {
             state.integral = integral;
             (candidate, total)
+        } else {
+            // (a scalar: winding up, the selects take their first operand)
+            let held = T::integral_value(state.integral);
+            let held_total = T::clamp_acc(sum(held), limit);
+            state.integral = T::select_integral(winding_up, state.integral, integral);
+            (
+                T::select(winding_up, held, candidate),
+                T::select(winding_up, held_total, total),
+            )
         }
     }
 }

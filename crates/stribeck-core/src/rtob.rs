@@ -13,7 +13,8 @@
 use crate::dob::{DobConfig, DobState, ObserverParams};
 use crate::error::ConfigError;
 use crate::friction::FrictionModel;
-use crate::scalar::Scalar;
+use crate::lanes::Lanes;
+use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
 /// The reaction torque observer built for a control period.
@@ -21,7 +22,7 @@ use crate::scaling::Scaling;
 /// The friction model `F_hat` it removes is the controller's (one model for
 /// the RTOB and the `model` feedforward), passed to each step.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct RtobConfig<T: Scalar> {
+pub struct RtobConfig<T: Number> {
     /// The observer filter (its own cutoff, which may differ from the DOB's).
     pub observer: DobConfig<T>,
 }
@@ -43,18 +44,6 @@ impl<T: Scalar> RtobConfig<T> {
         })
     }
 
-    /// `tau_ext_hat[k]` (N*m) given `F_hat(omega[k])` already evaluated.
-    #[inline(always)]
-    pub fn step_with_friction(
-        &self,
-        state: &mut DobState<T>,
-        current: T,
-        omega: T,
-        friction: T,
-    ) -> T {
-        -self.observer.filter(state, current, omega, friction)
-    }
-
     /// `tau_ext_hat[k]` (N*m) from `i[k-1]` (A) and `omega[k]` (rad/s), with
     /// `F_hat` the friction model `friction` (in the same units).
     #[inline(always)]
@@ -66,6 +55,30 @@ impl<T: Scalar> RtobConfig<T> {
         friction: &FrictionModel<T>,
     ) -> T {
         self.step_with_friction(state, current, omega, friction.torque(omega))
+    }
+}
+
+impl<const N: usize> RtobConfig<Lanes<N>> {
+    /// The RTOBs of `N` motors side by side (see [`DobConfig::lanes`]).
+    pub fn lanes(each: &[&RtobConfig<f64>; N]) -> Self {
+        Self {
+            observer: DobConfig::lanes(&each.map(|r| &r.observer)),
+        }
+    }
+}
+
+// The step, written once for scalars and lanes.
+impl<T: Number> RtobConfig<T> {
+    /// `tau_ext_hat[k]` (N*m) given `F_hat(omega[k])` already evaluated.
+    #[inline(always)]
+    pub fn step_with_friction(
+        &self,
+        state: &mut DobState<T>,
+        current: T,
+        omega: T,
+        friction: T,
+    ) -> T {
+        -self.observer.filter(state, current, omega, friction)
     }
 }
 

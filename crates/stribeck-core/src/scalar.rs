@@ -21,44 +21,43 @@
 //! ```
 
 use core::fmt::Debug;
-use core::ops::{Add, Mul, Neg, Sub};
+use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 
-/// A number the controller's step functions can run in (`f32`, `f64`, and
-/// Q-format fixed point, [`crate::Fixed`]).
-pub trait Scalar:
+/// What a block's step computes with: one number ([`Scalar`]: `f32`, `f64`,
+/// Q-format fixed point) or a set of lanes, one number per motor
+/// ([`crate::lanes::Lanes`]). Each step of the DOB, the RTOB, the friction
+/// model's Coulomb + viscous torque and the PID is written once against
+/// this trait and compiled for both.
+///
+/// A comparison gives a [`Number::Mask`] (`bool` for a scalar, a flag per
+/// lane for lanes), and a choice that depends on the data is a
+/// [`Number::select`] (a branch or a conditional move for a scalar, a blend
+/// for lanes). Every operation of a lane type is the scalar operation of
+/// `f64`, lane by lane, so a lane's results are the scalar's to the bit.
+pub trait Number:
     Copy
     + Default
     + Debug
-    + PartialOrd
     + Add<Output = Self>
     + Sub<Output = Self>
     + Mul<Output = Self>
     + Neg<Output = Self>
 {
+    /// The result of a comparison: `bool`, or one flag per lane.
+    type Mask: Copy
+        + Debug
+        + BitAnd<Output = Self::Mask>
+        + BitOr<Output = Self::Mask>
+        + Not<Output = Self::Mask>;
+
     /// Additive identity.
     const ZERO: Self;
     /// Multiplicative identity.
     const ONE: Self;
-    /// The largest representable magnitude, as `f64` (configs refuse
-    /// coefficients beyond it).
-    const MAX: f64;
-    /// The largest magnitude a controller input, output limit or integrator
-    /// limit is saturated to (floats: `2^32` for `f32`, `2^256` for `f64`;
-    /// fixed point: its whole range). Any coefficient below it times any
-    /// signal below it, summed a few times, stays finite, so an infinite or
-    /// huge input cannot turn into `inf - inf` inside a step.
-    const SIGNAL_LIMIT: f64;
-
-    /// Converts a constant computed in `f64`. Called when configs are built
-    /// and at the boundary of a simulation; fixed-point types saturate.
-    fn from_f64(value: f64) -> Self;
-
-    /// Converts back to `f64` for recording and analysis.
-    fn to_f64(self) -> f64;
 
     /// A sum of values and products before it is rounded and saturated back
     /// into `Self` (floats: `Self`; fixed point: a wider integer).
-    type Acc: Copy + Debug + PartialOrd + Add<Output = Self::Acc> + Sub<Output = Self::Acc>;
+    type Acc: Copy + Debug + Add<Output = Self::Acc> + Sub<Output = Self::Acc>;
 
     /// `self` as an accumulator term (exact).
     fn acc(self) -> Self::Acc;
@@ -79,12 +78,6 @@ pub trait Scalar:
     /// precision).
     type IntegralGain: Copy + Debug + PartialEq + Send + Sync;
 
-    /// Converts an integrator gain computed in `f64` (config time only).
-    fn integral_gain(value: f64) -> Self::IntegralGain;
-
-    /// The gain as `f64`, to compare with the value it was made from.
-    fn integral_gain_to_f64(gain: Self::IntegralGain) -> f64;
-
     /// `integral + gain*error` limited to `[lo, hi]` (requires `lo <= hi`).
     fn integrate(
         integral: Self::Integral,
@@ -96,15 +89,6 @@ pub trait Scalar:
 
     /// The integrator's value as a `Self` (fixed point: rounded to nearest).
     fn integral_value(integral: Self::Integral) -> Self;
-
-    /// `value` as an integrator memory (exact).
-    fn integral_from(value: Self) -> Self::Integral;
-
-    /// Whether `|self| <= SIGNAL_LIMIT` (false for NaN and infinities).
-    fn is_ordinary(self) -> bool;
-
-    /// `self` limited to `[-SIGNAL_LIMIT, SIGNAL_LIMIT]` (not NaN: what a NaN gives is not specified).
-    fn saturate_signal(self) -> Self;
 
     /// The accumulated sum limited to `[-limit, limit]` (requires `limit >= 0`).
     fn clamp_acc(sum: Self::Acc, limit: Self) -> Self;
@@ -121,7 +105,7 @@ pub trait Scalar:
     /// Whether the accumulated sum is within `[-limit, limit]` (requires
     /// `limit >= 0`; false for NaN), i.e. whether [`Self::clamp_acc`] would
     /// return it as [`Self::settle`] does.
-    fn acc_within(sum: Self::Acc, limit: Self) -> bool;
+    fn acc_within(sum: Self::Acc, limit: Self) -> Self::Mask;
 
     /// `self` limited to `[lo, hi]` (requires `lo <= hi`).
     fn clamp_to(self, lo: Self, hi: Self) -> Self;
@@ -132,12 +116,74 @@ pub trait Scalar:
     /// fraction, see [`crate::fixed`]).
     type UnitGain: Copy + Debug + PartialEq + Send + Sync;
 
-    /// `value` (`|value| < 1`; fixed point limits it to that) as a [`Self::UnitGain`].
-    fn unit_gain(value: Self) -> Self::UnitGain;
-
     /// `settle(a.mul_acc(x) + b.mul_acc(y))` with `a` and `b` the values
-    /// [`Self::unit_gain`] was given, bit for bit.
+    /// [`Scalar::unit_gain`] was given, bit for bit.
     fn filter_pair(a: Self::UnitGain, x: Self, b: Self::UnitGain, y: Self) -> Self;
+
+    /// `self < rhs` (false on NaN).
+    fn cmp_lt(self, rhs: Self) -> Self::Mask;
+
+    /// `self > rhs` (false on NaN).
+    fn cmp_gt(self, rhs: Self) -> Self::Mask;
+
+    /// `self >= rhs` (false on NaN).
+    fn cmp_ge(self, rhs: Self) -> Self::Mask;
+
+    /// `a < b` of two accumulated sums.
+    fn acc_lt(a: Self::Acc, b: Self::Acc) -> Self::Mask;
+
+    /// `a > b` of two accumulated sums.
+    fn acc_gt(a: Self::Acc, b: Self::Acc) -> Self::Mask;
+
+    /// `if m { a } else { b }` (lane by lane).
+    fn select(m: Self::Mask, a: Self, b: Self) -> Self;
+
+    /// [`Self::select`] of integrator memories.
+    fn select_integral(m: Self::Mask, a: Self::Integral, b: Self::Integral) -> Self::Integral;
+
+    /// Whether every lane of `m` is set (a scalar: `m`): a common case that
+    /// is cheaper than the general one is taken only when every lane is in it.
+    fn all(m: Self::Mask) -> bool;
+}
+
+/// A number the controller's step functions can run in (`f32`, `f64`, and
+/// Q-format fixed point, [`crate::Fixed`]): a [`Number`] with one lane and
+/// what configs and the firmware's boundary need besides.
+pub trait Scalar: Number<Mask = bool> + PartialOrd {
+    /// The largest representable magnitude, as `f64` (configs refuse
+    /// coefficients beyond it).
+    const MAX: f64;
+    /// The largest magnitude a controller input, output limit or integrator
+    /// limit is saturated to (floats: `2^32` for `f32`, `2^256` for `f64`;
+    /// fixed point: its whole range). Any coefficient below it times any
+    /// signal below it, summed a few times, stays finite, so an infinite or
+    /// huge input cannot turn into `inf - inf` inside a step.
+    const SIGNAL_LIMIT: f64;
+
+    /// Converts a constant computed in `f64`. Called when configs are built
+    /// and at the boundary of a simulation; fixed-point types saturate.
+    fn from_f64(value: f64) -> Self;
+
+    /// Converts back to `f64` for recording and analysis.
+    fn to_f64(self) -> f64;
+
+    /// Converts an integrator gain computed in `f64` (config time only).
+    fn integral_gain(value: f64) -> Self::IntegralGain;
+
+    /// The gain as `f64`, to compare with the value it was made from.
+    fn integral_gain_to_f64(gain: Self::IntegralGain) -> f64;
+
+    /// `value` as an integrator memory (exact).
+    fn integral_from(value: Self) -> Self::Integral;
+
+    /// Whether `|self| <= SIGNAL_LIMIT` (false for NaN and infinities).
+    fn is_ordinary(self) -> bool;
+
+    /// `self` limited to `[-SIGNAL_LIMIT, SIGNAL_LIMIT]` (not NaN: what a NaN gives is not specified).
+    fn saturate_signal(self) -> Self;
+
+    /// `value` (`|value| < 1`; fixed point limits it to that) as a [`Number::UnitGain`].
+    fn unit_gain(value: Self) -> Self::UnitGain;
 
     /// A factor from a value to a position in a table (see
     /// [`crate::interpolant::Table`]), chosen when a config is built.
@@ -176,15 +222,66 @@ pub trait Scalar:
     }
 }
 
+/// The comparisons and selects of a one-lane [`Number`]: Rust's own
+/// operators and `if` (the optimiser picks a branch or a conditional move).
+macro_rules! one_lane {
+    () => {
+        #[inline(always)]
+        fn cmp_lt(self, rhs: Self) -> bool {
+            self < rhs
+        }
+        #[inline(always)]
+        fn cmp_gt(self, rhs: Self) -> bool {
+            self > rhs
+        }
+        #[inline(always)]
+        fn cmp_ge(self, rhs: Self) -> bool {
+            self >= rhs
+        }
+        #[inline(always)]
+        fn acc_lt(a: Self::Acc, b: Self::Acc) -> bool {
+            a < b
+        }
+        #[inline(always)]
+        fn acc_gt(a: Self::Acc, b: Self::Acc) -> bool {
+            a > b
+        }
+        #[inline(always)]
+        fn select(m: bool, a: Self, b: Self) -> Self {
+            if m {
+                a
+            } else {
+                b
+            }
+        }
+        #[inline(always)]
+        fn select_integral(m: bool, a: Self::Integral, b: Self::Integral) -> Self::Integral {
+            if m {
+                a
+            } else {
+                b
+            }
+        }
+        #[inline(always)]
+        fn all(m: bool) -> bool {
+            m
+        }
+    };
+}
+pub(crate) use one_lane;
+
 /// Marks the path that calls it as rarely taken (the stable form of
 /// `core::hint::cold_path`, which needs Rust 1.95).
 #[cold]
 pub(crate) fn unlikely() {}
 
-/// The accumulator of a float type: the float itself, each operation exactly
-/// the plain one.
-macro_rules! float_accumulator {
+/// The [`Number`] items of a float type: the float itself as its
+/// accumulator and integrator, each operation exactly the plain one.
+macro_rules! float_number {
     () => {
+        type Mask = bool;
+        const ZERO: Self = 0.0;
+        const ONE: Self = 1.0;
         type Acc = Self;
         #[inline(always)]
         fn acc(self) -> Self {
@@ -203,24 +300,12 @@ macro_rules! float_accumulator {
         type Integral = Self;
         type IntegralGain = Self;
         #[inline(always)]
-        fn integral_gain(value: f64) -> Self {
-            Self::from_f64(value)
-        }
-        #[inline(always)]
-        fn integral_gain_to_f64(gain: Self) -> f64 {
-            gain.to_f64()
-        }
-        #[inline(always)]
         fn integrate(integral: Self, gain: Self, error: Self, lo: Self, hi: Self) -> Self {
             (integral + gain * error).clamp_to(lo, hi)
         }
         #[inline(always)]
         fn integral_value(integral: Self) -> Self {
             integral
-        }
-        #[inline(always)]
-        fn integral_from(value: Self) -> Self {
-            value
         }
         // The limits are tests of a value in range and a branch to the rare
         // clamp: on the FPv4 of a Cortex-M4F, which has no min/max
@@ -268,6 +353,30 @@ macro_rules! float_accumulator {
         fn acc_within(sum: Self, limit: Self) -> bool {
             Self::from_bits(sum.to_bits() & (!0 >> 1)) <= limit
         }
+        type UnitGain = Self;
+        #[inline(always)]
+        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
+            a * x + b * y
+        }
+        one_lane!();
+    };
+}
+
+/// The [`Scalar`] items of a float type.
+macro_rules! float_scalar {
+    () => {
+        #[inline(always)]
+        fn integral_gain(value: f64) -> Self {
+            Self::from_f64(value)
+        }
+        #[inline(always)]
+        fn integral_gain_to_f64(gain: Self) -> f64 {
+            gain.to_f64()
+        }
+        #[inline(always)]
+        fn integral_from(value: Self) -> Self {
+            value
+        }
         #[inline(always)]
         fn is_ordinary(self) -> bool {
             // |x| by clearing the sign bit (core has no `abs` at this MSRV);
@@ -287,14 +396,9 @@ macro_rules! float_accumulator {
                 limit
             }
         }
-        type UnitGain = Self;
         #[inline(always)]
         fn unit_gain(value: Self) -> Self {
             value
-        }
-        #[inline(always)]
-        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
-            a * x + b * y
         }
         type IndexScale = Self;
         fn index_scale(scale: f64) -> Self {
@@ -326,9 +430,11 @@ macro_rules! float_accumulator {
     };
 }
 
+impl Number for f64 {
+    float_number!();
+}
+
 impl Scalar for f64 {
-    const ZERO: Self = 0.0;
-    const ONE: Self = 1.0;
     const MAX: f64 = f64::MAX;
     const SIGNAL_LIMIT: f64 = 1.157_920_892_373_162e77; // 2^256
     #[inline(always)]
@@ -339,12 +445,14 @@ impl Scalar for f64 {
     fn to_f64(self) -> f64 {
         self
     }
-    float_accumulator!();
+    float_scalar!();
+}
+
+impl Number for f32 {
+    float_number!();
 }
 
 impl Scalar for f32 {
-    const ZERO: Self = 0.0;
-    const ONE: Self = 1.0;
     const MAX: f64 = f32::MAX as f64;
     const SIGNAL_LIMIT: f64 = 4_294_967_296.0; // 2^32
     #[inline(always)]
@@ -355,12 +463,12 @@ impl Scalar for f32 {
     fn to_f64(self) -> f64 {
         self as f64
     }
-    float_accumulator!();
+    float_scalar!();
 }
 
 #[cfg(test)]
 mod tests {
-    use super::Scalar;
+    use super::{Number, Scalar};
 
     #[test]
     fn clamp_and_abs_follow_their_definitions() {

@@ -13,11 +13,11 @@
 //! (the DOB, the friction model, the PID), only with their switches known or
 //! not known at compile time; a test holds the two paths bit for bit equal.
 
+use crate::blocks::{Command, Observers};
 use crate::controller::{
     Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerOutput,
     ControllerState, Estimates,
 };
-use crate::pid::PidOutput;
 use crate::sanitise::ordinary;
 use crate::scalar::Scalar;
 
@@ -213,16 +213,12 @@ impl<T: Scalar> ControllerConfig<T> {
         let torque = if shape.all_but_external {
             tau_dis_hat + tau_ext_hat
         } else {
-            match self.compensation {
-                Compensation::None => T::ZERO,
-                Compensation::Model if self.friction_from_reference => {
-                    self.friction.torque(omega_ref)
-                }
-                Compensation::Model => friction_measured,
-                Compensation::Dob => tau_dis_hat,
-                // Lugre always takes the extended step.
-                Compensation::DobRtob | Compensation::Lugre => tau_dis_hat + tau_ext_hat,
-            }
+            self.compensation.torque(
+                [tau_dis_hat, tau_ext_hat],
+                friction_measured,
+                self.friction_from_reference,
+                || self.friction.torque(omega_ref),
+            )
         };
         self.command(
             state,
@@ -242,19 +238,20 @@ impl<T: Scalar> ControllerConfig<T> {
         omega: T,
         shape: &Shape,
     ) -> Estimates<T> {
-        let previous = state.current;
-        let tau_dis_hat =
-            self.dob
-                .step_shaped(&mut state.dob, previous, omega, shape.previous_input);
         let friction = self.friction.torque(omega);
-        let tau_ext_hat = if shape.shared_filter {
-            self.dob
-                .smooth_shaped(&mut state.rtob, friction, shape.previous_input)
-                - tau_dis_hat
-        } else {
-            self.rtob
-                .step_with_friction(&mut state.rtob, previous, omega, friction)
+        let observers = Observers {
+            dob: &self.dob,
+            rtob: &self.rtob,
+            shared_filter: shape.shared_filter,
+            previous_input: shape.previous_input,
         };
+        let [tau_dis_hat, tau_ext_hat] = observers.estimate(
+            &mut state.dob,
+            &mut state.rtob,
+            state.current,
+            omega,
+            friction,
+        );
         Estimates {
             tau_dis_hat,
             tau_ext_hat,
@@ -299,23 +296,15 @@ impl<T: Scalar> ControllerConfig<T> {
         torque: T,
         estimates: [T; 2],
     ) -> ControllerOutput<T> {
-        let compensation = T::settle(torque.mul_acc(self.inv_torque_constant));
-        let limit = self.current_limit;
         let [tau_dis_hat, tau_ext_hat] = estimates;
-        let pid = match shape.mode {
-            ControlMode::None => PidOutput {
-                total: compensation.clamp_symmetric(limit),
-                ..PidOutput::default()
-            },
-            ControlMode::Velocity | ControlMode::Position => self.velocity_pid.step_shaped(
-                &mut state.velocity_pid,
-                omega_ref,
-                omega,
-                compensation,
-                limit,
-                shape.derivative,
-            ),
+        let command = Command {
+            pid: &self.velocity_pid,
+            inv_torque_constant: self.inv_torque_constant,
+            current_limit: self.current_limit,
+            velocity: shape.mode != ControlMode::None,
+            derivative: shape.derivative,
         };
+        let (compensation, pid) = command.step(&mut state.velocity_pid, omega, omega_ref, torque);
         state.current = pid.total;
         ControllerOutput {
             current: pid.total,

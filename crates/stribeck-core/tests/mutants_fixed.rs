@@ -7,7 +7,7 @@
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)] // test code may panic
 
 use stribeck_core::fixed::{FixedAcc, FixedIntegral};
-use stribeck_core::{Scalar, Q24};
+use stribeck_core::{Number, Scalar, Q24};
 
 const ONE: i64 = 1 << 24;
 

@@ -1,0 +1,131 @@
+//! The controller step's blocks, written once for every [`Number`]: the
+//! scalar step ([`crate::ControllerConfig::step`], firmware and `simulate`)
+//! and the batch kernel's ([`crate::Lanes`], `N` motors at once) both run
+//! these, so there is one implementation of each equation.
+//!
+//! - [`Observers::estimate`]: the DOB, and the RTOB through the DOB's filter
+//!   or its own ([`crate::dob`], [`crate::rtob`]);
+//! - [`Compensation::torque`]: the compensation choice;
+//! - [`Command::step`]: torque mode or the velocity PID with clamping
+//!   anti-windup ([`crate::pid`]), after the compensation current.
+//!
+//! The friction model's torque is [`crate::friction::CoulombViscous::torque`]
+//! (lanes) or [`crate::FrictionModel::torque`] (scalars, with the Stribeck
+//! bump), one function under both.
+
+use crate::controller::Compensation;
+use crate::dob::{DobConfig, DobState};
+use crate::pid::{PidConfig, PidOutput, PidState};
+use crate::rtob::RtobConfig;
+use crate::scalar::Number;
+
+/// The two observers of a step and how they are evaluated.
+#[derive(Clone, Copy, Debug)]
+pub struct Observers<'a, T: Number> {
+    /// The DOB.
+    pub dob: &'a DobConfig<T>,
+    /// The RTOB (its own filter, unused when `shared_filter`).
+    pub rtob: &'a RtobConfig<T>,
+    /// The RTOB runs through the DOB's filter (`reaction_cutoff = None`).
+    pub shared_filter: bool,
+    /// The DOB's filter uses its previous input (`"bilinear"`; a constant
+    /// `false` only where the DOB's `uses_previous_input` is false).
+    pub previous_input: bool,
+}
+
+impl<T: Number> Observers<'_, T> {
+    /// `[tau_dis_hat, tau_ext_hat]` from the last command `current`, the
+    /// measured speed `omega` and `friction = F_hat(omega)`.
+    ///
+    /// With a shared filter the RTOB is `g/(s+g) F_hat - tau_dis_hat`, the
+    /// RTOB equation rearranged (the filter is linear): one low-pass fewer.
+    #[inline(always)]
+    pub fn estimate(
+        &self,
+        dob: &mut DobState<T>,
+        rtob: &mut DobState<T>,
+        current: T,
+        omega: T,
+        friction: T,
+    ) -> [T; 2] {
+        let tau_dis_hat = self
+            .dob
+            .step_shaped(dob, current, omega, self.previous_input);
+        let tau_ext_hat = if self.shared_filter {
+            self.dob.smooth_shaped(rtob, friction, self.previous_input) - tau_dis_hat
+        } else {
+            self.rtob.step_with_friction(rtob, current, omega, friction)
+        };
+        [tau_dis_hat, tau_ext_hat]
+    }
+}
+
+impl Compensation {
+    /// The torque to compensate: nothing, the model (at the measured speed,
+    /// or at the reference when `from_reference`: `at_reference()`), the DOB
+    /// estimate, or DOB + RTOB (`Lugre` takes the extended step; here it
+    /// counts as `DobRtob`).
+    #[inline(always)]
+    pub fn torque<T: Number>(
+        self,
+        [tau_dis_hat, tau_ext_hat]: [T; 2],
+        friction: T,
+        from_reference: bool,
+        at_reference: impl FnOnce() -> T,
+    ) -> T {
+        match self {
+            Compensation::None => T::ZERO,
+            Compensation::Model if from_reference => at_reference(),
+            Compensation::Model => friction,
+            Compensation::Dob => tau_dis_hat,
+            Compensation::DobRtob | Compensation::Lugre => tau_dis_hat + tau_ext_hat,
+        }
+    }
+}
+
+/// How the command is formed from the compensation torque.
+#[derive(Clone, Copy, Debug)]
+pub struct Command<'a, T: Number> {
+    /// The velocity PID.
+    pub pid: &'a PidConfig<T>,
+    /// `1/Ktn`, torque to current.
+    pub inv_torque_constant: T,
+    /// The current limit.
+    pub current_limit: T,
+    /// The velocity loop is closed (else torque mode: the compensation alone).
+    pub velocity: bool,
+    /// The PID computes its derivative (`false` only where it has none).
+    pub derivative: bool,
+}
+
+impl<T: Number> Command<'_, T> {
+    /// The compensation current `torque/Ktn` and the command after the
+    /// limit with its PID parts (torque mode: `total` alone).
+    #[inline(always)]
+    pub fn step(
+        &self,
+        state: &mut PidState<T>,
+        omega: T,
+        omega_ref: T,
+        torque: T,
+    ) -> (T, PidOutput<T>) {
+        let compensation = T::settle(torque.mul_acc(self.inv_torque_constant));
+        let limit = self.current_limit;
+        let pid = if self.velocity {
+            self.pid.step_shaped(
+                state,
+                omega_ref,
+                omega,
+                compensation,
+                limit,
+                self.derivative,
+            )
+        } else {
+            PidOutput {
+                total: compensation.clamp_symmetric(limit),
+                ..PidOutput::default()
+            }
+        };
+        (compensation, pid)
+    }
+}
