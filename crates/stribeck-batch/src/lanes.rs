@@ -10,7 +10,7 @@
 //! NaN), `vblendvpd` for `if m { a } else { b }`, sign-bit masks for `abs` and
 //! unary minus. Nothing is reordered within a lane.
 
-use core::arch::x86_64::{__m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ, _CMP_LT_OQ};
+use core::arch::x86_64::{__m256d, _CMP_EQ_OQ, _CMP_GE_OQ, _CMP_GT_OQ, _CMP_LE_OQ};
 use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 
 use pulp::bytemuck;
@@ -150,23 +150,9 @@ impl X {
         }
     }
 
-    /// `Scalar::clamp_to` for `f64`: `above = if x < lo { lo } else { x }`,
-    /// then `if above > hi { hi } else { above }`. `vmaxpd(lo, x)` is exactly
-    /// the first select (it returns its second operand unless the first is
-    /// greater: on equality, a signed zero or a NaN too) and `vminpd(hi, above)`
-    /// exactly the second.
-    #[inline(always)]
-    pub(crate) fn clamp_to(self, lo: X, hi: X) -> X {
-        let avx = self.k.avx;
-        let above = avx._mm256_max_pd(lo.v, self.v);
-        X {
-            k: self.k,
-            v: avx._mm256_min_pd(hi.v, above),
-        }
-    }
-
     /// [`crate::metrics::peak`] per lane, `if x > self { x } else { self }`:
-    /// exactly `vmaxpd(x, self)` (see [`X::clamp_to`]).
+    /// exactly `vmaxpd(x, self)` (it returns its second operand unless the
+    /// first is greater: on equality, a signed zero or a NaN too).
     #[inline(always)]
     pub(crate) fn peak(self, x: X) -> X {
         X {
@@ -175,7 +161,7 @@ impl X {
         }
     }
 
-    compare!(lt _CMP_LT_OQ, le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
+    compare!(le _CMP_LE_OQ, gt _CMP_GT_OQ, ge _CMP_GE_OQ, eq _CMP_EQ_OQ);
 }
 
 macro_rules! logic {

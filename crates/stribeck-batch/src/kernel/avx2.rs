@@ -3,7 +3,8 @@
 //! core's (see the parent module's docs for what it mirrors).
 
 use pulp::x86::V3;
-use stribeck_core::{ClosedLoopConfig, Compensation, MotorState, StepInput};
+use stribeck_core::blocks::{Command, Observers};
+use stribeck_core::{ClosedLoopConfig, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
@@ -49,29 +50,6 @@ fn select2(
 #[inline(always)]
 fn pick(k: V3, d: &Dir, positive: XM) -> X {
     X::select(positive, k.load(&d.pos), k.load(&d.neg))
-}
-
-/// `FrictionModel::torque` without a Stribeck bump.
-#[inline(always)]
-fn model_torque(k: V3, shape: &Shape, c: &Coefficients, omega: X) -> X {
-    let (coulomb, viscous) = if shape.model_symmetric {
-        (k.load(&c.model_coulomb.pos), k.load(&c.model_viscous.pos))
-    } else {
-        let positive = omega.ge(k.splat(0.0));
-        (
-            pick(k, &c.model_coulomb, positive),
-            pick(k, &c.model_viscous, positive),
-        )
-    };
-    // `(omega*g0)*g1`; `x*1.0` is `x` to the bit, so a unit `g1` is skipped
-    let scaled = omega * k.load(&c.ramp0);
-    let scaled = if shape.unit_ramp {
-        scaled
-    } else {
-        scaled * k.load(&c.ramp1)
-    };
-    let ramp = scaled.clamp_to(k.splat(-1.0), k.splat(1.0));
-    ramp * coulomb + viscous * omega
 }
 
 /// A group's whole run, handed to `pulp` so that it is compiled with the
@@ -207,7 +185,6 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                 None if n >= reference.from && r != 0.0 => Track::Shared(r, band, n as i64),
                 None => Track::Off,
             };
-            let first = n == 0;
             let mut need = 0;
             for q in 0..REGISTERS_PER_GROUP {
                 let (Some(c), Some(st), Some(ac), Some(sg)) = (
@@ -219,8 +196,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                     continue;
                 };
                 let inputs = (&feed, q);
-                let bits =
-                    step::<VELOCITY, RECORD, F>(k, shape, c, st, ac, sg, inputs, first, track);
+                let bits = step::<VELOCITY, RECORD, F>(k, shape, c, st, ac, sg, inputs, track);
                 need |= bits << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
@@ -263,87 +239,55 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
     out: &mut Signals,
     (input, q): (&F, usize),
-    first: bool,
     track: Track<'_>,
 ) -> u32 {
     let zero = k.splat(0.0);
     let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
-    let current = k.load(&s.current);
     // sensor: exact angle, true speed plus its noise
     let w = omega + input.velocity_noise(k, q);
-    // DOB: u = Ktn*i[k-1] + c*omega (- 0), y = a*y + b_now*u (+ b_prev*u[k-1])
-    let vt = k.load(&c.pseudo) * w;
-    let u = k.load(&c.ktn) * current + vt;
-    let mut y = k.load(&c.a) * k.load(&s.dob_y) + k.load(&c.b_now) * u;
-    if shape.previous_input {
-        y = y + k.load(&c.b_prev) * k.load(&s.dob_u);
-        s.dob_u = u.get();
+    // the controller: the core's blocks, in lanes
+    let lanes = |x: X| Lanes(x.get());
+    let measured = lanes(w);
+    let friction = c.model.torque(measured);
+    let observers = Observers {
+        dob: &c.dob,
+        rtob: &c.rtob,
+        shared_filter: shape.rtob_shares_dob_filter,
+        previous_input: shape.previous_input,
+    };
+    let estimates = observers.estimate(
+        &mut s.dob,
+        &mut s.rtob,
+        Lanes(s.current),
+        measured,
+        friction,
+    );
+    let torque =
+        shape
+            .compensation
+            .torque(estimates, friction, shape.friction_from_reference, || {
+                c.model.torque(lanes(input.omega_ref(k, q)))
+            });
+    let command = Command {
+        pid: &c.velocity_pid,
+        inv_torque_constant: c.inv_kt,
+        current_limit: c.limit,
+        velocity: VELOCITY,
+        derivative: c.velocity_pid.has_derivative(),
+    };
+    let reference = if VELOCITY {
+        lanes(input.omega_ref(k, q))
+    } else {
+        Lanes::ZERO
+    };
+    let (comp, pid) = command.step(&mut s.pid, measured, reference, torque);
+    if RECORD {
+        out.set(Out::P, pid.p.0);
+        out.set(Out::I, pid.i.0);
+        out.set(Out::D, pid.d.0);
     }
-    s.dob_y = y.get();
-    let dis = y - vt;
-    // F_hat at the measured speed, and the RTOB
-    let fhat = model_torque(k, shape, c, w);
-    let ext = if shape.rtob_shares_dob_filter {
-        // through the DOB's filter: g/(s+g) F_hat - tau_dis_hat
-        let mut y = k.load(&c.a) * k.load(&s.rtob_y) + k.load(&c.b_now) * fhat;
-        if shape.previous_input {
-            y = y + k.load(&c.b_prev) * k.load(&s.rtob_u);
-            s.rtob_u = fhat.get();
-        }
-        s.rtob_y = y.get();
-        y - dis
-    } else {
-        // its own filter, F_hat removed from its input
-        let vr = k.load(&c.rpseudo) * w;
-        let u = k.load(&c.rktn) * current + vr - fhat;
-        let mut y = k.load(&c.ra) * k.load(&s.rtob_y) + k.load(&c.rb_now) * u;
-        if shape.previous_input {
-            y = y + k.load(&c.rb_prev) * k.load(&s.rtob_u);
-            s.rtob_u = u.get();
-        }
-        s.rtob_y = y.get();
-        -(y - vr)
-    };
-    // compensation current
-    let torque = match shape.compensation {
-        Compensation::None => zero,
-        Compensation::Model if shape.friction_from_reference => {
-            model_torque(k, shape, c, input.omega_ref(k, q))
-        }
-        Compensation::Model => fhat,
-        Compensation::Dob => dis,
-        // plan() declines Lugre (an extended controller step)
-        Compensation::DobRtob | Compensation::Lugre => dis + ext,
-    };
-    let comp = torque * k.load(&c.inv_kt);
-    // the command
-    let limit = k.load(&c.limit);
-    let cmd = if VELOCITY {
-        let error = input.omega_ref(k, q) - w;
-        let previous = if first { w } else { k.load(&s.measurement) };
-        let p = k.load(&c.kp) * error;
-        let d = k.load(&c.alpha) * k.load(&s.derivative) - k.load(&c.beta) * (w - previous);
-        let il = k.load(&c.integral_limit);
-        let held = k.load(&s.integral);
-        let candidate = (held + k.load(&c.ki_ts) * error).clamp_to(-il, il);
-        let unsaturated = p + candidate + d + comp;
-        let total = unsaturated.clamp_to(-limit, limit);
-        let winding_up =
-            (unsaturated.gt(total) & error.gt(zero)) | (unsaturated.lt(total) & error.lt(zero));
-        let held_total = (p + held + d + comp).clamp_to(-limit, limit);
-        let i = X::select(winding_up, held, candidate);
-        s.integral = i.get();
-        s.derivative = d.get();
-        s.measurement = w.get();
-        if RECORD {
-            out.set(Out::P, p.get());
-            out.set(Out::I, i.get());
-            out.set(Out::D, d.get());
-        }
-        X::select(winding_up, held_total, total)
-    } else {
-        comp.clamp_to(-limit, limit)
-    };
+    let [dis, ext] = estimates.map(|e| k.load(&e.0));
+    let cmd = k.load(&pid.total.0);
     // metrics of sample k (the state at t, what is applied over the period)
     let e = ext - input.tau_ext(k, q);
     acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
@@ -416,7 +360,7 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         out.set(Out::Current, i.get());
         out.set(Out::TauDisHat, dis.get());
         out.set(Out::TauExtHat, ext.get());
-        out.set(Out::Compensation, comp.get());
+        out.set(Out::Compensation, comp.0);
     }
     (!(slides | stuck)).bits()
 }

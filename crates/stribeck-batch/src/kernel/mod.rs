@@ -62,8 +62,13 @@
 //! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
 
+use stribeck_core::dob::DobState;
+use stribeck_core::friction::CoulombViscous;
 use stribeck_core::motor::PeriodStep;
-use stribeck_core::{ClosedLoopConfig, Compensation, ControlMode, Scaling};
+use stribeck_core::{
+    ClosedLoopConfig, Compensation, ControlMode, DobConfig, Lanes, PidConfig, PidState, RtobConfig,
+    Scaling,
+};
 
 #[cfg(doc)]
 use stribeck_core::{MotorConfig, SensorConfig};
@@ -95,10 +100,6 @@ struct Shape {
     previous_input: bool,
     /// Every lane's plant has the same discretisation both ways (no selects).
     symmetric: bool,
-    /// Every lane's friction model is the same both ways.
-    model_symmetric: bool,
-    /// Every lane's second ramp factor is 1 (`x*1 == x`: skipped).
-    unit_ramp: bool,
 }
 
 /// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
@@ -115,35 +116,19 @@ struct Period {
     gamma: [[RegisterValues; 2]; 2],
 }
 
+/// A register's lanes as the core's lane number.
+type L = Lanes<MOTORS_PER_REGISTER>;
+
 /// Per-lane coefficients, read off each lane's config.
-#[derive(Clone, Copy, Debug, Default)]
+#[derive(Clone, Copy, Debug)]
 struct Coefficients {
-    // DOB
-    a: RegisterValues,
-    b_now: RegisterValues,
-    b_prev: RegisterValues,
-    ktn: RegisterValues,
-    pseudo: RegisterValues,
-    // RTOB with its own filter
-    ra: RegisterValues,
-    rb_now: RegisterValues,
-    rb_prev: RegisterValues,
-    rktn: RegisterValues,
-    rpseudo: RegisterValues,
-    // friction model F_hat
-    model_coulomb: Dir,
-    model_viscous: Dir,
-    ramp0: RegisterValues,
-    ramp1: RegisterValues,
-    // command
-    inv_kt: RegisterValues,
-    limit: RegisterValues,
-    // velocity PID
-    kp: RegisterValues,
-    ki_ts: RegisterValues,
-    alpha: RegisterValues,
-    beta: RegisterValues,
-    integral_limit: RegisterValues,
+    // the controller's blocks, in lanes (the core's own step functions)
+    dob: DobConfig<L>,
+    rtob: RtobConfig<L>,
+    model: CoulombViscous<L>,
+    velocity_pid: PidConfig<L>,
+    inv_kt: L,
+    limit: L,
     // plant
     kt: RegisterValues,
     breakaway: Dir,
@@ -180,33 +165,22 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             symmetric: forward == backward && f.positive == f.negative,
-            model_symmetric: k.friction_model().positive == k.friction_model().negative,
-            unit_ramp: k.friction_model().ramp_gain[1] == 1.0,
         })
     };
     let shape = shape_of(first)?;
-    let (mut symmetric, mut model_symmetric, mut unit_ramp) = (true, true, true);
+    let mut symmetric = true;
     for c in configs {
         let other = shape_of(c)?;
         if (Shape {
             symmetric: shape.symmetric,
-            model_symmetric: shape.model_symmetric,
-            unit_ramp: shape.unit_ramp,
             ..other
         }) != shape
         {
             return None;
         }
         symmetric &= other.symmetric;
-        model_symmetric &= other.model_symmetric;
-        unit_ramp &= other.unit_ramp;
     }
-    let shape = Shape {
-        symmetric,
-        model_symmetric,
-        unit_ramp,
-        ..shape
-    };
+    let shape = Shape { symmetric, ..shape };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let mut periods = [[PeriodStep {
         phi: [[0.0; 2]; 2],
@@ -249,36 +223,17 @@ fn coefficients<'c>(
             gamma: matrix(&|s| s.gamma),
         }
     };
-    let model = |c: &ClosedLoopConfig<f64>| *c.controller.friction_model();
     let plant = |c: &ClosedLoopConfig<f64>| c.motor.params().friction;
+    let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
+        core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
+    let controllers = each.map(|c| &c.controller);
     Coefficients {
-        a: v(&|c| c.controller.dob().a),
-        b_now: v(&|c| c.controller.dob().b_now),
-        b_prev: v(&|c| c.controller.dob().b_prev),
-        ktn: v(&|c| c.controller.dob().torque_constant),
-        pseudo: v(&|c| c.controller.dob().pseudo_gain),
-        ra: v(&|c| c.controller.rtob().observer.a),
-        rb_now: v(&|c| c.controller.rtob().observer.b_now),
-        rb_prev: v(&|c| c.controller.rtob().observer.b_prev),
-        rktn: v(&|c| c.controller.rtob().observer.torque_constant),
-        rpseudo: v(&|c| c.controller.rtob().observer.pseudo_gain),
-        model_coulomb: Dir {
-            pos: v(&|c| model(c).positive.coulomb),
-            neg: v(&|c| model(c).negative.coulomb),
-        },
-        model_viscous: Dir {
-            pos: v(&|c| model(c).positive.viscous),
-            neg: v(&|c| model(c).negative.viscous),
-        },
-        ramp0: v(&|c| model(c).ramp_gain[0]),
-        ramp1: v(&|c| model(c).ramp_gain[1]),
-        inv_kt: v(&|c| c.controller.inv_torque_constant()),
-        limit: v(&|c| c.controller.current_limit()),
-        kp: v(&|c| c.controller.velocity_pid().kp),
-        ki_ts: v(&|c| c.controller.velocity_pid().ki_ts),
-        alpha: v(&|c| c.controller.velocity_pid().alpha),
-        beta: v(&|c| c.controller.velocity_pid().beta),
-        integral_limit: v(&|c| c.controller.velocity_pid().integral_limit),
+        dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
+        rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
+        model: CoulombViscous::lanes(&controllers.map(|k| k.friction_model())),
+        velocity_pid: PidConfig::lanes(&controllers.map(|k| k.velocity_pid())),
+        inv_kt: Lanes(v(&|c| c.controller.inv_torque_constant())),
+        limit: Lanes(v(&|c| c.controller.current_limit())),
         kt: v(&|c| c.motor.params().torque_constant),
         breakaway: Dir {
             pos: v(&|c| plant(c).positive.breakaway),
@@ -304,13 +259,9 @@ struct State {
     omega: RegisterValues,
     /// `i[k-1]`, the last command after saturation.
     current: RegisterValues,
-    dob_y: RegisterValues,
-    dob_u: RegisterValues,
-    rtob_y: RegisterValues,
-    rtob_u: RegisterValues,
-    integral: RegisterValues,
-    derivative: RegisterValues,
-    measurement: RegisterValues,
+    dob: DobState<L>,
+    rtob: DobState<L>,
+    pid: PidState<L>,
 }
 
 /// A kernel output recorded per step: an index into [`Signals`].
