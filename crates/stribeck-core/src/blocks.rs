@@ -3,8 +3,10 @@
 //! and the batch kernel's ([`crate::Lanes`], `N` motors at once) both run
 //! these, so there is one implementation of each equation.
 //!
-//! - [`Observers::estimate`]: the DOB, and the RTOB through the DOB's filter
-//!   or its own ([`crate::dob`], [`crate::rtob`]);
+//! - [`Observers::disturbance`], [`Observers::reaction`]: the DOB, and the
+//!   RTOB through the DOB's filter or its own ([`crate::dob`], [`crate::rtob`]);
+//!   the friction model is evaluated between them, where the scalar step's
+//!   registers are freest (a closure passed in would not always be inlined);
 //! - [`Compensation::torque`]: the compensation choice;
 //! - [`Command::step`]: torque mode or the velocity PID with clamping
 //!   anti-windup ([`crate::pid`]), after the compensation current.
@@ -34,29 +36,32 @@ pub struct Observers<'a, T: Number> {
 }
 
 impl<T: Number> Observers<'_, T> {
-    /// `[tau_dis_hat, tau_ext_hat]` from the last command `current`, the
-    /// measured speed `omega` and `friction = F_hat(omega)`.
-    ///
-    /// With a shared filter the RTOB is `g/(s+g) F_hat - tau_dis_hat`, the
-    /// RTOB equation rearranged (the filter is linear): one low-pass fewer.
+    /// `tau_dis_hat` from the last command `current` and the measured speed
+    /// `omega` (the DOB).
     #[inline(always)]
-    pub fn estimate(
+    pub fn disturbance(&self, dob: &mut DobState<T>, current: T, omega: T) -> T {
+        self.dob
+            .step_shaped(dob, current, omega, self.previous_input)
+    }
+
+    /// `tau_ext_hat` from the same inputs, `friction = F_hat(omega)` and the
+    /// DOB's `tau_dis_hat` (the RTOB). With a shared filter it is
+    /// `g/(s+g) F_hat - tau_dis_hat`, the RTOB equation rearranged (the
+    /// filter is linear): one low-pass fewer.
+    #[inline(always)]
+    pub fn reaction(
         &self,
-        dob: &mut DobState<T>,
         rtob: &mut DobState<T>,
         current: T,
         omega: T,
         friction: T,
-    ) -> [T; 2] {
-        let tau_dis_hat = self
-            .dob
-            .step_shaped(dob, current, omega, self.previous_input);
-        let tau_ext_hat = if self.shared_filter {
+        tau_dis_hat: T,
+    ) -> T {
+        if self.shared_filter {
             self.dob.smooth_shaped(rtob, friction, self.previous_input) - tau_dis_hat
         } else {
             self.rtob.step_with_friction(rtob, current, omega, friction)
-        };
-        [tau_dis_hat, tau_ext_hat]
+        }
     }
 }
 

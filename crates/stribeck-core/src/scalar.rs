@@ -138,6 +138,16 @@ pub trait Number:
     /// `if m { a } else { b }` (lane by lane).
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 
+    /// `if m { *a } else { *b }` for a group of values (a struct of `Self`
+    /// fields): a scalar chooses the reference, so only the chosen fields
+    /// are read; lanes take `lanewise(m, a, b)`, a select per field.
+    fn pick<V: Copy>(
+        m: Self::Mask,
+        a: &V,
+        b: &V,
+        lanewise: impl FnOnce(Self::Mask, &V, &V) -> V,
+    ) -> V;
+
     /// [`Self::select`] of integrator memories.
     fn select_integral(m: Self::Mask, a: Self::Integral, b: Self::Integral) -> Self::Integral;
 
@@ -253,6 +263,10 @@ macro_rules! one_lane {
             } else {
                 b
             }
+        }
+        #[inline(always)]
+        fn pick<V: Copy>(m: bool, a: &V, b: &V, _: impl FnOnce(bool, &V, &V) -> V) -> V {
+            *if m { a } else { b }
         }
         #[inline(always)]
         fn select_integral(m: bool, a: Self::Integral, b: Self::Integral) -> Self::Integral {

@@ -238,20 +238,17 @@ impl<T: Scalar> ControllerConfig<T> {
         omega: T,
         shape: &Shape,
     ) -> Estimates<T> {
-        let friction = self.friction.torque(omega);
         let observers = Observers {
             dob: &self.dob,
             rtob: &self.rtob,
             shared_filter: shape.shared_filter,
             previous_input: shape.previous_input,
         };
-        let [tau_dis_hat, tau_ext_hat] = observers.estimate(
-            &mut state.dob,
-            &mut state.rtob,
-            state.current,
-            omega,
-            friction,
-        );
+        let current = state.current;
+        let tau_dis_hat = observers.disturbance(&mut state.dob, current, omega);
+        let friction = self.friction.torque(omega);
+        let tau_ext_hat =
+            observers.reaction(&mut state.rtob, current, omega, friction, tau_dis_hat);
         Estimates {
             tau_dis_hat,
             tau_ext_hat,

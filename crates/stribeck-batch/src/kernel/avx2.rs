@@ -248,26 +248,19 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     // the controller: the core's blocks, in lanes
     let lanes = |x: X| Lanes(x.get());
     let measured = lanes(w);
-    let friction = c.model.torque(measured);
     let observers = Observers {
         dob: &c.dob,
         rtob: &c.rtob,
         shared_filter: shape.rtob_shares_dob_filter,
         previous_input: shape.previous_input,
     };
-    let estimates = observers.estimate(
-        &mut s.dob,
-        &mut s.rtob,
-        Lanes(s.current),
-        measured,
-        friction,
-    );
-    let torque =
-        shape
-            .compensation
-            .torque(estimates, friction, shape.friction_from_reference, || {
-                c.model.torque(lanes(input.omega_ref(k, q)))
-            });
+    let current = Lanes(s.current);
+    let dis = observers.disturbance(&mut s.dob, current, measured);
+    let friction = c.model.torque(measured);
+    let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
+    let from_reference = shape.friction_from_reference;
+    let at_reference = || c.model.torque(lanes(input.omega_ref(k, q)));
+    let torque = (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
     let command = Command {
         pid: &c.velocity_pid,
         inv_torque_constant: c.inv_kt,
@@ -286,7 +279,7 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         out.set(Out::I, pid.i.0);
         out.set(Out::D, pid.d.0);
     }
-    let [dis, ext] = estimates.map(|e| k.load(&e.0));
+    let [dis, ext] = [dis, ext].map(|e| k.load(&e.0));
     let cmd = k.load(&pid.total.0);
     // metrics of sample k (the state at t, what is applied over the period)
     let e = ext - input.tau_ext(k, q);

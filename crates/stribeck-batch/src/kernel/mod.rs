@@ -5,31 +5,29 @@
 //! `vmaxpd`/`vminpd`, one `ymm` register per signal; see `crate::lanes`). The
 //! quads of a group are stepped one after the other within each period, so
 //! their independent dependency chains overlap in the CPU. The only branches
-//! in a period are on the group's structure (uniform across lanes) and the
-//! rare fallback. AVX2 is detected at run time through `pulp`'s safe token;
+//! in a period are on the group's structure (uniform across lanes), the
+//! PID's common case (no lane at its output limit: the limited case's
+//! selects are skipped, as the scalar step skips its branch) and the rare
+//! fallback. AVX2 is detected at run time through `pulp`'s safe token;
 //! without it (or off x86-64) every group runs the scalar group loop, so the
 //! build stays portable and no `unsafe` is written here.
 //!
-//! # What it mirrors
+//! # What it runs, and what it mirrors
 //!
-//! It performs, lane by lane, the very floating-point operations of
-//! [`ClosedLoopConfig::step`] in the same order (Rust never contracts `a*b + c`
-//! into an FMA, and nothing here is reassociated), so each motor's trajectory
-//! is bit-identical to a single run of its config:
+//! The controller is the core's own code: [`stribeck_core::blocks`] (the
+//! DOB and the RTOB through the DOB's filter or its own, the compensation
+//! choice, the velocity PID with clamping anti-windup or torque mode) and
+//! [`CoulombViscous::torque`] (the friction model `F_hat` without a Stribeck
+//! bump), instantiated for [`Lanes`] of four motors, with configs gathered
+//! from the lanes' own (`DobConfig::lanes`, ...). Each lane's operations are
+//! the `f64` step's, in the same order, so the results are its to the bit.
+//!
+//! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
+//! order (Rust never contracts `a*b + c` into an FMA, and nothing here is
+//! reassociated):
 //!
 //! - `sensor::SensorConfig::measure` for an exact sensor
 //!   ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`;
-//! - `controller::ControllerConfig::step` (via `observe`) in SI units for
-//!   `controller = none | velocity` and every compensation:
-//!   `dob::DobConfig::{filter, smooth}` (`u = Ktn*i[k-1] + c*omega`,
-//!   `y = a*y + b_now*u (+ b_prev*u[k-1])`, `tau_dis_hat = y - c*omega`), the
-//!   RTOB through the DOB's filter (`g/(s+g) F_hat - tau_dis_hat`) or its own
-//!   (`-(y_r - c_r*omega)` with `F_hat` removed from its input),
-//!   `friction::FrictionModel::torque` without a Stribeck bump
-//!   (`sat((omega*g0)*g1)*Tc_d + B_d*omega`; `*g1` skipped when `g1 = 1`,
-//!   as `x*1 = x` to the bit), `Scalar::clamp_to` (two selects, which are
-//!   exactly `vmaxpd(lo, x)` then `vminpd(hi, _)`), and `pid::PidConfig::step`
-//!   (clamping anti-windup);
 //! - `motor::MotorConfig::step` for an ideal current source with Coulomb +
 //!   viscous friction ([`MotorConfig::ideal_period`]) in its two cheap cases:
 //!   sliding a whole period in one exact step when the speed keeps its sign
@@ -47,7 +45,7 @@
 //!
 //! A structural choice uniform across the group is a branch around the
 //! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
-//! every lane's plant and model are the same both ways, which skips the
+//! every lane's plant is the same both ways, which skips the plant's
 //! per-direction selects): the lanes' arithmetic is the same either way.
 //!
 //! # What falls back to the core
