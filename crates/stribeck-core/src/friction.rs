@@ -307,11 +307,13 @@ impl<T: Number> DirectionModel<T> {
     /// per field; a scalar reads only the chosen direction).
     #[inline(always)]
     pub fn of_sign(positive: &Self, negative: &Self, x: T) -> Self {
-        T::pick(x.cmp_ge(T::ZERO), positive, negative, |m, p, n| Self {
-            coulomb: T::select(m, p.coulomb, n.coulomb),
-            stribeck_excess: T::select(m, p.stribeck_excess, n.stribeck_excess),
-            viscous: T::select(m, p.viscous, n.viscous),
-        })
+        let m = x.cmp_ge(T::ZERO);
+        let lanewise = Self {
+            coulomb: T::select(m, positive.coulomb, negative.coulomb),
+            stribeck_excess: T::select(m, positive.stribeck_excess, negative.stribeck_excess),
+            viscous: T::select(m, positive.viscous, negative.viscous),
+        };
+        T::pick(m, positive, negative, lanewise)
     }
 }
 

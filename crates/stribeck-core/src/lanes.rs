@@ -242,13 +242,8 @@ impl<const N: usize> Number for Lanes<N> {
         Self(out)
     }
     #[inline(always)]
-    fn pick<V: Copy>(
-        m: LaneMask<N>,
-        a: &V,
-        b: &V,
-        lanewise: impl FnOnce(LaneMask<N>, &V, &V) -> V,
-    ) -> V {
-        lanewise(m, a, b)
+    fn pick<V: Copy>(_: LaneMask<N>, _: &V, _: &V, lanewise: V) -> V {
+        lanewise
     }
     #[inline(always)]
     fn select_integral(m: LaneMask<N>, a: Self, b: Self) -> Self {

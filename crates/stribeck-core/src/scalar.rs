@@ -139,14 +139,10 @@ pub trait Number:
     fn select(m: Self::Mask, a: Self, b: Self) -> Self;
 
     /// `if m { *a } else { *b }` for a group of values (a struct of `Self`
-    /// fields): a scalar chooses the reference, so only the chosen fields
-    /// are read; lanes take `lanewise(m, a, b)`, a select per field.
-    fn pick<V: Copy>(
-        m: Self::Mask,
-        a: &V,
-        b: &V,
-        lanewise: impl FnOnce(Self::Mask, &V, &V) -> V,
-    ) -> V;
+    /// fields), given as `lanewise`, its fields selected one by one: a
+    /// scalar chooses the reference instead, so that only the chosen fields
+    /// are read (`lanewise` is then dead code); lanes return `lanewise`.
+    fn pick<V: Copy>(m: Self::Mask, a: &V, b: &V, lanewise: V) -> V;
 
     /// [`Self::select`] of integrator memories.
     fn select_integral(m: Self::Mask, a: Self::Integral, b: Self::Integral) -> Self::Integral;
@@ -265,7 +261,7 @@ macro_rules! one_lane {
             }
         }
         #[inline(always)]
-        fn pick<V: Copy>(m: bool, a: &V, b: &V, _: impl FnOnce(bool, &V, &V) -> V) -> V {
+        fn pick<V: Copy>(m: bool, a: &V, b: &V, _: V) -> V {
             *if m { a } else { b }
         }
         #[inline(always)]
