@@ -107,21 +107,23 @@ impl<const N: usize> LaneMask<N> {
     }
 }
 
+/// A binary operator lane by lane.
 macro_rules! lanewise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const N: usize> $trait for Lanes<N> {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, rhs: Self) -> Self {
-                Self(zip(self.0, rhs.0, |a, b| a $op b))
+    ($($ty:ident $trait:ident $method:ident $op:tt),*) => {
+        $(
+            impl<const N: usize> $trait for $ty<N> {
+                type Output = Self;
+                #[inline(always)]
+                fn $method(self, rhs: Self) -> Self {
+                    Self(zip(self.0, rhs.0, |a, b| a $op b))
+                }
             }
-        }
+        )*
     };
 }
 
-lanewise!(Add, add, +);
-lanewise!(Sub, sub, -);
-lanewise!(Mul, mul, *);
+lanewise!(Lanes Add add +, Lanes Sub sub -, Lanes Mul mul *);
+lanewise!(LaneMask BitAnd bitand &, LaneMask BitOr bitor |);
 
 impl<const N: usize> Neg for Lanes<N> {
     type Output = Self;
@@ -130,21 +132,6 @@ impl<const N: usize> Neg for Lanes<N> {
         Self(self.0.map(|x| -x))
     }
 }
-
-macro_rules! maskwise {
-    ($trait:ident, $method:ident, $op:tt) => {
-        impl<const N: usize> $trait for LaneMask<N> {
-            type Output = Self;
-            #[inline(always)]
-            fn $method(self, rhs: Self) -> Self {
-                Self(zip(self.0, rhs.0, |a, b| a $op b))
-            }
-        }
-    };
-}
-
-maskwise!(BitAnd, bitand, &);
-maskwise!(BitOr, bitor, |);
 
 impl<const N: usize> Not for LaneMask<N> {
     type Output = Self;
@@ -160,30 +147,7 @@ impl<const N: usize> Number for Lanes<N> {
     const ONE: Self = Self([1.0; N]);
 
     // As for f64: the accumulator and the integrator are the value itself.
-    type Acc = Self;
-    #[inline(always)]
-    fn acc(self) -> Self {
-        self
-    }
-    #[inline(always)]
-    fn mul_acc(self, rhs: Self) -> Self {
-        self * rhs
-    }
-    #[inline(always)]
-    fn settle(sum: Self) -> Self {
-        sum
-    }
-
-    type Integral = Self;
-    type IntegralGain = Self;
-    #[inline(always)]
-    fn integrate(integral: Self, gain: Self, error: Self, lo: Self, hi: Self) -> Self {
-        (integral + gain * error).clamp_to(lo, hi)
-    }
-    #[inline(always)]
-    fn integral_value(integral: Self) -> Self {
-        integral
-    }
+    crate::scalar::float_accumulator!();
 
     #[inline(always)]
     fn clamp_acc(sum: Self, limit: Self) -> Self {
@@ -205,12 +169,6 @@ impl<const N: usize> Number for Lanes<N> {
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
         let above = zip(lo.0, self.0, |lo, x| if lo > x { lo } else { x });
         Self(zip(hi.0, above, |hi, a| if hi < a { hi } else { a }))
-    }
-
-    type UnitGain = Self;
-    #[inline(always)]
-    fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
-        a * x + b * y
     }
 
     #[inline(always)]

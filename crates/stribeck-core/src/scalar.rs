@@ -285,13 +285,10 @@ pub(crate) use one_lane;
 #[cold]
 pub(crate) fn unlikely() {}
 
-/// The [`Number`] items of a float type: the float itself as its
-/// accumulator and integrator, each operation exactly the plain one.
-macro_rules! float_number {
+/// The accumulator, integrator and unit-gain items of a float type (and of
+/// lanes of floats): the value itself, each operation exactly the plain one.
+macro_rules! float_accumulator {
     () => {
-        type Mask = bool;
-        const ZERO: Self = 0.0;
-        const ONE: Self = 1.0;
         type Acc = Self;
         #[inline(always)]
         fn acc(self) -> Self {
@@ -317,6 +314,22 @@ macro_rules! float_number {
         fn integral_value(integral: Self) -> Self {
             integral
         }
+        type UnitGain = Self;
+        #[inline(always)]
+        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
+            a * x + b * y
+        }
+    };
+}
+pub(crate) use float_accumulator;
+
+/// The [`Number`] items of a float type.
+macro_rules! float_number {
+    () => {
+        type Mask = bool;
+        const ZERO: Self = 0.0;
+        const ONE: Self = 1.0;
+        float_accumulator!();
         // The limits are tests of a value in range and a branch to the rare
         // clamp: on the FPv4 of a Cortex-M4F, which has no min/max
         // instruction, a select costs a compare, a flag transfer, an IT and
@@ -362,11 +375,6 @@ macro_rules! float_number {
         #[inline(always)]
         fn acc_within(sum: Self, limit: Self) -> bool {
             Self::from_bits(sum.to_bits() & (!0 >> 1)) <= limit
-        }
-        type UnitGain = Self;
-        #[inline(always)]
-        fn filter_pair(a: Self, x: Self, b: Self, y: Self) -> Self {
-            a * x + b * y
         }
         one_lane!();
     };
