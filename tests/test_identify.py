@@ -11,7 +11,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import scipy.stats
-from hypothesis import given, settings
+from hypothesis import example, given, settings
 from hypothesis import strategies as st
 
 import stribeck
@@ -206,13 +206,18 @@ def test_inverse_dynamics_is_exact_on_a_linear_motor():
 
 @settings(max_examples=10, deadline=None)
 @given(inertia=st.floats(3e-5, 3e-4), b=st.floats(1e-5, 1e-4), tc=st.floats(1e-3, 1e-2))
+@example(inertia=3e-5, b=1e-5, tc=0.0098)  # viscous torque ~3 % of the friction: B is off by 0.58 %
 def test_inverse_dynamics_recovers_drawn_parameters(inertia, b, tc):
     r = excite(inertia, stribeck.Friction(coulomb=tc, viscous=b))
     # where the rotor sticks at a reversal friction is not Tc sgn(v): leave out the slowest samples
     fit = identify.inverse_dynamics(r.t, r.theta, r.i_ref, gain=0.134, delay=0.5, min_speed=0.5)
     assert rel(fit["inertia"], inertia) < 1e-3
-    assert rel(fit["viscous"], b) < 5e-3
     assert rel(fit["coulomb"], tc) < 5e-3
+    # B alone is ill-conditioned where B*v is a small part of the friction (small B, large Tc):
+    # bound the error of the viscous torque at the rms speed against the friction there, and B loosely
+    v_rms = float(np.sqrt(np.mean(r.omega**2)))
+    assert abs(fit["viscous"] - b) * v_rms < 5e-4 * (tc + b * v_rms)
+    assert rel(fit["viscous"], b) < 2e-2
     everything = identify.inverse_dynamics(r.t, r.theta, r.i_ref, gain=0.134, delay=0.5)
     assert len(everything.t) > len(fit.t)
     assert fit.validate(r.t, r.theta, r.i_ref) == pytest.approx(fit.relative_error, rel=1e-12)
