@@ -192,58 +192,65 @@ fn pid(p: &StribeckPid) -> PidParams {
     }
 }
 
+/// The value of C code `code` in `table`, or the error naming `name`.
+fn decode<T: Copy>(
+    name: &'static str,
+    code: u32,
+    allowed: &'static str,
+    table: &[(u32, T)],
+) -> Result<T, ConfigError> {
+    table
+        .iter()
+        .find(|(c, _)| *c == code)
+        .map(|(_, value)| *value)
+        .ok_or_else(|| ConfigError::new(name, code as f64, allowed))
+}
+
 /// The core's parameters, or the error of the code that is not listed.
 pub(crate) fn controller_params(p: &StribeckParams) -> Result<ControllerParams, ConfigError> {
-    let mode = match p.mode {
-        STRIBECK_MODE_TORQUE => ControlMode::None,
-        STRIBECK_MODE_VELOCITY => ControlMode::Velocity,
-        STRIBECK_MODE_POSITION => ControlMode::Position,
-        other => {
-            return Err(ConfigError::new(
-                "mode",
-                other as f64,
-                "one of STRIBECK_MODE_*",
-            ))
-        }
-    };
-    let compensation = match p.compensation {
-        STRIBECK_COMPENSATION_NONE => Compensation::None,
-        STRIBECK_COMPENSATION_MODEL => Compensation::Model,
-        STRIBECK_COMPENSATION_DOB => Compensation::Dob,
-        STRIBECK_COMPENSATION_DOB_RTOB => Compensation::DobRtob,
-        STRIBECK_COMPENSATION_LUGRE => Compensation::Lugre,
-        other => {
-            return Err(ConfigError::new(
-                "compensation",
-                other as f64,
-                "one of STRIBECK_COMPENSATION_*",
-            ))
-        }
-    };
-    let method = match p.method {
-        STRIBECK_METHOD_ZOH => Method::Zoh,
-        STRIBECK_METHOD_BILINEAR => Method::Bilinear,
-        STRIBECK_METHOD_BACKWARD_DIFF => Method::BackwardDiff,
-        other => {
-            return Err(ConfigError::new(
-                "observer.method",
-                other as f64,
-                "one of STRIBECK_METHOD_*",
-            ))
-        }
-    };
-    let low_speed = match p.low_speed {
-        STRIBECK_LOW_SPEED_RAMP => LowSpeed::Ramp,
-        STRIBECK_LOW_SPEED_REFERENCE => LowSpeed::Reference,
-        STRIBECK_LOW_SPEED_DEMAND => LowSpeed::Demand,
-        other => {
-            return Err(ConfigError::new(
-                "low_speed",
-                other as f64,
-                "one of STRIBECK_LOW_SPEED_*",
-            ))
-        }
-    };
+    use Compensation as C;
+    let mode = decode(
+        "mode",
+        p.mode,
+        "one of STRIBECK_MODE_*",
+        &[
+            (STRIBECK_MODE_TORQUE, ControlMode::None),
+            (STRIBECK_MODE_VELOCITY, ControlMode::Velocity),
+            (STRIBECK_MODE_POSITION, ControlMode::Position),
+        ],
+    )?;
+    let compensation = decode(
+        "compensation",
+        p.compensation,
+        "one of STRIBECK_COMPENSATION_*",
+        &[
+            (STRIBECK_COMPENSATION_NONE, C::None),
+            (STRIBECK_COMPENSATION_MODEL, C::Model),
+            (STRIBECK_COMPENSATION_DOB, C::Dob),
+            (STRIBECK_COMPENSATION_DOB_RTOB, C::DobRtob),
+            (STRIBECK_COMPENSATION_LUGRE, C::Lugre),
+        ],
+    )?;
+    let method = decode(
+        "observer.method",
+        p.method,
+        "one of STRIBECK_METHOD_*",
+        &[
+            (STRIBECK_METHOD_ZOH, Method::Zoh),
+            (STRIBECK_METHOD_BILINEAR, Method::Bilinear),
+            (STRIBECK_METHOD_BACKWARD_DIFF, Method::BackwardDiff),
+        ],
+    )?;
+    let low_speed = decode(
+        "low_speed",
+        p.low_speed,
+        "one of STRIBECK_LOW_SPEED_*",
+        &[
+            (STRIBECK_LOW_SPEED_RAMP, LowSpeed::Ramp),
+            (STRIBECK_LOW_SPEED_REFERENCE, LowSpeed::Reference),
+            (STRIBECK_LOW_SPEED_DEMAND, LowSpeed::Demand),
+        ],
+    )?;
     // 0 is "off" for C callers that zero their parameters; the core checks the rest.
     let given = |v: f64| (v != 0.0).then_some(v);
     let f = &p.friction;
