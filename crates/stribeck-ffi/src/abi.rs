@@ -7,9 +7,9 @@
 use core::ffi::c_char;
 
 use stribeck_core::{
-    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerInput,
-    ControllerParams, ControllerState, DirectionFriction, FrictionParams, LowSpeed, Lugre, Method,
-    ObserverParams, PidParams, Scaling, Q24,
+    AdaptationParams, Compensation, ConfigError, ControlMode, ControllerConfig, ControllerParams,
+    DirectionFriction, FrictionParams, LowSpeed, Lugre, Method, ObserverParams, PidParams, Scaling,
+    Q24,
 };
 
 use crate::io::{
@@ -435,7 +435,31 @@ pub extern "C" fn stribeck_step_f32(
     input: &StribeckInputF32,
     output: &mut StribeckOutputF32,
 ) {
-    step(config, state.get_mut(), input_f32(input), output)
+    // The lean config (the common one) in line, every other case one call.
+    match config.lean() {
+        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| {
+            *output = StribeckOutputF32::from_step(o)
+        }),
+        None => step_f32_other(config, state, input, output),
+    }
+}
+
+/// [`stribeck_step_f32`] on a config that is not lean, or not ready.
+// Written out per precision, not generic: a generic one inlined the general
+// step into itself on Thumb-2, 4 to 8 instructions a step more.
+#[inline(never)]
+fn step_f32_other(
+    config: &StribeckConfigF32,
+    state: &mut StribeckStateF32,
+    input: &StribeckInputF32,
+    output: &mut StribeckOutputF32,
+) {
+    match config.other() {
+        Some(c) => c.step_with(state.get_mut(), input_f32(input), |o| {
+            *output = StribeckOutputF32::from_step(o)
+        }),
+        None => *output = StribeckOutputF32::not_ready(),
+    }
 }
 
 /// One control period of the Q7.24 controller (raw bits, per unit).
@@ -446,34 +470,26 @@ pub extern "C" fn stribeck_step_q24(
     input: &StribeckInputQ24,
     output: &mut StribeckOutputQ24,
 ) {
-    step(config, state.get_mut(), input_q24(input), output)
-}
-
-/// A step of either precision: the lean config (the common one) in line,
-/// every other case one call.
-#[inline(always)]
-fn step<B: ConfigBlock, O: COutput<B::Number>>(
-    config: &B,
-    state: &mut ControllerState<B::Number>,
-    input: &ControllerInput<B::Number>,
-    output: &mut O,
-) {
     match config.lean() {
-        Some(c) => c.step_with(state, input, |o| *output = O::from_step(o)),
-        None => step_other(config, state, input, output),
+        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| {
+            *output = StribeckOutputQ24::from_step(o)
+        }),
+        None => step_q24_other(config, state, input, output),
     }
 }
 
-/// [`step`] on a config that is not lean, or not ready.
+/// [`stribeck_step_q24`] on a config that is not lean, or not ready.
 #[inline(never)]
-fn step_other<B: ConfigBlock, O: COutput<B::Number>>(
-    config: &B,
-    state: &mut ControllerState<B::Number>,
-    input: &ControllerInput<B::Number>,
-    output: &mut O,
+fn step_q24_other(
+    config: &StribeckConfigQ24,
+    state: &mut StribeckStateQ24,
+    input: &StribeckInputQ24,
+    output: &mut StribeckOutputQ24,
 ) {
     match config.other() {
-        Some(c) => c.step_with(state, input, |o| *output = O::from_step(o)),
-        None => *output = O::not_ready(),
+        Some(c) => c.step_with(state.get_mut(), input_q24(input), |o| {
+            *output = StribeckOutputQ24::from_step(o)
+        }),
+        None => *output = StribeckOutputQ24::not_ready(),
     }
 }
