@@ -15,7 +15,6 @@
 //! (lanes) or [`crate::FrictionModel::torque`] (scalars, with the Stribeck
 //! bump), one function under both.
 
-use crate::controller::Compensation;
 use crate::dob::{DobConfig, DobState};
 use crate::pid::{PidConfig, PidOutput, PidState};
 use crate::rtob::RtobConfig;
@@ -61,6 +60,39 @@ impl<T: Number> Observers<'_, T> {
             self.dob.smooth_shaped(rtob, friction, self.previous_input) - tau_dis_hat
         } else {
             self.rtob.step_with_friction(rtob, current, omega, friction)
+        }
+    }
+}
+
+/// What is added to the command to cancel friction.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum Compensation {
+    /// Nothing.
+    #[default]
+    None,
+    /// Feedforward of the identified friction law.
+    Model,
+    /// The whole DOB estimate (external torque is rejected too).
+    Dob,
+    /// DOB + RTOB (paper Figs. 7-8); with equal cutoffs `g/(s+g) F_hat(omega)`.
+    DobRtob,
+    /// The LuGre observer-based compensator ([`crate::lugre_observer`]).
+    Lugre,
+}
+
+impl Compensation {
+    /// Every name [`Self::parse`] reads (`Config.compensation`), in the order of the variants.
+    pub const NAMES: [&'static str; 5] = ["none", "model", "dob", "dob_rtob", "lugre"];
+
+    /// Parses `"none" | "model" | "dob" | "dob_rtob" | "lugre"`.
+    pub fn parse(name: &str) -> Option<Self> {
+        match name {
+            "none" => Some(Self::None),
+            "model" => Some(Self::Model),
+            "dob" => Some(Self::Dob),
+            "dob_rtob" => Some(Self::DobRtob),
+            "lugre" => Some(Self::Lugre),
+            _ => None,
         }
     }
 }

@@ -29,6 +29,7 @@
 //! equation, one filter fewer).
 
 use crate::adaptation::{AdaptationConfig, AdaptationParams, AdaptationState, AdaptedFriction};
+pub use crate::blocks::Compensation;
 use crate::dob::{DobConfig, DobState, ObserverParams};
 use crate::error::{coefficient, limit, ConfigError};
 use crate::friction::{DirectionModel, FrictionModel, FrictionParams};
@@ -62,39 +63,6 @@ impl ControlMode {
             "none" => Some(Self::None),
             "velocity" => Some(Self::Velocity),
             "position" => Some(Self::Position),
-            _ => None,
-        }
-    }
-}
-
-/// What is added to the command to cancel friction.
-#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
-pub enum Compensation {
-    /// Nothing.
-    #[default]
-    None,
-    /// Feedforward of the identified friction law.
-    Model,
-    /// The whole DOB estimate (external torque is rejected too).
-    Dob,
-    /// DOB + RTOB (paper Figs. 7-8); with equal cutoffs `g/(s+g) F_hat(omega)`.
-    DobRtob,
-    /// The LuGre observer-based compensator ([`crate::lugre_observer`]).
-    Lugre,
-}
-
-impl Compensation {
-    /// Every name [`Self::parse`] reads (`Config.compensation`), in the order of the variants.
-    pub const NAMES: [&'static str; 5] = ["none", "model", "dob", "dob_rtob", "lugre"];
-
-    /// Parses `"none" | "model" | "dob" | "dob_rtob" | "lugre"`.
-    pub fn parse(name: &str) -> Option<Self> {
-        match name {
-            "none" => Some(Self::None),
-            "model" => Some(Self::Model),
-            "dob" => Some(Self::Dob),
-            "dob_rtob" => Some(Self::DobRtob),
-            "lugre" => Some(Self::Lugre),
             _ => None,
         }
     }
