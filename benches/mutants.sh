@@ -2,7 +2,7 @@
 # Mutation testing of the core (issue 11): cargo-mutants file by file, one
 # job at a time (the machine is shared), with the core's tests under nextest.
 #
-#   bash benches/mutants.sh                      # dob lowpass pid friction controller rtob fixed scalar
+#   bash benches/mutants.sh                      # dob lowpass pid friction controller rtob fixed scalar blocks lanes
 #   FILES="lowpass pid" bash benches/mutants.sh  # some of them
 #   FAST=1 bash benches/mutants.sh               # the first pass only: a lower bound of the score
 #   RECHECK=1 FILES=fixed bash benches/mutants.sh # after edits: only what has no outcome yet
@@ -26,7 +26,7 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
-files="${FILES:-dob lowpass pid friction controller rtob fixed scalar}"
+files="${FILES:-dob lowpass pid friction controller rtob fixed scalar blocks lanes}"
 command -v cargo-mutants >/dev/null || cargo install cargo-mutants --locked \
     || { echo "FATAL: cannot install cargo-mutants" >&2; exit 1; }
 command -v cargo-nextest >/dev/null || cargo install cargo-nextest --locked \

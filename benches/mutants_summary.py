@@ -28,7 +28,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parent.parent
 PASSES = ("quick", "full", "recheck-quick", "recheck")
 KINDS = ("caught", "missed", "timeout", "unviable")
-FILES = "dob lowpass pid friction controller rtob fixed scalar".split()
+FILES = "dob lowpass pid friction controller rtob fixed scalar blocks lanes".split()
 
 
 def lines(path: Path) -> list[str]:
