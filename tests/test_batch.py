@@ -203,7 +203,7 @@ def test_bad_input_is_named(table1, monkeypatch):
 
 @settings(max_examples=25, deadline=None)
 @given(
-    controller=st.sampled_from(["none", "velocity"]),
+    controller=st.sampled_from(["none", "velocity", "position"]),
     compensation=st.sampled_from(["none", "model", "dob", "dob_rtob"]),
     method=st.sampled_from(["zoh", "bilinear", "backward_diff"]),
     own_rtob=st.booleans(),
@@ -233,16 +233,21 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
     for start in rng.integers(0, steps - 100, 4):  # pulses both ways, around the breakaway torque
         tau[start:start + int(rng.integers(50, 400))] = rng.uniform(-0.015, 0.015)
     ref = scenarios.step(cfg, duration, amplitude=float(rng.uniform(-20, 20)), start=0.05)
+    inputs = {"tau_ext": tau, "omega_ref": ref}
+    if controller == "position":  # a speed feedforward and an angle step, the command limited or not
+        cfg = replace(cfg, position_pid=stribeck.Pid(kp=float(rng.uniform(5, 40)), ki=float(rng.uniform(0, 10))),
+                      speed_limit=None if seed % 2 else float(rng.uniform(5, 30)))
+        inputs["theta_ref"] = scenarios.step(cfg, duration, amplitude=float(rng.uniform(-2, 2)), start=0.1)
     params = {
         "motor.inertia": table1.motor.inertia * rng.uniform(0.6, 1.5, motors),
         "friction.coulomb": table1.friction.coulomb * rng.uniform(0.3, 1.5, motors),
         "friction.viscous": rng.uniform(0.0, 4e-5, motors),
         "observer.cutoff": rng.uniform(80.0, 900.0, motors),
     }
-    result = stribeck.simulate_batch(cfg, duration, params=params, tau_ext=tau, omega_ref=ref, threads=2)
+    result = stribeck.simulate_batch(cfg, duration, params=params, threads=2, **inputs)
     # the kernel did run (else this would compare the scalar loop with itself)
     assert result.lane_parallel_motors == (motors if KERNEL else 0)
-    _assert_identical(cfg, duration, params, result, range(motors), tau_ext=tau, omega_ref=ref)
+    _assert_identical(cfg, duration, params, result, range(motors), **inputs)
 
 
 def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):

@@ -8,12 +8,13 @@
 //! below the breakaway torque), breakaway, sliding both ways, reversals
 //! (zero crossings, sticking or not), current saturation (limits below the
 //! commanded current), plus seeded current and speed noise. Controllers:
-//! torque mode and the velocity loop, with every compensation, the RTOB on
+//! torque mode, the velocity loop and the position loop around it (its speed
+//! command limited or not), with every compensation, the RTOB on
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
 //! observers, asymmetric friction laws and models. Some seeds add motors the
-//! kernel does not take (Stribeck friction, an encoder, position mode) to
-//! check that mixed batches stay exact. Some give the torque, the speed
-//! reference or the noise one series per motor (`Job::per_motor`) instead of
+//! kernel does not take (Stribeck friction, an encoder, another loop) to
+//! check that mixed batches stay exact. Some give the torque, the speed or
+//! angle reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
 
@@ -60,7 +61,12 @@ struct Structure {
 
 fn structure(rng: &mut Rng) -> Structure {
     Structure {
-        mode: rng.pick(&[ControlMode::None, ControlMode::None, ControlMode::Velocity]),
+        mode: rng.pick(&[
+            ControlMode::None,
+            ControlMode::None,
+            ControlMode::Velocity,
+            ControlMode::Position,
+        ]),
         compensation: rng.pick(&[
             Compensation::None,
             Compensation::Model,
@@ -119,6 +125,8 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
         match rng.next() % 3 {
             0 => friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4,
             1 => sensor.counts_per_revolution = 4096,
+            // a group of mixed loops is not the kernel's
+            _ if mode == ControlMode::Position => mode = ControlMode::Velocity,
             _ => mode = ControlMode::Position,
         }
     }
@@ -167,8 +175,19 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
             },
         },
         position_pid: PidParams {
-            kp: 10.0,
-            ..PidParams::off()
+            kp: rng.uniform(0.0, 40.0),
+            ki: rng.uniform(0.0, 20.0),
+            kd: if rng.chance(0.5) {
+                0.0
+            } else {
+                rng.uniform(0.0, 0.05)
+            },
+            derivative_filter: rng.uniform(0.0, 2e-3),
+            integral_limit: if rng.chance(0.5) {
+                f64::INFINITY
+            } else {
+                rng.uniform(0.1, 5.0)
+            },
         },
         observer: ObserverParams {
             nominal_inertia: inertia * rng.uniform(0.8, 1.2),
@@ -193,7 +212,12 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
             // low limits saturate the compensation and the PID
             rng.uniform(0.005, 0.5)
         },
-        speed_limit: f64::INFINITY,
+        // a low limit saturates the position loop's command
+        speed_limit: if rng.chance(0.5) {
+            f64::INFINITY
+        } else {
+            rng.uniform(1.0, 40.0)
+        },
     };
     (m, c, sensor)
 }
@@ -241,10 +265,10 @@ fn check(seed: u64) -> (usize, usize) {
         })
         .collect();
     let noise = rng.chance(0.3);
-    let follow = s.mode == ControlMode::Velocity || rng.chance(0.3);
+    let follow = s.mode != ControlMode::None || rng.chance(0.3);
     // each signal shared (every motor motor 0's series) or one per motor
-    let per_motor: [bool; 4] = core::array::from_fn(|_| rng.chance(0.25));
-    let mut rows: [Vec<Vec<f64>>; 4] = Default::default();
+    let per_motor: [bool; 5] = core::array::from_fn(|_| rng.chance(0.25));
+    let mut rows: [Vec<Vec<f64>>; 5] = Default::default();
     for m in 0..motors {
         let tau = torque(&mut rng, steps);
         let current: Vec<f64> = (0..steps)
@@ -258,7 +282,15 @@ fn check(seed: u64) -> (usize, usize) {
         let omega_ref: Vec<f64> = (0..steps)
             .map(|k| if k >= start && follow { amplitude } else { 0.0 })
             .collect();
-        for (j, row) in [tau, omega_ref, current, speed].into_iter().enumerate() {
+        // angle steps both ways (the position loop's reference)
+        let (angle, at) = (rng.uniform(-3.0, 3.0), rng.next() as usize % steps);
+        let theta_ref: Vec<f64> = (0..steps)
+            .map(|k| if k >= at { angle } else { -0.5 * angle })
+            .collect();
+        for (j, row) in [tau, omega_ref, current, speed, theta_ref]
+            .into_iter()
+            .enumerate()
+        {
             let row = if per_motor[j] || m == 0 {
                 row
             } else {
@@ -268,11 +300,11 @@ fn check(seed: u64) -> (usize, usize) {
         }
     }
     let own = |m: usize| {
-        let [tau, omega_ref, current, speed] = &rows;
+        let [tau, omega_ref, current, speed, theta_ref] = &rows;
         Inputs {
             tau_ext: Signal::Series(&tau[m]),
             omega_ref: Signal::Series(&omega_ref[m]),
-            theta_ref: Signal::Constant(0.0),
+            theta_ref: Signal::Series(&theta_ref[m]),
             current_noise: Signal::Series(&current[m]),
             velocity_noise: Signal::Series(&speed[m]),
         }
@@ -283,7 +315,7 @@ fn check(seed: u64) -> (usize, usize) {
     let per_motor = MotorInputs {
         tau_ext: given(0),
         omega_ref: given(1),
-        theta_ref: None,
+        theta_ref: given(4),
         current_noise: given(2),
         velocity_noise: given(3),
     };
@@ -399,6 +431,21 @@ fn the_benchmark_scenario_takes_the_kernel() {
         })
         .collect();
     assert_eq!(kernel::takes(&configs), kernel::available());
+    // the position loop too, and a group that mixes loops is not taken
+    let mut position = ControllerParams {
+        position_pid: PidParams {
+            kp: 20.0,
+            ..PidParams::off()
+        },
+        ..presets::table1_controller(ControlMode::Position, Compensation::DobRtob)
+    };
+    position.speed_limit = 30.0;
+    let mut loops: Vec<_> = (0..kernel::GROUP_SIZE)
+        .map(|_| build(&(motor, position, SensorParams::default())).unwrap())
+        .collect();
+    assert_eq!(kernel::takes(&loops), kernel::available());
+    loops[5] = configs[5].clone();
+    assert!(!kernel::takes(&loops));
     let mut encoder = configs.clone();
     encoder[3].sensor = SensorConfig::new(
         &SensorParams {

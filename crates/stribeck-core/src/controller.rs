@@ -624,4 +624,9 @@ impl<T: Scalar> ControllerConfig<T> {
     pub fn position_pid(&self) -> &PidConfig<T> {
         &self.position_pid
     }
+
+    /// The limit of the position loop's speed command in the controller's units.
+    pub fn speed_limit(&self) -> T {
+        self.speed_limit
+    }
 }

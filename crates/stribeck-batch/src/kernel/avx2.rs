@@ -4,7 +4,7 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
-use stribeck_core::{ClosedLoopConfig, Lanes, MotorState, Number, StepInput};
+use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
@@ -117,11 +117,13 @@ fn by_shape<F: Feed>(
     rows: &mut [&mut [f64]],
     feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
-    match (a.3.velocity_loop, !a.6.is_empty()) {
-        (false, false) => steps::<false, false, F>(a, rows, feed),
-        (false, true) => steps::<false, true, F>(a, rows, feed),
-        (true, false) => steps::<true, false, F>(a, rows, feed),
-        (true, true) => steps::<true, true, F>(a, rows, feed),
+    match (a.3.mode, !a.6.is_empty()) {
+        (ControlMode::None, false) => steps::<false, false, false, F>(a, rows, feed),
+        (ControlMode::None, true) => steps::<false, false, true, F>(a, rows, feed),
+        (ControlMode::Velocity, false) => steps::<true, false, false, F>(a, rows, feed),
+        (ControlMode::Velocity, true) => steps::<true, false, true, F>(a, rows, feed),
+        (ControlMode::Position, false) => steps::<true, true, false, F>(a, rows, feed),
+        (ControlMode::Position, true) => steps::<true, true, true, F>(a, rows, feed),
     }
 }
 
@@ -140,7 +142,7 @@ type Args<'a, 'j> = (
 /// each; after each chunk of periods, the cancel flag and the lanes'
 /// finiteness (see [`crate::guard`]).
 #[inline(always)]
-fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
+fn steps<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>(
     (k, job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
     mut feed: F,
@@ -160,7 +162,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         .max()
         .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
-    let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f)).collect();
+    let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f, shape.mode)).collect();
     let rows = Rows::new(fields, rows, configs.len(), steps);
     let mut recorder = ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field));
     let mut from = 0;
@@ -196,7 +198,8 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                     continue;
                 };
                 let inputs = (&feed, q);
-                let bits = step::<VELOCITY, RECORD, F>(k, shape, c, st, ac, sg, inputs, track);
+                let bits =
+                    step::<VELOCITY, POSITION, RECORD, F>(k, shape, c, st, ac, sg, inputs, track);
                 need |= bits << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
@@ -231,7 +234,7 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
 /// they were.
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
+fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>(
     k: V3,
     shape: &Shape,
     c: &Coefficients,
@@ -258,8 +261,22 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     let dis = observers.disturbance(&mut s.dob, current, measured);
     let friction = c.model.torque(measured);
     let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
+    // the speed the velocity loop follows: omega_ref, plus the position
+    // loop's output in position mode (an exact sensor: theta_meas = theta)
+    let speed_command = if POSITION {
+        let pid = c.position_pid.step(
+            &mut s.position_pid,
+            lanes(input.theta_ref(k, q)),
+            lanes(theta),
+            lanes(input.omega_ref(k, q)),
+            c.speed_limit,
+        );
+        pid.total
+    } else {
+        lanes(input.omega_ref(k, q))
+    };
     let from_reference = shape.friction_from_reference;
-    let at_reference = || c.model.torque(lanes(input.omega_ref(k, q)));
+    let at_reference = || c.model.torque(speed_command);
     let torque = (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
     let command = Command {
         pid: &c.velocity_pid,
@@ -268,16 +285,15 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         velocity: VELOCITY,
         derivative: c.velocity_pid.has_derivative(),
     };
-    let reference = if VELOCITY {
-        lanes(input.omega_ref(k, q))
-    } else {
-        Lanes::ZERO
-    };
+    let reference = if VELOCITY { speed_command } else { Lanes::ZERO };
     let (comp, pid) = command.step(&mut s.pid, measured, reference, torque);
     if RECORD {
         out.set(Out::P, pid.p.0);
         out.set(Out::I, pid.i.0);
         out.set(Out::D, pid.d.0);
+        if POSITION {
+            out.set(Out::SpeedCommand, speed_command.0);
+        }
     }
     let [dis, ext] = [dis, ext].map(|e| k.load(&e.0));
     let cmd = k.load(&pid.total.0);

@@ -29,6 +29,8 @@ pub(super) trait Feed {
     fn tau_ext(&self, k: V3, q: usize) -> X;
     /// Quad `q`'s speed reference.
     fn omega_ref(&self, k: V3, q: usize) -> X;
+    /// Quad `q`'s angle reference (read in position mode only).
+    fn theta_ref(&self, k: V3, q: usize) -> X;
     /// Quad `q`'s current noise.
     fn current_noise(&self, k: V3, q: usize) -> X;
     /// Quad `q`'s speed noise.
@@ -67,6 +69,10 @@ impl Feed for Shared<'_> {
         k.splat(self.now.omega_ref)
     }
     #[inline(always)]
+    fn theta_ref(&self, k: V3, _: usize) -> X {
+        k.splat(self.now.theta_ref)
+    }
+    #[inline(always)]
     fn current_noise(&self, k: V3, _: usize) -> X {
         k.splat(self.now.current_noise)
     }
@@ -87,14 +93,14 @@ const BLOCK: usize = 32;
 /// One signal of a block: `[step][quad]`, each a register's lanes.
 type Column = [[RegisterValues; REGISTERS_PER_GROUP]; BLOCK];
 
-/// Each lane its own inputs. (`theta_ref` is not gathered: only the
-/// position mode reads it, and the kernel declines that mode.)
+/// Each lane its own inputs.
 pub(super) struct PerLane<'a> {
     /// Lane `l`'s inputs; lanes beyond the group's motors repeat its last
     /// (as their coefficients repeat its last config).
     lanes: [Inputs<'a>; GROUP_SIZE],
     tau_ext: Column,
     omega_ref: Column,
+    theta_ref: Column,
     current_noise: Column,
     velocity_noise: Column,
     /// First step of the block.
@@ -112,6 +118,7 @@ impl<'a> PerLane<'a> {
             lanes: core::array::from_fn(|l| job.inputs_of(l.min(last))),
             tau_ext: empty,
             omega_ref: empty,
+            theta_ref: empty,
             current_noise: empty,
             velocity_noise: empty,
             start: 0,
@@ -127,6 +134,7 @@ impl<'a> PerLane<'a> {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             fill(&mut self.tau_ext, q, j, lane.tau_ext, start);
             fill(&mut self.omega_ref, q, j, lane.omega_ref, start);
+            fill(&mut self.theta_ref, q, j, lane.theta_ref, start);
             fill(&mut self.current_noise, q, j, lane.current_noise, start);
             fill(&mut self.velocity_noise, q, j, lane.velocity_noise, start);
         }
@@ -172,6 +180,10 @@ impl Feed for PerLane<'_> {
     #[inline(always)]
     fn omega_ref(&self, k: V3, q: usize) -> X {
         k.load(self.at(&self.omega_ref, q))
+    }
+    #[inline(always)]
+    fn theta_ref(&self, k: V3, q: usize) -> X {
+        k.load(self.at(&self.theta_ref, q))
     }
     #[inline(always)]
     fn current_noise(&self, k: V3, q: usize) -> X {

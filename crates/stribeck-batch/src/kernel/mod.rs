@@ -16,7 +16,9 @@
 //!
 //! The controller is the core's own code: [`stribeck_core::blocks`] (the
 //! DOB and the RTOB through the DOB's filter or its own, the compensation
-//! choice, the velocity PID with clamping anti-windup or torque mode) and
+//! choice, the velocity PID with clamping anti-windup or torque mode, and
+//! the position PID around it, whose output limited to `speed_limit` plus
+//! `omega_ref` is the velocity loop's reference) and
 //! [`CoulombViscous::torque`] (the friction model `F_hat` without a Stribeck
 //! bump), instantiated for [`Lanes`] of four motors, with configs gathered
 //! from the lanes' own (`DobConfig::lanes`, ...). Each lane's operations are
@@ -55,7 +57,7 @@
 //! exact scalar code, and rejoins the lanes. A group any of whose configs is
 //! outside the fast case (another electrical model, Stribeck friction in the
 //! plant or the model, an encoder, a speed difference or filter, a
-//! computation delay, scaled units, position mode, or configs of one group
+//! computation delay, scaled units, or configs of one group
 //! that differ in mode, compensation or filter structure) runs the scalar
 //! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
@@ -91,7 +93,8 @@ pub const GROUP_SIZE: usize = MOTORS_PER_REGISTER * REGISTERS_PER_GROUP;
 /// What every motor of a group shares: the structure of the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 struct Shape {
-    velocity_loop: bool,
+    /// The loop closed (the same for every lane).
+    mode: ControlMode,
     compensation: Compensation,
     friction_from_reference: bool,
     rtob_shares_dob_filter: bool,
@@ -125,6 +128,8 @@ struct Coefficients {
     rtob: RtobConfig<L>,
     model: CoulombViscous<L>,
     velocity_pid: PidConfig<L>,
+    position_pid: PidConfig<L>,
+    speed_limit: L,
     inv_kt: L,
     limit: L,
     // plant
@@ -143,11 +148,6 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
-        let velocity_loop = match k.mode() {
-            ControlMode::None => false,
-            ControlMode::Velocity => true,
-            ControlMode::Position => return None,
-        };
         let [forward, backward] = c.motor.ideal_period()?;
         let previous_input = k.dob().uses_previous_input;
         let fast = c.sensor.is_exact()
@@ -157,7 +157,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             && k.rtob().observer.uses_previous_input == previous_input;
         let f = c.motor.params().friction;
         fast.then_some(Shape {
-            velocity_loop,
+            mode: k.mode(),
             compensation: k.compensation(),
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
@@ -230,6 +230,8 @@ fn coefficients<'c>(
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
         model: CoulombViscous::lanes(&controllers.map(|k| k.friction_model())),
         velocity_pid: PidConfig::lanes(&controllers.map(|k| k.velocity_pid())),
+        position_pid: PidConfig::lanes(&controllers.map(|k| k.position_pid())),
+        speed_limit: Lanes(v(&|c| c.controller.speed_limit())),
         inv_kt: Lanes(v(&|c| c.controller.inv_torque_constant())),
         limit: Lanes(v(&|c| c.controller.current_limit())),
         kt: v(&|c| c.motor.params().torque_constant),
@@ -260,6 +262,7 @@ struct State {
     dob: DobState<L>,
     rtob: DobState<L>,
     pid: PidState<L>,
+    position_pid: PidState<L>,
 }
 
 /// A kernel output recorded per step: an index into [`Signals`].
@@ -277,11 +280,13 @@ enum Out {
     I,
     D,
     Compensation,
+    /// The position loop's speed command.
+    SpeedCommand,
 }
 
 /// A step's outputs, for the recording: one register of lanes per [`Out`].
 #[derive(Clone, Copy, Debug, Default)]
-struct Signals([RegisterValues; 12]);
+struct Signals([RegisterValues; 13]);
 
 impl Signals {
     #[inline(always)]
@@ -309,7 +314,8 @@ enum Source {
 }
 
 impl Source {
-    fn of(field: Field) -> Self {
+    /// Where `field` is found in a group whose loop is `mode`.
+    fn of(field: Field, mode: ControlMode) -> Self {
         match field {
             // an exact sensor: the measured angle is the angle
             Field::Theta | Field::ThetaMeas => Source::Out(Out::Theta),
@@ -324,8 +330,10 @@ impl Source {
             Field::I => Source::Out(Out::I),
             Field::D => Source::Out(Out::D),
             Field::Compensation => Source::Out(Out::Compensation),
-            // the velocity loop follows the reference as given
+            // the velocity loop follows the reference as given, or the
+            // position loop's command
             Field::TauExt => Source::TauExt,
+            Field::OmegaRef if mode == ControlMode::Position => Source::Out(Out::SpeedCommand),
             Field::OmegaRef => Source::OmegaRef,
             Field::CoulombHat
             | Field::CoulombHatNegative
@@ -345,7 +353,8 @@ fn constant(configs: &[ClosedLoopConfig<f64>], field: Field) -> Option<Vec<f64>>
             .with_friction_estimate(&c.controller.friction_estimate(&Default::default()));
         sample.get(field)
     };
-    (Source::of(field) == Source::Constant).then(|| configs.iter().map(estimate).collect())
+    (Source::of(field, ControlMode::None) == Source::Constant)
+        .then(|| configs.iter().map(estimate).collect())
 }
 
 /// Whether a group of these configs (at most [`GROUP_SIZE`]) is taken
