@@ -444,7 +444,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
         .map(|_| build(&(motor, position, SensorParams::default())).unwrap())
         .collect();
     assert_eq!(kernel::takes(&loops), kernel::available());
-    loops[5] = configs[5].clone();
+    loops[5] = configs[5];
     assert!(!kernel::takes(&loops));
     let mut encoder = configs.clone();
     encoder[3].sensor = SensorConfig::new(
