@@ -210,12 +210,17 @@ def test_bad_input_is_named(table1, monkeypatch):
     asymmetric=st.booleans(),
     noise=st.booleans(),
     limit=st.sampled_from([None, 0.02, 0.3]),
+    encoder=st.sampled_from([0, 0, 1000, 16384]),
+    velocity=st.sampled_from(["ideal", "difference"]),
+    speed_filter=st.sampled_from([None, None, 800.0]),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, method, own_rtob,
-                                                       asymmetric, noise, limit, seed):
-    """The lane-parallel kernel (ideal current source, Coulomb + viscous, exact sensor) against
-    stribeck.simulate, every trace bit for bit: stick, breakaway, reversals, saturation, noise."""
+                                                       asymmetric, noise, limit, encoder, velocity,
+                                                       speed_filter, seed):
+    """The lane-parallel kernel (ideal current source, Coulomb + viscous; any sensor without a
+    computation delay) against stribeck.simulate, every trace bit for bit: stick, breakaway,
+    reversals, saturation, noise, an encoder's counts and the speed from their difference."""
     table1 = stribeck.paper_table1()
     rng = np.random.default_rng(seed)
     friction = replace(table1.friction, coulomb_negative=table1.friction.coulomb * 1.3,
@@ -225,7 +230,8 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
         velocity_pid=stribeck.Pid(kp=0.03, ki=0.8), observer=replace(table1.observer, method=method,
                                                                      reaction_cutoff=350.0 if own_rtob else None),
         sensor=replace(table1.sensor, current_noise=0.004 if noise else 0.0, velocity_noise=0.02 if noise else 0.0,
-                       seed=int(seed % 1000)),
+                       seed=int(seed % 1000), counts_per_revolution=encoder, velocity=velocity,
+                       velocity_filter_cutoff=speed_filter),
     )
     duration, motors = 0.25, 11
     steps = int(round(duration / cfg.ts))

@@ -11,8 +11,10 @@
 //! torque mode, the velocity loop and the position loop around it (its speed
 //! command limited or not), with every compensation, the RTOB on
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
-//! observers, asymmetric friction laws and models. Some seeds add motors the
-//! kernel does not take (Stribeck friction, an encoder, another loop) to
+//! observers, asymmetric friction laws and models; the sensor exact or with
+//! an encoder, the speed its difference or not, low-pass filtered or not.
+//! Some seeds add motors the kernel does not take (Stribeck friction, a
+//! computation delay, another sensor structure, another loop) to
 //! check that mixed batches stay exact. Some give the torque, the speed or
 //! angle reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
@@ -57,6 +59,10 @@ struct Structure {
     friction_from_reference: bool,
     method: Method,
     shared_filter: bool,
+    /// The sensor: an encoder, the speed as its difference, a low-pass.
+    encoder: bool,
+    difference: bool,
+    speed_filter: bool,
 }
 
 fn structure(rng: &mut Rng) -> Structure {
@@ -82,6 +88,9 @@ fn structure(rng: &mut Rng) -> Structure {
             Method::BackwardDiff,
         ]),
         shared_filter: rng.chance(0.7),
+        encoder: rng.chance(0.3),
+        difference: rng.chance(0.2),
+        speed_filter: rng.chance(0.2),
     }
 }
 
@@ -119,12 +128,31 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
         stribeck_exponent: 2.0,
         lugre: None,
     };
-    let mut sensor = SensorParams::default();
+    let mut sensor = SensorParams {
+        counts_per_revolution: if s.encoder {
+            1000 + rng.next() as u32 % 20_000
+        } else {
+            0
+        },
+        velocity: if s.difference {
+            VelocitySource::Difference
+        } else {
+            VelocitySource::Ideal
+        },
+        velocity_filter_cutoff: if s.speed_filter {
+            rng.uniform(200.0, 3000.0)
+        } else {
+            0.0
+        },
+        computation_delay: false,
+    };
     let mut mode = s.mode;
     if odd {
-        match rng.next() % 3 {
+        match rng.next() % 4 {
             0 => friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4,
-            1 => sensor.counts_per_revolution = 4096,
+            1 => sensor.computation_delay = true,
+            // a group of mixed sensors is not the kernel's
+            2 => sensor.counts_per_revolution = if s.encoder { 0 } else { 4096 },
             // a group of mixed loops is not the kernel's
             _ if mode == ControlMode::Position => mode = ControlMode::Velocity,
             _ => mode = ControlMode::Position,

@@ -18,7 +18,7 @@
 //! [`Method::max_cutoff_times_period`].
 
 use crate::error::{positive, ConfigError};
-use crate::scalar::Scalar;
+use crate::scalar::{Number, Scalar};
 
 /// How a continuous filter is turned into a difference equation
 /// (scipy's method strings: `"zoh"`, `"bilinear"`, `"backward_diff"`).
@@ -137,6 +137,17 @@ impl<T: Scalar> LowpassState<T> {
     }
 }
 
+impl<T: Number> LowpassConfig<T> {
+    /// One sample: `y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]`.
+    #[inline(always)]
+    pub fn step(&self, state: &mut LowpassState<T>, u: T) -> T {
+        let y = T::settle(self.a.mul_acc(state.y) + self.b0.mul_acc(u) + self.b1.mul_acc(state.u));
+        state.y = y;
+        state.u = u;
+        y
+    }
+}
+
 impl<T: Scalar> LowpassConfig<T> {
     /// `g/(s+g)` with cutoff `cutoff` (rad/s) at period `ts` (s).
     pub fn new(
@@ -151,15 +162,6 @@ impl<T: Scalar> LowpassConfig<T> {
             b0: T::from_f64(b0),
             b1: T::from_f64(b1),
         })
-    }
-
-    /// One sample: `y[k] = a*y[k-1] + b0*u[k] + b1*u[k-1]`.
-    #[inline]
-    pub fn step(&self, state: &mut LowpassState<T>, u: T) -> T {
-        let y = T::settle(self.a.mul_acc(state.y) + self.b0.mul_acc(u) + self.b1.mul_acc(state.u));
-        state.y = y;
-        state.u = u;
-        y
     }
 
     /// The filter over a block: `output[k]` from `input[k]`; the shorter of

@@ -9,10 +9,14 @@
 //!
 //! Noise samples `n_omega` come in as inputs (seeded by the caller), so the
 //! sensor has no random state of its own. The sensor runs on the plant side
-//! in `f64`: it may divide and round.
+//! in `f64` (it may divide and round), for one motor or for [`Lanes`] of
+//! motors with one structure (the batch kernel): [`SensorConfig::measure`]
+//! is written once for both.
 
 use crate::error::{positive, ConfigError};
+use crate::lanes::Lanes;
 use crate::lowpass::{LowpassConfig, LowpassState, Method};
+use crate::real::Real;
 
 /// How the measured speed is obtained.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -37,31 +41,34 @@ pub struct SensorParams {
     pub computation_delay: bool,
 }
 
-/// The sensor built for a control period.
+/// The sensor built for a control period (`T = Lanes<N>`: `N` sensors of
+/// one structure, see [`SensorConfig::lanes`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct SensorConfig {
-    counts_per_radian: f64,
-    radians_per_count: f64,
+pub struct SensorConfig<T = f64> {
+    /// Whether the angle is quantised (an encoder).
+    encoder: bool,
+    counts_per_radian: T,
+    radians_per_count: T,
     velocity: VelocitySource,
-    inv_ts: f64,
-    filter: Option<LowpassConfig<f64>>,
+    inv_ts: T,
+    filter: Option<LowpassConfig<T>>,
     computation_delay: bool,
 }
 
 /// The sensor's memory.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct SensorState {
-    previous_theta: Option<f64>,
-    filter: LowpassState<f64>,
+pub struct SensorState<T = f64> {
+    previous_theta: Option<T>,
+    filter: LowpassState<T>,
 }
 
 /// One reading.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct Measurement {
+pub struct Measurement<T = f64> {
     /// Angle, rad.
-    pub theta: f64,
+    pub theta: T,
     /// Speed, rad/s.
-    pub omega: f64,
+    pub omega: T,
 }
 
 impl SensorConfig {
@@ -80,6 +87,7 @@ impl SensorConfig {
             )?)
         };
         Ok(Self {
+            encoder: counts > 0.0,
             counts_per_radian: counts / core::f64::consts::TAU,
             radians_per_count: if counts > 0.0 {
                 core::f64::consts::TAU / counts
@@ -102,22 +110,63 @@ impl SensorConfig {
     /// angle (no encoder), true speed, no low-pass, and no computation delay,
     /// so a reading is `(theta, omega + velocity_noise)`.
     pub fn is_exact(&self) -> bool {
-        self.radians_per_count == 0.0
+        !self.encoder
             && self.velocity == VelocitySource::Ideal
             && self.filter.is_none()
             && !self.computation_delay
     }
 
+    /// What decides the code a reading runs (an encoder or not, the speed
+    /// source, a low-pass or not, the delay), not its coefficients: the
+    /// sensors of one [`SensorConfig::lanes`] must share it.
+    pub fn structure(&self) -> (bool, VelocitySource, bool, bool) {
+        (
+            self.encoder,
+            self.velocity,
+            self.filter.is_some(),
+            self.computation_delay,
+        )
+    }
+}
+
+impl<const N: usize> SensorConfig<Lanes<N>> {
+    /// The sensors `each` side by side, lane `l` that of `each[l]`; they
+    /// share the structure of `each[0]` ([`SensorConfig::structure`], which
+    /// the caller checks).
+    pub fn lanes(each: &[&SensorConfig; N]) -> Self {
+        let lanes = |f: fn(&SensorConfig) -> f64| Lanes::gather(each, f);
+        let filter = |f: fn(&LowpassConfig<f64>) -> f64| {
+            Lanes::gather(each, |s| s.filter.as_ref().map_or(0.0, f))
+        };
+        let first = each.first();
+        Self {
+            encoder: first.is_some_and(|s| s.encoder),
+            counts_per_radian: lanes(|s| s.counts_per_radian),
+            radians_per_count: lanes(|s| s.radians_per_count),
+            velocity: first.map_or(VelocitySource::Ideal, |s| s.velocity),
+            inv_ts: lanes(|s| s.inv_ts),
+            filter: first.and_then(|s| s.filter).map(|_| LowpassConfig {
+                a: filter(|f| f.a),
+                b0: filter(|f| f.b0),
+                b1: filter(|f| f.b1),
+            }),
+            computation_delay: first.is_some_and(|s| s.computation_delay),
+        }
+    }
+}
+
+impl<T: Real> SensorConfig<T> {
     /// Reads the plant's `theta` (rad) and `omega` (rad/s), adding `velocity_noise` (rad/s).
+    #[inline(always)]
     pub fn measure(
         &self,
-        state: &mut SensorState,
-        theta: f64,
-        omega: f64,
-        velocity_noise: f64,
-    ) -> Measurement {
-        let theta_meas = if self.radians_per_count > 0.0 {
-            libm::floor(theta * self.counts_per_radian) * self.radians_per_count
+        state: &mut SensorState<T>,
+        theta: T,
+        omega: T,
+        velocity_noise: T,
+    ) -> Measurement<T> {
+        let theta_meas = if self.encoder {
+            (theta * self.counts_per_radian).floor() * self.radians_per_count
         } else {
             theta
         };

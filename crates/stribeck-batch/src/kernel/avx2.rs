@@ -246,11 +246,16 @@ fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>
 ) -> u32 {
     let zero = k.splat(0.0);
     let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
-    // sensor: exact angle, true speed plus its noise
-    let w = omega + input.velocity_noise(k, q);
     // the controller: the core's blocks, in lanes
     let lanes = |x: X| Lanes(x.get());
-    let measured = lanes(w);
+    // the sensor (the core's, in lanes): encoder, speed source, low-pass, noise
+    let reading = c.sensor.measure(
+        &mut s.sensor,
+        lanes(theta),
+        lanes(omega),
+        lanes(input.velocity_noise(k, q)),
+    );
+    let measured = reading.omega;
     let observers = Observers {
         dob: &c.dob,
         rtob: &c.rtob,
@@ -267,7 +272,7 @@ fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>
         let pid = c.position_pid.step(
             &mut s.position_pid,
             lanes(input.theta_ref(k, q)),
-            lanes(theta),
+            reading.theta,
             lanes(input.omega_ref(k, q)),
             c.speed_limit,
         );
@@ -364,7 +369,8 @@ fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>
         out.set(Out::TauFric, friction.get());
         out.set(Out::Theta, theta.get());
         out.set(Out::Omega, omega.get());
-        out.set(Out::OmegaMeas, w.get());
+        out.set(Out::ThetaMeas, reading.theta.0);
+        out.set(Out::OmegaMeas, measured.0);
         out.set(Out::IRef, cmd.get());
         out.set(Out::Current, i.get());
         out.set(Out::TauDisHat, dis.get());

@@ -24,12 +24,15 @@
 //! from the lanes' own (`DobConfig::lanes`, ...). Each lane's operations are
 //! the `f64` step's, in the same order, so the results are its to the bit.
 //!
+//! The sensor is the core's too: [`SensorConfig::measure`] in lanes
+//! ([`SensorConfig::lanes`]; the encoder's `floor` is `stribeck_core::Real`'s,
+//! the same bits as `libm::floor`), with an encoder or the exact angle, the
+//! true speed or the angle's difference, a speed low-pass or none.
+//!
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
 //! order (Rust never contracts `a*b + c` into an FMA, and nothing here is
 //! reassociated):
 //!
-//! - `sensor::SensorConfig::measure` for an exact sensor
-//!   ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`;
 //! - `motor::MotorConfig::step` for an ideal current source with Coulomb +
 //!   viscous friction ([`MotorConfig::ideal_period`]) in its two cheap cases:
 //!   sliding a whole period in one exact step when the speed keeps its sign
@@ -46,7 +49,8 @@
 //! reference in the metrics.
 //!
 //! A structural choice uniform across the group is a branch around the
-//! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, whether
+//! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, the
+//! sensor's structure, whether
 //! every lane's plant is the same both ways, which skips the plant's
 //! per-direction selects): the lanes' arithmetic is the same either way.
 //!
@@ -56,22 +60,22 @@
 //! a NaN) takes that one step through [`MotorConfig::step`] itself, the
 //! exact scalar code, and rejoins the lanes. A group any of whose configs is
 //! outside the fast case (another electrical model, Stribeck friction in the
-//! plant or the model, an encoder, a speed difference or filter, a
-//! computation delay, scaled units, or configs of one group
-//! that differ in mode, compensation or filter structure) runs the scalar
+//! plant or the model, a computation delay, scaled units, or configs of one
+//! group that differ in mode, compensation, filter or sensor structure) runs the scalar
 //! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
 
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::CoulombViscous;
 use stribeck_core::motor::PeriodStep;
+use stribeck_core::sensor::SensorState;
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, DobConfig, Lanes, PidConfig, PidState, RtobConfig,
-    Scaling,
+    Scaling, SensorConfig, VelocitySource,
 };
 
 #[cfg(doc)]
-use stribeck_core::{MotorConfig, SensorConfig};
+use stribeck_core::MotorConfig;
 
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
 use crate::{Cancel, Field, GroupStop, Job};
@@ -95,6 +99,9 @@ pub const GROUP_SIZE: usize = MOTORS_PER_REGISTER * REGISTERS_PER_GROUP;
 struct Shape {
     /// The loop closed (the same for every lane).
     mode: ControlMode,
+    /// The sensor's structure (`SensorConfig::structure`: encoder, speed
+    /// source, low-pass; never a computation delay).
+    sensor: (bool, VelocitySource, bool, bool),
     compensation: Compensation,
     friction_from_reference: bool,
     rtob_shares_dob_filter: bool,
@@ -123,6 +130,7 @@ type L = Lanes<MOTORS_PER_REGISTER>;
 /// Per-lane coefficients, read off each lane's config.
 #[derive(Clone, Copy, Debug)]
 struct Coefficients {
+    sensor: SensorConfig<L>,
     // the controller's blocks, in lanes (the core's own step functions)
     dob: DobConfig<L>,
     rtob: RtobConfig<L>,
@@ -150,7 +158,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
         let k = &c.controller;
         let [forward, backward] = c.motor.ideal_period()?;
         let previous_input = k.dob().uses_previous_input;
-        let fast = c.sensor.is_exact()
+        let fast = !c.sensor.computation_delay()
             && !k.is_extended()
             && *k.scaling() == Scaling::SI
             && !k.friction_model().has_stribeck
@@ -158,6 +166,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
         let f = c.motor.params().friction;
         fast.then_some(Shape {
             mode: k.mode(),
+            sensor: c.sensor.structure(),
             compensation: k.compensation(),
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
@@ -226,6 +235,7 @@ fn coefficients<'c>(
         core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
     let controllers = each.map(|c| &c.controller);
     Coefficients {
+        sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
         model: CoulombViscous::lanes(&controllers.map(|k| k.friction_model())),
@@ -259,6 +269,7 @@ struct State {
     omega: RegisterValues,
     /// `i[k-1]`, the last command after saturation.
     current: RegisterValues,
+    sensor: SensorState<L>,
     dob: DobState<L>,
     rtob: DobState<L>,
     pid: PidState<L>,
@@ -269,6 +280,7 @@ struct State {
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 enum Out {
     Theta,
+    ThetaMeas,
     Omega,
     OmegaMeas,
     IRef,
@@ -286,7 +298,7 @@ enum Out {
 
 /// A step's outputs, for the recording: one register of lanes per [`Out`].
 #[derive(Clone, Copy, Debug, Default)]
-struct Signals([RegisterValues; 13]);
+struct Signals([RegisterValues; 14]);
 
 impl Signals {
     #[inline(always)]
@@ -317,8 +329,8 @@ impl Source {
     /// Where `field` is found in a group whose loop is `mode`.
     fn of(field: Field, mode: ControlMode) -> Self {
         match field {
-            // an exact sensor: the measured angle is the angle
-            Field::Theta | Field::ThetaMeas => Source::Out(Out::Theta),
+            Field::Theta => Source::Out(Out::Theta),
+            Field::ThetaMeas => Source::Out(Out::ThetaMeas),
             Field::Omega => Source::Out(Out::Omega),
             Field::OmegaMeas => Source::Out(Out::OmegaMeas),
             Field::IRef => Source::Out(Out::IRef),
