@@ -45,7 +45,6 @@ pub mod guard;
 mod inputs;
 pub mod kernel;
 #[cfg(target_arch = "x86_64")]
-mod lanes;
 pub mod metrics;
 pub mod params;
 pub mod record;

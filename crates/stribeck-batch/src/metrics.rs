@@ -20,7 +20,7 @@
 //!                 (not settled by the end) or r = 0                   s
 //! ```
 
-use stribeck_core::{Inputs, Sample, Signal};
+use stribeck_core::{Inputs, Lanes, Number, Sample, Signal};
 
 /// What the metrics need besides the samples.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -137,17 +137,66 @@ impl Reference {
     }
 }
 
-/// The running maximum `if x > peak { x } else { peak }`: `f64::max` for
-/// every value a metric meets (a peak that starts at 0 or -inf never becomes
-/// NaN, and a NaN sample leaves it as it is), spelt as one compare and one
-/// select so that the scalar [`Accumulator`] and the lanes of the kernel
-/// agree to the bit, on the sign of a zero too.
-#[inline(always)]
-pub(crate) fn peak(peak: f64, x: f64) -> f64 {
-    if x > peak {
-        x
+/// What every sample updates, in any [`Number`]: `f64` for the scalar
+/// [`Accumulator`], `Lanes<N>` for the lane-parallel kernel, so that both
+/// take the same values in the same order. The running peaks are
+/// [`Number::peak`], `if x > peak { x } else { peak }`: `f64::max` for every
+/// value a metric meets (a peak that starts at 0 or -inf never becomes NaN,
+/// and a NaN sample leaves it as it is), spelt as one compare and one select
+/// so that scalar and lanes agree to the bit, on the sign of a zero too.
+#[derive(Clone, Copy, Debug)]
+pub(crate) struct Running<T> {
+    pub(crate) peak_omega: T,
+    pub(crate) error_squares: T,
+    pub(crate) rtob_peak: T,
+    pub(crate) peak_current: T,
+    /// The largest signed excess over the final reference (-inf: none yet).
+    pub(crate) excess: T,
+}
+
+/// The sign of the excess over a nonzero reference `r`: 1 if `r > 0`, else -1.
+pub(crate) fn direction(r: f64) -> f64 {
+    if r > 0.0 {
+        1.0
     } else {
-        peak
+        -1.0
+    }
+}
+
+impl<T: Number> Running<T> {
+    /// Nothing recorded yet.
+    fn new(neg_infinity: T) -> Self {
+        Self {
+            peak_omega: T::ZERO,
+            error_squares: T::ZERO,
+            rtob_peak: T::ZERO,
+            peak_current: T::ZERO,
+            excess: neg_infinity,
+        }
+    }
+
+    /// The speed, the RTOB error `tau_ext_hat - tau_ext` and the current
+    /// command of a sample.
+    #[inline(always)]
+    pub(crate) fn record(&mut self, omega: T, rtob_error: T, i_ref: T) {
+        self.peak_omega = self.peak_omega.peak(omega.abs());
+        self.error_squares = self.error_squares + rtob_error * rtob_error;
+        self.rtob_peak = self.rtob_peak.peak(rtob_error.abs());
+        self.peak_current = self.peak_current.peak(i_ref.abs());
+    }
+
+    /// A sample of the final stretch of a nonzero reference `r` (settling
+    /// band `band`, `sign` its [`direction`]): the excess peaks
+    /// `if r > 0 { off } else { -off }` with `off = omega - r`, as
+    /// `off * sign` (the same value: a product with -1 only flips the sign
+    /// bit, and a NaN, whose sign it may not flip, leaves a peak as it is;
+    /// lanes with a shared reference then need no mask); returns where the
+    /// sample is outside the band.
+    #[inline(always)]
+    pub(crate) fn track(&mut self, omega: T, r: T, sign: T, band: T) -> T::Mask {
+        let off = omega - r;
+        self.excess = self.excess.peak(off * sign);
+        off.abs().cmp_gt(band)
     }
 }
 
@@ -155,8 +204,7 @@ pub(crate) fn peak(peak: f64, x: f64) -> f64 {
 #[derive(Clone, Copy, Debug)]
 pub struct Accumulator {
     metrics: Metrics,
-    error_squares: f64,
-    excess: f64,
+    running: Running<f64>,
     last_outside: Option<usize>,
     samples: usize,
     reference: Reference,
@@ -172,8 +220,7 @@ impl Accumulator {
                 omega_at: f64::NAN,
                 ..Metrics::default()
             },
-            error_squares: 0.0,
-            excess: f64::NEG_INFINITY,
+            running: Running::new(f64::NEG_INFINITY),
             last_outside: None,
             samples: 0,
             band: options.settling_band * reference.value.abs(),
@@ -188,21 +235,17 @@ impl Accumulator {
         let m = &mut self.metrics;
         m.final_omega = s.omega;
         m.final_theta = s.theta;
-        m.peak_omega = peak(m.peak_omega, s.omega.abs());
         if self.options.at == Some(k) {
             m.omega_at = s.omega;
         }
-        let e = s.tau_ext_hat - s.tau_ext;
-        self.error_squares += e * e;
-        m.rtob_peak = peak(m.rtob_peak, e.abs());
-        m.peak_current = peak(m.peak_current, s.i_ref.abs());
+        let running = &mut self.running;
+        running.record(s.omega, s.tau_ext_hat - s.tau_ext, s.i_ref);
         let r = self.reference.value;
-        if k >= self.reference.from && r != 0.0 {
-            let off = s.omega - r;
-            self.excess = peak(self.excess, if r > 0.0 { off } else { -off });
-            if off.abs() > self.band {
-                self.last_outside = Some(k);
-            }
+        if k >= self.reference.from
+            && r != 0.0
+            && running.track(s.omega, r, direction(r), self.band)
+        {
+            self.last_outside = Some(k);
         }
         self.samples += 1;
     }
@@ -210,8 +253,11 @@ impl Accumulator {
     /// The metrics of the samples recorded.
     pub fn finish(&self) -> Metrics {
         let mut m = self.metrics;
+        let running = &self.running;
+        (m.peak_omega, m.rtob_peak) = (running.peak_omega, running.rtob_peak);
+        m.peak_current = running.peak_current;
         m.rtob_rms = if self.samples > 0 {
-            (self.error_squares / self.samples as f64).sqrt()
+            (running.error_squares / self.samples as f64).sqrt()
         } else {
             f64::NAN
         };
@@ -220,7 +266,7 @@ impl Accumulator {
             m.overshoot = f64::NAN;
             m.settling_time = f64::NAN;
         } else {
-            m.overshoot = 100.0 * self.excess.max(0.0) / r.abs();
+            m.overshoot = 100.0 * running.excess.max(0.0) / r.abs();
             m.settling_time = match self.last_outside {
                 None => 0.0,
                 Some(k) if k + 1 >= self.samples => f64::NAN,
@@ -233,19 +279,15 @@ impl Accumulator {
 
 /// The running state of [`Accumulator`] for `N` motors at once, one array
 /// per field (structure of arrays), so that the lane-parallel kernel
-/// (`crate::kernel`) updates it with packed instructions. It takes the same
-/// values in the same order as [`Accumulator::record`], and
+/// (`crate::kernel`) updates it with packed instructions. Its [`Running`]
+/// terms are those of [`Accumulator::record`], and
 /// [`LaneAccumulator::finish`] hands each lane to [`Accumulator::finish`].
 #[derive(Clone, Copy, Debug)]
 pub(crate) struct LaneAccumulator<const N: usize> {
     pub(crate) final_omega: [f64; N],
     pub(crate) final_theta: [f64; N],
     pub(crate) omega_at: [f64; N],
-    pub(crate) peak_omega: [f64; N],
-    pub(crate) error_squares: [f64; N],
-    pub(crate) rtob_peak: [f64; N],
-    pub(crate) peak_current: [f64; N],
-    pub(crate) excess: [f64; N],
+    pub(crate) running: Running<Lanes<N>>,
     /// Last sample outside the band, -1 for none.
     pub(crate) last_outside: [i64; N],
 }
@@ -257,11 +299,7 @@ impl<const N: usize> LaneAccumulator<N> {
             final_omega: [0.0; N],
             final_theta: [0.0; N],
             omega_at: [f64::NAN; N],
-            peak_omega: [0.0; N],
-            error_squares: [0.0; N],
-            rtob_peak: [0.0; N],
-            peak_current: [0.0; N],
-            excess: [f64::NEG_INFINITY; N],
+            running: Running::new(Lanes::splat(f64::NEG_INFINITY)),
             last_outside: [-1; N],
         }
     }
@@ -279,11 +317,14 @@ impl<const N: usize> LaneAccumulator<N> {
         a.metrics.final_omega = at(&self.final_omega);
         a.metrics.final_theta = at(&self.final_theta);
         a.metrics.omega_at = at(&self.omega_at);
-        a.metrics.peak_omega = at(&self.peak_omega);
-        a.metrics.rtob_peak = at(&self.rtob_peak);
-        a.metrics.peak_current = at(&self.peak_current);
-        a.error_squares = at(&self.error_squares);
-        a.excess = at(&self.excess);
+        let r = &self.running;
+        a.running = Running {
+            peak_omega: at(&r.peak_omega.0),
+            error_squares: at(&r.error_squares.0),
+            rtob_peak: at(&r.rtob_peak.0),
+            peak_current: at(&r.peak_current.0),
+            excess: at(&r.excess.0),
+        };
         a.last_outside = self
             .last_outside
             .get(l)

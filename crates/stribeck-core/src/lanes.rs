@@ -24,9 +24,18 @@ use crate::scalar::Number;
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Lanes<const N: usize>(pub [f64; N]);
 
-/// One flag per lane (a comparison's result).
+/// One flag per lane (a comparison's result), each all bits set (-1) or
+/// clear (0) as a packed compare leaves it: a mask of `i64`s stays in a
+/// vector register wherever it goes, where `bool`s are spilled and rebuilt
+/// flag by flag when a mask crosses a branch.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
-pub struct LaneMask<const N: usize>(pub [bool; N]);
+pub struct LaneMask<const N: usize>([i64; N]);
+
+/// A flag as a lane of a mask.
+#[inline(always)]
+fn flag(b: bool) -> i64 {
+    -i64::from(b)
+}
 
 impl<const N: usize> Default for Lanes<N> {
     fn default() -> Self {
@@ -34,7 +43,9 @@ impl<const N: usize> Default for Lanes<N> {
     }
 }
 
-/// `f(a[l], b[l])` for every lane `l`.
+/// `f(a[l], b[l])` for every lane `l`. Over slice iterators, which the
+/// optimiser always unrolls (a loop over arrays' `IntoIter` of `bool`s was
+/// left rolled in the kernel, its masks spilled byte by byte).
 #[inline(always)]
 fn zip<const N: usize, A: Copy, B: Copy, R: Copy + Default>(
     a: [A; N],
@@ -42,10 +53,19 @@ fn zip<const N: usize, A: Copy, B: Copy, R: Copy + Default>(
     f: impl Fn(A, B) -> R,
 ) -> [R; N] {
     let mut out = [R::default(); N];
-    for ((o, x), y) in out.iter_mut().zip(a).zip(b) {
-        *o = f(x, y);
+    for ((o, x), y) in out.iter_mut().zip(a.iter()).zip(b.iter()) {
+        *o = f(*x, *y);
     }
     out
+}
+
+/// `f(a[l])` for every lane `l` (see [`zip`]).
+#[inline(always)]
+fn each<const N: usize, A: Copy>(mut a: [A; N], f: impl Fn(A) -> A) -> [A; N] {
+    for x in a.iter_mut() {
+        *x = f(*x);
+    }
+    a
 }
 
 /// `|x|` by clearing the sign bit, as `f64::abs` does.
@@ -74,7 +94,7 @@ impl<const N: usize> Lanes<N> {
     /// `|x|` per lane (the sign bit cleared).
     #[inline(always)]
     pub fn abs(self) -> Self {
-        Self(self.0.map(magnitude))
+        Self(each(self.0, magnitude))
     }
 
     /// The running peak `if x > self { x } else { self }`, per lane.
@@ -86,24 +106,42 @@ impl<const N: usize> Lanes<N> {
     /// `self == rhs` per lane (false on NaN).
     #[inline(always)]
     pub fn cmp_eq(self, rhs: Self) -> LaneMask<N> {
-        LaneMask(zip(self.0, rhs.0, |a, b| a == b))
+        LaneMask(zip(self.0, rhs.0, |a, b| flag(a == b)))
     }
 
     /// `self <= rhs` per lane (false on NaN).
     #[inline(always)]
     pub fn cmp_le(self, rhs: Self) -> LaneMask<N> {
-        LaneMask(zip(self.0, rhs.0, |a, b| a <= b))
+        LaneMask(zip(self.0, rhs.0, |a, b| flag(a <= b)))
     }
 }
 
 impl<const N: usize> LaneMask<N> {
+    /// The mask of these flags.
+    #[inline(always)]
+    pub fn new(flags: [bool; N]) -> Self {
+        Self(flags.map(flag))
+    }
+
+    /// The flags.
+    #[inline(always)]
+    pub fn flags(self) -> [bool; N] {
+        self.0.map(|m| m != 0)
+    }
+
+    /// Lane `l`'s flag (false beyond the lanes).
+    #[inline(always)]
+    pub fn get(self, l: usize) -> bool {
+        self.0.get(l).is_some_and(|&m| m != 0)
+    }
+
     /// The lanes set, as bits (lane `l` is bit `l`; `N <= 32`).
     #[inline(always)]
     pub fn bits(self) -> u32 {
         self.0
             .iter()
             .enumerate()
-            .fold(0, |bits, (l, &m)| bits | (u32::from(m) << (l & 31)))
+            .fold(0, |bits, (l, &m)| bits | (u32::from(m != 0) << (l & 31)))
     }
 }
 
@@ -129,7 +167,7 @@ impl<const N: usize> Neg for Lanes<N> {
     type Output = Self;
     #[inline(always)]
     fn neg(self) -> Self {
-        Self(self.0.map(|x| -x))
+        Self(each(self.0, |x| -x))
     }
 }
 
@@ -137,7 +175,7 @@ impl<const N: usize> Not for LaneMask<N> {
     type Output = Self;
     #[inline(always)]
     fn not(self) -> Self {
-        Self(self.0.map(|m| !m))
+        Self(each(self.0, |m| !m))
     }
 }
 
@@ -159,7 +197,7 @@ impl<const N: usize> Number for Lanes<N> {
     }
     #[inline(always)]
     fn acc_within(sum: Self, limit: Self) -> LaneMask<N> {
-        LaneMask(zip(sum.0, limit.0, |s, l| magnitude(s) <= l))
+        LaneMask(zip(sum.0, limit.0, |s, l| flag(magnitude(s) <= l)))
     }
     /// `f64::clamp_to`'s `if x < lo { lo } else if x > hi { hi } else { x }`
     /// as two selects, `above = if lo > x { lo } else { x }` then
@@ -173,15 +211,32 @@ impl<const N: usize> Number for Lanes<N> {
 
     #[inline(always)]
     fn cmp_lt(self, rhs: Self) -> LaneMask<N> {
-        LaneMask(zip(self.0, rhs.0, |a, b| a < b))
+        LaneMask(zip(self.0, rhs.0, |a, b| flag(a < b)))
     }
     #[inline(always)]
     fn cmp_gt(self, rhs: Self) -> LaneMask<N> {
-        LaneMask(zip(self.0, rhs.0, |a, b| a > b))
+        LaneMask(zip(self.0, rhs.0, |a, b| flag(a > b)))
     }
     #[inline(always)]
     fn cmp_ge(self, rhs: Self) -> LaneMask<N> {
-        LaneMask(zip(self.0, rhs.0, |a, b| a >= b))
+        LaneMask(zip(self.0, rhs.0, |a, b| flag(a >= b)))
+    }
+    // The inherent operations (one packed instruction each).
+    #[inline(always)]
+    fn cmp_le(self, rhs: Self) -> LaneMask<N> {
+        Lanes::cmp_le(self, rhs)
+    }
+    #[inline(always)]
+    fn cmp_eq(self, rhs: Self) -> LaneMask<N> {
+        Lanes::cmp_eq(self, rhs)
+    }
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Lanes::abs(self)
+    }
+    #[inline(always)]
+    fn peak(self, x: Self) -> Self {
+        Lanes::peak(self, x)
     }
     #[inline(always)]
     fn acc_lt(a: Self, b: Self) -> LaneMask<N> {
@@ -194,8 +249,8 @@ impl<const N: usize> Number for Lanes<N> {
     #[inline(always)]
     fn select(m: LaneMask<N>, a: Self, b: Self) -> Self {
         let mut out = b.0;
-        for ((o, a), m) in out.iter_mut().zip(a.0).zip(m.0) {
-            *o = if m { a } else { *o };
+        for ((o, a), m) in out.iter_mut().zip(a.0.iter()).zip(m.0.iter()) {
+            *o = if *m != 0 { *a } else { *o };
         }
         Self(out)
     }
@@ -209,7 +264,7 @@ impl<const N: usize> Number for Lanes<N> {
     }
     #[inline(always)]
     fn all(m: LaneMask<N>) -> bool {
-        m.0.iter().all(|&m| m)
+        m.0.iter().all(|&m| m != 0)
     }
 }
 
@@ -269,13 +324,13 @@ mod tests {
                     for (l, got) in picked.0.iter().enumerate() {
                         let (p, q, r) = (a.0[l], b.0[l], c.0[l]);
                         assert!(same(*got, if p > q { p } else { r }));
-                        assert_eq!(m.0[l], p > q);
-                        assert_eq!(a.cmp_lt(b).0[l], p < q);
-                        assert_eq!(a.cmp_ge(b).0[l], p >= q);
-                        assert_eq!(a.cmp_le(b).0[l], p <= q);
-                        assert_eq!(a.cmp_eq(b).0[l], p == q);
+                        assert_eq!(m.get(l), p > q);
+                        assert_eq!(a.cmp_lt(b).get(l), p < q);
+                        assert_eq!(a.cmp_ge(b).get(l), p >= q);
+                        assert_eq!(a.cmp_le(b).get(l), p <= q);
+                        assert_eq!(a.cmp_eq(b).get(l), p == q);
                         assert_eq!(
-                            Lanes::acc_within(a, hi).0[l],
+                            Lanes::acc_within(a, hi).get(l),
                             f64::acc_within(p, magnitude(y))
                         );
                     }
@@ -286,13 +341,14 @@ mod tests {
 
     #[test]
     fn masks_combine_lane_by_lane() {
-        let a = LaneMask([true, true, false, false]);
-        let b = LaneMask([true, false, true, false]);
-        assert_eq!((a & b).0, [true, false, false, false]);
-        assert_eq!((a | b).0, [true, true, true, false]);
-        assert_eq!((!a).0, [false, false, true, true]);
+        let a = LaneMask::new([true, true, false, false]);
+        let b = LaneMask::new([true, false, true, false]);
+        assert_eq!((a & b).flags(), [true, false, false, false]);
+        assert_eq!((a | b).flags(), [true, true, true, false]);
+        assert_eq!((!a).flags(), [false, false, true, true]);
         assert_eq!((a | b).bits(), 0b0111);
-        assert!(Lanes::<4>::all(LaneMask([true; 4])));
+        assert!((a | b).get(2) && !(a | b).get(3) && !a.get(4));
+        assert!(Lanes::<4>::all(LaneMask::new([true; 4])));
         assert!(!Lanes::<4>::all(a));
     }
 }

@@ -129,6 +129,33 @@ pub trait Number:
     /// `self >= rhs` (false on NaN).
     fn cmp_ge(self, rhs: Self) -> Self::Mask;
 
+    /// `self <= rhs` (false on NaN).
+    #[inline(always)]
+    fn cmp_le(self, rhs: Self) -> Self::Mask {
+        rhs.cmp_ge(self)
+    }
+
+    /// `self == rhs` (false on NaN; floats and lanes: one compare).
+    #[inline(always)]
+    fn cmp_eq(self, rhs: Self) -> Self::Mask {
+        self.cmp_ge(rhs) & rhs.cmp_ge(self)
+    }
+
+    /// `|self|` (floats and lanes: the sign bit cleared, as `f64::abs`
+    /// does, so that `|-0| = +0` bit for bit; fixed point saturates).
+    #[inline(always)]
+    fn abs(self) -> Self {
+        Self::select(self.cmp_lt(Self::ZERO), -self, self)
+    }
+
+    /// The running peak `if x > self { x } else { self }`: a NaN `x` leaves
+    /// it as it is, and on equality (a signed zero) `self` stays. On x86
+    /// exactly `maxpd(x, self)`.
+    #[inline(always)]
+    fn peak(self, x: Self) -> Self {
+        Self::select(x.cmp_gt(self), x, self)
+    }
+
     /// `a < b` of two accumulated sums.
     fn acc_lt(a: Self::Acc, b: Self::Acc) -> Self::Mask;
 
@@ -243,6 +270,14 @@ macro_rules! one_lane {
         #[inline(always)]
         fn cmp_ge(self, rhs: Self) -> bool {
             self >= rhs
+        }
+        #[inline(always)]
+        fn cmp_le(self, rhs: Self) -> bool {
+            self <= rhs
+        }
+        #[inline(always)]
+        fn cmp_eq(self, rhs: Self) -> bool {
+            self == rhs
         }
         #[inline(always)]
         fn acc_lt(a: Self::Acc, b: Self::Acc) -> bool {
@@ -375,6 +410,10 @@ macro_rules! float_number {
         #[inline(always)]
         fn acc_within(sum: Self, limit: Self) -> bool {
             Self::from_bits(sum.to_bits() & (!0 >> 1)) <= limit
+        }
+        #[inline(always)]
+        fn abs(self) -> Self {
+            Self::from_bits(self.to_bits() & (!0 >> 1))
         }
         one_lane!();
     };

@@ -2,60 +2,21 @@
 //! token): the kernel's arithmetic, operation for operation the scalar
 //! core's (see the parent module's docs for what it mirrors).
 
-use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
 use stribeck_core::{ClosedLoopConfig, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
-    constant, Coefficients, Dir, Out, RegisterValues, Shape, Signals, Source, State, GROUP_SIZE,
-    MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    constant, Coefficients, Out, Shape, Signals, Source, State, GROUP_SIZE, L, MOTORS_PER_REGISTER,
+    REGISTERS_PER_GROUP,
 };
-use crate::lanes::{Load, X, XM};
-
-// The kernel's quads are the lanes' registers.
-const _: () = assert!(crate::lanes::MOTORS_PER_REGISTER == MOTORS_PER_REGISTER);
-use crate::metrics::{LaneAccumulator, Reference};
+use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
 use crate::{Cancel, Field, GroupStop, Job};
-
-#[inline(always)]
-fn load2(k: V3, m: &[[RegisterValues; 2]; 2]) -> [[X; 2]; 2] {
-    [
-        [k.load(&m[0][0]), k.load(&m[0][1])],
-        [k.load(&m[1][0]), k.load(&m[1][1])],
-    ]
-}
-
-#[inline(always)]
-fn select2(
-    k: V3,
-    first: XM,
-    a: &[[RegisterValues; 2]; 2],
-    b: &[[RegisterValues; 2]; 2],
-) -> [[X; 2]; 2] {
-    let [a, b] = [load2(k, a), load2(k, b)];
-    [
-        [
-            X::select(first, a[0][0], b[0][0]),
-            X::select(first, a[0][1], b[0][1]),
-        ],
-        [
-            X::select(first, a[1][0], b[1][0]),
-            X::select(first, a[1][1], b[1][1]),
-        ],
-    ]
-}
-
-#[inline(always)]
-fn pick(k: V3, d: &Dir, positive: XM) -> X {
-    X::select(positive, k.load(&d.pos), k.load(&d.neg))
-}
 
 /// A group's whole run, handed to `pulp` so that it is compiled with the
 /// AVX2 features enabled (every call below it is inlined).
 pub(super) struct Kernel<'a, 'j, 'r> {
-    pub(super) simd: V3,
     pub(super) job: &'a Job<'j>,
     pub(super) reference: Reference,
     pub(super) shape: &'a Shape,
@@ -72,7 +33,6 @@ impl pulp::WithSimd for Kernel<'_, '_, '_> {
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
         let Kernel {
-            simd,
             job,
             reference,
             shape,
@@ -82,16 +42,13 @@ impl pulp::WithSimd for Kernel<'_, '_, '_> {
             rows,
             cancel,
         } = self;
-        run(
-            simd, job, reference, shape, c, configs, fields, rows, cancel,
-        )
+        run(job, reference, shape, c, configs, fields, rows, cancel)
     }
 }
 
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn run(
-    k: V3,
     job: &Job<'_>,
     reference: Reference,
     shape: &Shape,
@@ -101,7 +58,7 @@ fn run(
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
-    let a = (k, job, reference, shape, c, configs, fields, cancel);
+    let a = (job, reference, shape, c, configs, fields, cancel);
     // shared inputs (the common case) are broadcast as they always were; the
     // per-lane feed is a separate instance, so it costs them nothing
     if job.per_motor.is_empty() {
@@ -117,7 +74,7 @@ fn by_shape<F: Feed>(
     rows: &mut [&mut [f64]],
     feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
-    match (a.3.velocity_loop, !a.6.is_empty()) {
+    match (a.2.velocity_loop, !a.5.is_empty()) {
         (false, false) => steps::<false, false, F>(a, rows, feed),
         (false, true) => steps::<false, true, F>(a, rows, feed),
         (true, false) => steps::<true, false, F>(a, rows, feed),
@@ -126,7 +83,6 @@ fn by_shape<F: Feed>(
 }
 
 type Args<'a, 'j> = (
-    V3,
     &'a Job<'j>,
     Reference,
     &'a Shape,
@@ -141,7 +97,7 @@ type Args<'a, 'j> = (
 /// finiteness (see [`crate::guard`]).
 #[inline(always)]
 fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
-    (k, job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
+    (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
     mut feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
@@ -196,8 +152,8 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                     continue;
                 };
                 let inputs = (&feed, q);
-                let bits = step::<VELOCITY, RECORD, F>(k, shape, c, st, ac, sg, inputs, track);
-                need |= bits << (q * MOTORS_PER_REGISTER);
+                need |= step::<VELOCITY, RECORD, F>(shape, c, st, ac, sg, inputs, track)
+                    << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &feed, need);
@@ -226,13 +182,12 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     Ok(acc)
 }
 
-/// One control period of every lane; returns the lanes (as bits) whose
-/// plant step must be taken by the core, their theta and omega left as
-/// they were.
+/// One control period of every lane; returns the lanes whose plant step
+/// is done (elsewhere the core must take it, theta and omega left as
+/// they were).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
 fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
-    k: V3,
     shape: &Shape,
     c: &Coefficients,
     s: &mut State,
@@ -241,13 +196,10 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     (input, q): (&F, usize),
     track: Track<'_>,
 ) -> u32 {
-    let zero = k.splat(0.0);
-    let (theta, omega) = (k.load(&s.theta), k.load(&s.omega));
+    let (theta, omega) = (Lanes(s.theta), Lanes(s.omega));
     // sensor: exact angle, true speed plus its noise
-    let w = omega + input.velocity_noise(k, q);
+    let measured = omega + input.velocity_noise(q);
     // the controller: the core's blocks, in lanes
-    let lanes = |x: X| Lanes(x.get());
-    let measured = lanes(w);
     let observers = Observers {
         dob: &c.dob,
         rtob: &c.rtob,
@@ -259,7 +211,7 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
     let friction = c.model.torque(measured);
     let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
     let from_reference = shape.friction_from_reference;
-    let at_reference = || c.model.torque(lanes(input.omega_ref(k, q)));
+    let at_reference = || c.model.torque(input.omega_ref(q));
     let torque = (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
     let command = Command {
         pid: &c.velocity_pid,
@@ -269,9 +221,9 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         derivative: c.velocity_pid.has_derivative(),
     };
     let reference = if VELOCITY {
-        lanes(input.omega_ref(k, q))
+        input.omega_ref(q)
     } else {
-        Lanes::ZERO
+        L::ZERO
     };
     let (comp, pid) = command.step(&mut s.pid, measured, reference, torque);
     if RECORD {
@@ -279,83 +231,47 @@ fn step<const VELOCITY: bool, const RECORD: bool, F: Feed>(
         out.set(Out::I, pid.i.0);
         out.set(Out::D, pid.d.0);
     }
-    let [dis, ext] = [dis, ext].map(|e| k.load(&e.0));
-    let cmd = k.load(&pid.total.0);
+    let cmd = pid.total;
     // metrics of sample k (the state at t, what is applied over the period)
-    let e = ext - input.tau_ext(k, q);
-    acc.peak_omega = k.load(&acc.peak_omega).peak(omega.abs()).get();
-    acc.error_squares = (k.load(&acc.error_squares) + e * e).get();
-    acc.rtob_peak = k.load(&acc.rtob_peak).peak(e.abs()).get();
-    acc.peak_current = k.load(&acc.peak_current).peak(cmd.abs()).get();
+    acc.running.record(omega, ext - input.tau_ext(q), cmd);
     match track {
         Track::Off => {}
         Track::Shared(r, band, n) => {
-            let off = omega - k.splat(r);
-            let signed = if r > 0.0 { off } else { -off };
-            acc.excess = k.load(&acc.excess).peak(signed).get();
-            let outside = off.abs().gt(k.splat(band)).bits();
-            for (l, last) in acc.last_outside.iter_mut().enumerate() {
-                if outside & (1 << l) != 0 {
+            let [r, sign, band] = [r, direction(r), band].map(Lanes::splat);
+            let outside = acc.running.track(omega, r, sign, band);
+            for (last, outside) in acc.last_outside.iter_mut().zip(outside.flags()) {
+                if outside {
                     *last = n;
                 }
             }
         }
-        Track::Lanes(refs, n) => refs.quad(q).track(k, acc, omega, n),
+        Track::Lanes(refs, n) => refs.quad(q).track(acc, omega, n),
     }
-    // plant: stuck at zero, or a whole period sliding one way (the torque
-    // read again rather than kept live in a register across the metrics)
-    let tau = input.tau_ext(k, q);
-    let i = cmd + input.current_noise(k, q);
-    let drive = k.load(&c.kt) * i + tau;
-    // direction(drive): `drive >= 0` is the positive direction
-    let breakaway = if shape.symmetric {
-        k.load(&c.breakaway.pos)
-    } else {
-        pick(k, &c.breakaway, drive.ge(zero))
-    };
-    let stuck = omega.eq(zero) & breakaway.gt(zero) & drive.abs().le(breakaway);
-    // kinetic(omega): `omega >= 0` positive; slide_whole_period: `omega > 0`
-    // forward (the same for the omega != 0 that can slide)
-    let positive = omega.ge(zero);
-    let coulomb = if shape.symmetric {
-        k.load(&c.coulomb.pos)
-    } else {
-        pick(k, &c.coulomb, positive)
-    };
-    let kinetic = X::select(positive, coulomb, -coulomb);
-    let u = tau - kinetic;
-    let (p, q) = (&c.forward, &c.backward);
-    let (phi, gamma, viscous) = if shape.symmetric {
-        (load2(k, &p.phi), load2(k, &p.gamma), k.load(&c.viscous.pos))
-    } else {
-        let forward = omega.gt(zero);
-        (
-            select2(k, forward, &p.phi, &q.phi),
-            select2(k, forward, &p.gamma, &q.gamma),
-            pick(k, &c.viscous, forward),
-        )
-    };
-    let gu0 = gamma[0][0] * i + gamma[0][1] * u;
-    let gu1 = gamma[1][0] * i + gamma[1][1] * u;
-    let theta_next = (gu0 + phi[0][0] * theta) + phi[0][1] * omega;
-    let omega_next = (gu1 + phi[1][0] * theta) + phi[1][1] * omega;
-    let slides = (omega_next * omega).gt(zero);
-    s.theta = X::select(slides, theta_next, theta).get();
-    s.omega = X::select(slides, omega_next, X::select(stuck, zero, omega)).get();
-    s.current = cmd.get();
+    // plant: the core's whole-period step (the torque read again rather
+    // than kept live in a register across the metrics)
+    let tau = input.tau_ext(q);
+    let i = cmd + input.current_noise(q);
+    let plant = c.plant.step([theta, omega], i, tau, shape.symmetric);
+    s.theta = plant.theta.0;
+    s.omega = plant.omega.0;
+    s.current = cmd.0;
     if RECORD {
-        let friction = X::select(slides, kinetic + viscous * omega, drive);
-        out.set(Out::TauFric, friction.get());
-        out.set(Out::Theta, theta.get());
-        out.set(Out::Omega, omega.get());
-        out.set(Out::OmegaMeas, w.get());
-        out.set(Out::IRef, cmd.get());
-        out.set(Out::Current, i.get());
-        out.set(Out::TauDisHat, dis.get());
-        out.set(Out::TauExtHat, ext.get());
+        out.set(Out::TauFric, plant.friction.0);
+        out.set(Out::Theta, theta.0);
+        out.set(Out::Omega, omega.0);
+        out.set(Out::OmegaMeas, measured.0);
+        out.set(Out::IRef, cmd.0);
+        out.set(Out::Current, i.0);
+        out.set(Out::TauDisHat, dis.0);
+        out.set(Out::TauExtHat, ext.0);
         out.set(Out::Compensation, comp.0);
     }
-    (!(slides | stuck)).bits()
+    // (the bits of flags take a dozen instructions: only where needed)
+    if plant.all_done {
+        0
+    } else {
+        (!plant.done).bits()
+    }
 }
 
 /// The plant step of the lanes in `need`, by the core's own code.

@@ -10,12 +10,10 @@
 //! runs of contiguous values. Loading lane by lane from the `motors x steps`
 //! rows instead would touch 16 rows, `steps` values apart, per register.
 
-use pulp::x86::V3;
-use stribeck_core::{Inputs, Signal, StepInput};
+use stribeck_core::{Inputs, Lanes, Signal, StepInput};
 
-use super::{RegisterValues, GROUP_SIZE, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP};
-use crate::lanes::{Load, X};
-use crate::metrics::{LaneAccumulator, Reference};
+use super::{RegisterValues, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP};
+use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::Job;
 
 /// The inputs of the kernel's steps, read in order of the step.
@@ -26,13 +24,13 @@ pub(super) trait Feed {
     /// Moves to step `n` (called for `n = 0, 1, ...` in order).
     fn seek(&mut self, n: usize);
     /// Quad `q`'s external torque at the current step.
-    fn tau_ext(&self, k: V3, q: usize) -> X;
+    fn tau_ext(&self, q: usize) -> L;
     /// Quad `q`'s speed reference.
-    fn omega_ref(&self, k: V3, q: usize) -> X;
+    fn omega_ref(&self, q: usize) -> L;
     /// Quad `q`'s current noise.
-    fn current_noise(&self, k: V3, q: usize) -> X;
+    fn current_noise(&self, q: usize) -> L;
     /// Quad `q`'s speed noise.
-    fn velocity_noise(&self, k: V3, q: usize) -> X;
+    fn velocity_noise(&self, q: usize) -> L;
     /// Lane `l`'s inputs (of the group) at the current step, for the scalar code.
     fn lane(&self, l: usize) -> StepInput;
 }
@@ -59,20 +57,20 @@ impl Feed for Shared<'_> {
         self.now = self.inputs.at(n);
     }
     #[inline(always)]
-    fn tau_ext(&self, k: V3, _: usize) -> X {
-        k.splat(self.now.tau_ext)
+    fn tau_ext(&self, _: usize) -> L {
+        Lanes::splat(self.now.tau_ext)
     }
     #[inline(always)]
-    fn omega_ref(&self, k: V3, _: usize) -> X {
-        k.splat(self.now.omega_ref)
+    fn omega_ref(&self, _: usize) -> L {
+        Lanes::splat(self.now.omega_ref)
     }
     #[inline(always)]
-    fn current_noise(&self, k: V3, _: usize) -> X {
-        k.splat(self.now.current_noise)
+    fn current_noise(&self, _: usize) -> L {
+        Lanes::splat(self.now.current_noise)
     }
     #[inline(always)]
-    fn velocity_noise(&self, k: V3, _: usize) -> X {
-        k.splat(self.now.velocity_noise)
+    fn velocity_noise(&self, _: usize) -> L {
+        Lanes::splat(self.now.velocity_noise)
     }
     #[inline(always)]
     fn lane(&self, _: usize) -> StepInput {
@@ -166,20 +164,20 @@ impl Feed for PerLane<'_> {
         }
     }
     #[inline(always)]
-    fn tau_ext(&self, k: V3, q: usize) -> X {
-        k.load(self.at(&self.tau_ext, q))
+    fn tau_ext(&self, q: usize) -> L {
+        Lanes(*self.at(&self.tau_ext, q))
     }
     #[inline(always)]
-    fn omega_ref(&self, k: V3, q: usize) -> X {
-        k.load(self.at(&self.omega_ref, q))
+    fn omega_ref(&self, q: usize) -> L {
+        Lanes(*self.at(&self.omega_ref, q))
     }
     #[inline(always)]
-    fn current_noise(&self, k: V3, q: usize) -> X {
-        k.load(self.at(&self.current_noise, q))
+    fn current_noise(&self, q: usize) -> L {
+        Lanes(*self.at(&self.current_noise, q))
     }
     #[inline(always)]
-    fn velocity_noise(&self, k: V3, q: usize) -> X {
-        k.load(self.at(&self.velocity_noise, q))
+    fn velocity_noise(&self, q: usize) -> L {
+        Lanes(*self.at(&self.velocity_noise, q))
     }
     fn lane(&self, l: usize) -> StepInput {
         self.lanes
@@ -205,6 +203,8 @@ pub(super) enum Track<'a> {
 #[derive(Clone, Copy, Debug, Default)]
 pub(super) struct QuadReference {
     value: RegisterValues,
+    /// `crate::metrics::direction` of each lane's reference.
+    sign: RegisterValues,
     band: RegisterValues,
     from: [usize; MOTORS_PER_REGISTER],
 }
@@ -222,12 +222,13 @@ impl LaneReferences {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             if let Some(quad) = quads.get_mut(q) {
                 let slots = (quad.value.get_mut(j), quad.band.get_mut(j));
-                if let (Some(value), Some(band), Some(from)) =
-                    (slots.0, slots.1, quad.from.get_mut(j))
+                if let (Some(value), Some(band), Some(from), Some(sign)) =
+                    (slots.0, slots.1, quad.from.get_mut(j), quad.sign.get_mut(j))
                 {
                     // as `Accumulator::new` computes it
                     *band = job.metrics.settling_band * r.value.abs();
                     *value = r.value;
+                    *sign = direction(r.value);
                     *from = r.from;
                 }
             }
@@ -239,6 +240,7 @@ impl LaneReferences {
     pub(super) fn quad(&self, q: usize) -> &QuadReference {
         const NONE: &QuadReference = &QuadReference {
             value: [0.0; MOTORS_PER_REGISTER],
+            sign: [0.0; MOTORS_PER_REGISTER],
             band: [0.0; MOTORS_PER_REGISTER],
             from: [0; MOTORS_PER_REGISTER],
         };
@@ -251,13 +253,7 @@ impl QuadReference {
     /// own `k0` with a nonzero reference: `if r > 0 { off } else { -off }`
     /// is the select on `r > 0`.
     #[inline(always)]
-    pub(super) fn track(
-        &self,
-        k: V3,
-        acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
-        omega: X,
-        n: usize,
-    ) {
+    pub(super) fn track(&self, acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>, omega: L, n: usize) {
         let lanes = self.from.iter().zip(&self.value).enumerate();
         let active = lanes.fold(0u32, |bits, (j, (from, r))| {
             bits | (u32::from(n >= *from && *r != 0.0) << j)
@@ -265,16 +261,20 @@ impl QuadReference {
         if active == 0 {
             return;
         }
-        let r = k.load(&self.value);
-        let off = omega - r;
-        let signed = X::select(r.gt(k.splat(0.0)), off, -off);
-        let peaked = k.load(&acc.excess).peak(signed).get();
-        let outside = off.abs().gt(k.load(&self.band)).bits();
-        let lanes = acc.excess.iter_mut().zip(acc.last_outside.iter_mut());
-        for (j, ((excess, last), peak)) in lanes.zip(peaked).enumerate() {
+        let mut next = acc.running;
+        let [r, sign, band] = [self.value, self.sign, self.band].map(Lanes);
+        let outside = next.track(omega, r, sign, band);
+        let lanes = acc
+            .running
+            .excess
+            .0
+            .iter_mut()
+            .zip(acc.last_outside.iter_mut());
+        let new = next.excess.0.iter().zip(outside.flags());
+        for (j, ((excess, last), (peak, outside))) in lanes.zip(new).enumerate() {
             if active & (1 << j) != 0 {
-                *excess = peak;
-                if outside & (1 << j) != 0 {
+                *excess = *peak;
+                if outside {
                     *last = n as i64;
                 }
             }

@@ -2,7 +2,8 @@
 //! of [`MOTORS_PER_REGISTER`] lanes, one array per signal (structure of arrays), each
 //! control period of a quad one block of packed AVX2 instructions over its
 //! four motors (`vmulpd`, `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`,
-//! `vmaxpd`/`vminpd`, one `ymm` register per signal; see `crate::lanes`). The
+//! `vmaxpd`/`vminpd`, one `ymm` register per signal: the core's [`Lanes`]
+//! compiled inside `pulp`'s AVX2 context). The
 //! quads of a group are stepped one after the other within each period, so
 //! their independent dependency chains overlap in the CPU. The only branches
 //! in a period are on the group's structure (uniform across lanes), the
@@ -22,20 +23,16 @@
 //! from the lanes' own (`DobConfig::lanes`, ...). Each lane's operations are
 //! the `f64` step's, in the same order, so the results are its to the bit.
 //!
+//! So is the plant, for an ideal current source with Coulomb + viscous
+//! friction: [`IdealPeriod::step`] (gathered from each lane's
+//! [`MotorConfig::ideal_plant`]), the whole-period step that
+//! [`MotorConfig::step`] takes first, in its two cheap cases (sliding a whole
+//! period one way, stuck at zero speed); and the metrics' per-sample terms
+//! (`crate::metrics::Running`, the scalar [`crate::Accumulator::record`]'s).
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
 //! order (Rust never contracts `a*b + c` into an FMA, and nothing here is
-//! reassociated):
-//!
-//! - `sensor::SensorConfig::measure` for an exact sensor
-//!   ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`;
-//! - `motor::MotorConfig::step` for an ideal current source with Coulomb +
-//!   viscous friction ([`MotorConfig::ideal_period`]) in its two cheap cases:
-//!   sliding a whole period in one exact step when the speed keeps its sign
-//!   (`slide_whole_period`: `next[r] = (g[r][0]*i + g[r][1]*(tau - Tc_d)) +
-//!   phi[r][0]*theta + phi[r][1]*omega`), and staying stuck at zero speed
-//!   while `|Kt*i + tau|` does not exceed the breakaway torque (`substep`);
-//! - [`crate::Accumulator::record`] for the metrics (its running peaks are
-//!   `if x > peak { x } else { peak }`, exactly `vmaxpd(x, peak)`).
+//! reassociated): `sensor::SensorConfig::measure` for an exact sensor
+//! ([`SensorConfig::is_exact`]): `theta_meas = theta`, `omega_meas = omega + n_omega`.
 //!
 //! Inputs shared by the motors are broadcast to every lane; when some input
 //! has a row per motor ([`crate::MotorInputs`]), the group runs a separate
@@ -62,7 +59,7 @@
 
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::CoulombViscous;
-use stribeck_core::motor::PeriodStep;
+use stribeck_core::motor::IdealPeriod;
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, DobConfig, Lanes, PidConfig, PidState, RtobConfig,
     Scaling,
@@ -100,20 +97,6 @@ struct Shape {
     symmetric: bool,
 }
 
-/// A per-direction coefficient: `pos` for the positive direction (or `omega > 0`).
-#[derive(Clone, Copy, Debug, Default)]
-struct Dir {
-    pos: RegisterValues,
-    neg: RegisterValues,
-}
-
-/// The whole-period plant step of each lane, one direction.
-#[derive(Clone, Copy, Debug, Default)]
-struct Period {
-    phi: [[RegisterValues; 2]; 2],
-    gamma: [[RegisterValues; 2]; 2],
-}
-
 /// A register's lanes as the core's lane number.
 type L = Lanes<MOTORS_PER_REGISTER>;
 
@@ -127,13 +110,8 @@ struct Coefficients {
     velocity_pid: PidConfig<L>,
     inv_kt: L,
     limit: L,
-    // plant
-    kt: RegisterValues,
-    breakaway: Dir,
-    coulomb: Dir,
-    viscous: Dir,
-    forward: Period,
-    backward: Period,
+    // the plant's whole-period step (the core's)
+    plant: IdealPeriod<L>,
 }
 
 /// The shape and coefficients of a group, or `None` if a config is outside
@@ -148,21 +126,20 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             ControlMode::Velocity => true,
             ControlMode::Position => return None,
         };
-        let [forward, backward] = c.motor.ideal_period()?;
+        let plant = c.motor.ideal_plant()?;
         let previous_input = k.dob().uses_previous_input;
         let fast = c.sensor.is_exact()
             && !k.is_extended()
             && *k.scaling() == Scaling::SI
             && !k.friction_model().has_stribeck
             && k.rtob().observer.uses_previous_input == previous_input;
-        let f = c.motor.params().friction;
         fast.then_some(Shape {
             velocity_loop,
             compensation: k.compensation(),
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
-            symmetric: forward == backward && f.positive == f.negative,
+            symmetric: plant.is_symmetric(),
         })
     };
     let shape = shape_of(first)?;
@@ -180,16 +157,13 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
     }
     let shape = Shape { symmetric, ..shape };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
-    let mut periods = [[PeriodStep {
-        phi: [[0.0; 2]; 2],
-        gamma: [[0.0; 2]; 2],
-    }; 2]; GROUP_SIZE];
-    for (l, p) in periods.iter_mut().enumerate() {
-        *p = lane(l).motor.ideal_period()?;
+    let mut plants = [first.motor.ideal_plant()?; GROUP_SIZE];
+    for (l, p) in plants.iter_mut().enumerate() {
+        *p = lane(l).motor.ideal_plant()?;
     }
     Some((
         shape,
-        core::array::from_fn(|q| coefficients(q, &lane, &periods)),
+        core::array::from_fn(|q| coefficients(q, &lane, &plants)),
     ))
 }
 
@@ -197,34 +171,19 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
 fn coefficients<'c>(
     q: usize,
     lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
-    periods: &[[PeriodStep; 2]; GROUP_SIZE],
+    plants: &[&IdealPeriod<f64>; GROUP_SIZE],
 ) -> Coefficients {
     let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues {
         core::array::from_fn(|j| f(lane(q * MOTORS_PER_REGISTER + j)))
     };
-    let period = |d: usize| {
-        let at =
-            |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2], r: usize, col: usize| -> RegisterValues {
-                core::array::from_fn(|j| {
-                    periods
-                        .get(q * MOTORS_PER_REGISTER + j)
-                        .and_then(|p| p.get(d))
-                        .and_then(|s| m(s).get(r).and_then(|row| row.get(col)).copied())
-                        .unwrap_or(f64::NAN)
-                })
-            };
-        let matrix = |m: &dyn Fn(&PeriodStep) -> [[f64; 2]; 2]| {
-            [[at(m, 0, 0), at(m, 0, 1)], [at(m, 1, 0), at(m, 1, 1)]]
-        };
-        Period {
-            phi: matrix(&|s| s.phi),
-            gamma: matrix(&|s| s.gamma),
-        }
-    };
-    let plant = |c: &ClosedLoopConfig<f64>| c.motor.params().friction;
     let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
         core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
     let controllers = each.map(|c| &c.controller);
+    let [fallback, ..] = *plants;
+    let quad: [&IdealPeriod<f64>; MOTORS_PER_REGISTER] = core::array::from_fn(|j| {
+        let l = q * MOTORS_PER_REGISTER + j;
+        plants.get(l).copied().unwrap_or(fallback)
+    });
     Coefficients {
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
@@ -232,21 +191,7 @@ fn coefficients<'c>(
         velocity_pid: PidConfig::lanes(&controllers.map(|k| k.velocity_pid())),
         inv_kt: Lanes(v(&|c| c.controller.inv_torque_constant())),
         limit: Lanes(v(&|c| c.controller.current_limit())),
-        kt: v(&|c| c.motor.params().torque_constant),
-        breakaway: Dir {
-            pos: v(&|c| plant(c).positive.breakaway),
-            neg: v(&|c| plant(c).negative.breakaway),
-        },
-        coulomb: Dir {
-            pos: v(&|c| plant(c).positive.coulomb),
-            neg: v(&|c| plant(c).negative.coulomb),
-        },
-        viscous: Dir {
-            pos: v(&|c| plant(c).positive.viscous),
-            neg: v(&|c| plant(c).negative.viscous),
-        },
-        forward: period(0),
-        backward: period(1),
+        plant: IdealPeriod::lanes(&quad),
     }
 }
 
@@ -384,7 +329,6 @@ pub(crate) fn run_group(
         let simd = pulp::x86::V3::try_new()?;
         let (shape, coefficients) = plan(configs)?;
         let kernel = avx2::Kernel {
-            simd,
             job,
             reference,
             shape: &shape,

@@ -37,9 +37,11 @@ use crate::friction::{FrictionParams, FrictionRole};
 pub mod limits;
 mod linear;
 pub mod lugre;
+pub mod period;
 
 use linear::{Linear, N};
 use lugre::LugrePlant;
+pub use period::{IdealPeriod, Period, Slide};
 
 #[cfg(test)]
 mod tests;
@@ -99,7 +101,8 @@ struct VoltageLimit {
 // Built once per config, never moved in a loop: the size difference is harmless.
 #[allow(clippy::large_enum_variant)]
 enum Plant {
-    Ideal(Linear<2>),
+    /// With the whole-period step when the friction is Coulomb + viscous.
+    Ideal(Linear<2>, Option<IdealPeriod<f64>>),
     Lag(Linear<3>),
     Voltage(Linear<4>, Option<VoltageLimit>),
     /// LuGre friction, ideal current source or current lag.
@@ -289,7 +292,12 @@ impl MotorConfig {
         backward_a[(1, 1)] = -params.friction.negative.viscous / j;
         let (f, r) = (&forward_a, &backward_a);
         let plant = match kind {
-            2 => Plant::Ideal(Linear::new(f, r, &b, h, substeps)),
+            2 => {
+                let linear = Linear::new(f, r, &b, h, substeps);
+                let period = (!params.friction.has_stribeck())
+                    .then(|| ideal_period(&linear, kt, &params.friction));
+                Plant::Ideal(linear, period)
+            }
             3 => Plant::Lag(Linear::new(f, r, &b, h, substeps)),
             _ => Plant::Voltage(
                 Linear::new(f, r, &b, h, substeps),
@@ -327,13 +335,23 @@ impl MotorConfig {
     /// for every other plant. Read-only; the step itself is unchanged.
     pub fn ideal_period(&self) -> Option<[PeriodStep; 2]> {
         match &self.plant {
-            Plant::Ideal(l) if !self.params.friction.has_stribeck() => {
+            Plant::Ideal(l, Some(_)) => {
                 let step = |d: &linear::Discrete<2>| {
                     let (phi, gamma) = d.parts();
                     PeriodStep { phi, gamma }
                 };
                 Some([step(&l.forward_period), step(&l.backward_period)])
             }
+            _ => None,
+        }
+    }
+
+    /// The whole-period step [`MotorConfig::step`] takes first, for the
+    /// plants of [`MotorConfig::ideal_period`] (`None` for every other), for
+    /// lane-parallel kernels to run in lanes ([`IdealPeriod::lanes`]).
+    pub fn ideal_plant(&self) -> Option<&IdealPeriod<f64>> {
+        match &self.plant {
+            Plant::Ideal(_, period) => period.as_ref(),
             _ => None,
         }
     }
@@ -348,7 +366,19 @@ impl MotorConfig {
             state.current_error_integral,
         ];
         let first = match &self.plant {
-            Plant::Ideal(l) => self.integrate(l, &mut x, i_ref, tau_ext),
+            Plant::Ideal(l, period) => {
+                if let Some(p) = period {
+                    let out = p.step([state.theta, state.omega], i_ref, tau_ext, false);
+                    if out.done {
+                        [state.theta, state.omega, state.current] = [out.theta, out.omega, i_ref];
+                        return MotorStep {
+                            friction: out.friction,
+                            current: i_ref,
+                        };
+                    }
+                }
+                self.integrate(l, &mut x, i_ref, tau_ext)
+            }
             Plant::Lag(l) => self.integrate(l, &mut x, i_ref, tau_ext),
             Plant::Voltage(l, None) => self.integrate(l, &mut x, i_ref, tau_ext),
             Plant::Voltage(l, Some(limit)) => {
@@ -385,15 +415,6 @@ impl MotorConfig {
         }
         let friction = &self.params.friction;
         let coulomb_only = !friction.has_stribeck();
-        if D == 2 && coulomb_only {
-            if let Some(first) = self.slide_whole_period(linear, &mut x, i_ref, tau_ext) {
-                for (f, v) in full.iter_mut().zip(x) {
-                    *f = v;
-                }
-                full[2] = i_ref;
-                return first;
-            }
-        }
         let first = self.substep(linear, &mut x, i_ref, tau_ext);
         // Sliding with Coulomb friction, the input over a substep depends only
         // on the direction: hoist it out of the loop.
@@ -461,43 +482,6 @@ impl MotorConfig {
             first.get_or_insert(step);
         }
         first.unwrap_or_default()
-    }
-
-    /// Ideal current source and Coulomb friction: while the rotor slides one
-    /// way, `J domega/dt = Kt*i - B*omega -+ Tc + tau_ext` has constant inputs,
-    /// so `omega` moves monotonically towards its equilibrium and the substeps
-    /// have no zero crossing to find if the sign at the end of the period is
-    /// the sign at its start. Then the period is one exact step (equal to the
-    /// substeps to rounding); otherwise `None` and `x` is untouched.
-    #[inline(always)]
-    fn slide_whole_period<const D: usize>(
-        &self,
-        linear: &Linear<D>,
-        x: &mut [f64; D],
-        i_ref: f64,
-        tau_ext: f64,
-    ) -> Option<MotorStep> {
-        let omega = x.get(1).copied().unwrap_or(0.0);
-        if omega == 0.0 {
-            return None;
-        }
-        let friction = &self.params.friction;
-        let (period, direction) = if omega > 0.0 {
-            (&linear.forward_period, &friction.positive)
-        } else {
-            (&linear.backward_period, &friction.negative)
-        };
-        let kinetic = friction.kinetic(omega);
-        let next = period.apply(x, [i_ref, tau_ext - kinetic]);
-        if next.get(1).copied().unwrap_or(0.0) * omega > 0.0 {
-            *x = next;
-            Some(MotorStep {
-                friction: kinetic + direction.viscous * omega,
-                current: i_ref,
-            })
-        } else {
-            None
-        }
     }
 
     /// A substep that carried the rotor through zero ends there if the
@@ -569,5 +553,24 @@ impl MotorConfig {
             friction: total,
             current,
         }
+    }
+}
+
+/// The whole-period step of an ideal-current plant with Coulomb + viscous friction.
+fn ideal_period(linear: &Linear<2>, kt: f64, friction: &FrictionParams) -> IdealPeriod<f64> {
+    let slide = |d: &linear::Discrete<2>, f: &crate::friction::DirectionFriction| {
+        let (phi, gamma) = d.parts();
+        Slide {
+            phi,
+            gamma,
+            coulomb: f.coulomb,
+            viscous: f.viscous,
+        }
+    };
+    IdealPeriod {
+        torque_constant: kt,
+        breakaway: [friction.positive.breakaway, friction.negative.breakaway],
+        forward: slide(&linear.forward_period, &friction.positive),
+        backward: slide(&linear.backward_period, &friction.negative),
     }
 }
