@@ -335,6 +335,10 @@ impl<const N: usize> LaneAccumulator<N> {
 }
 
 #[cfg(test)]
+#[path = "metrics_lanes.rs"]
+mod lanes_tests;
+
+#[cfg(test)]
 mod tests {
     use super::*;
 
