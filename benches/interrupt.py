@@ -9,7 +9,7 @@ process: the child starts a run that would last a minute or more and says
 so on stdout; the parent waits ``S`` seconds (default 1), writes
 ``time.monotonic()`` (one clock for every process on the machine) to a file
 and sends SIGINT; the child, in ``except KeyboardInterrupt``, reads that
-time and prints its delay. Cases: ``simulate`` (10000 plant substeps per
+time and prints its delay. Cases: ``simulate`` (a current lag, 10000 plant substeps per
 period), ``simulate_batch`` through the lane kernel (1000 motors, metrics,
 one thread), and ``simulate_batch`` through the scalar group loop (a
 current lag, 16 motors, one recorded signal, two threads), each cold (the

@@ -28,11 +28,14 @@ pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 
 # The runs: a minute of work or more, far longer than the 30 s the parent
 # waits, so only Ctrl-C ends them: simulate with 10000 plant substeps per
-# period, a batch of 1000 motors on one thread through the lane kernel
+# period (a current lag: an ideal-current plant at rest takes each period
+# in one step), a batch of 1000 motors on one thread through the lane kernel
 # (metrics only), and one recording a trace through the scalar group loop
 # (a current lag is outside the kernel's fast case).
 RUNS = {
-    "simulate": "stribeck.simulate(replace(cfg, substeps=10000), 15.0)",
+    "simulate": (
+        "stribeck.simulate(replace(cfg, motor=replace(cfg.motor, electrical='lag'), substeps=10000), 15.0)"
+    ),
     "simulate_batch": "stribeck.simulate_batch(cfg, 100.0, motors=1000, record='metrics', threads=1)",
     "batch_full": (
         "stribeck.simulate_batch(replace(cfg, motor=replace(cfg.motor, electrical='lag'), substeps=10000), "
