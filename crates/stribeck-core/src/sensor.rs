@@ -71,6 +71,18 @@ pub struct Measurement<T = f64> {
     pub omega: T,
 }
 
+impl<T: Real> Measurement<T> {
+    /// What [`SensorConfig::measure`] reads when the sensor is exact
+    /// ([`SensorConfig::is_exact`]): the angle, and the speed plus its noise.
+    #[inline(always)]
+    pub fn exact(theta: T, omega: T, velocity_noise: T) -> Self {
+        Self {
+            theta,
+            omega: omega + velocity_noise,
+        }
+    }
+}
+
 impl SensorConfig {
     /// Builds the sensor for period `ts` (s).
     pub fn new(params: &SensorParams, ts: f64) -> Result<Self, ConfigError> {
@@ -173,11 +185,10 @@ impl<T: Real> SensorConfig<T> {
         let raw = match self.velocity {
             VelocitySource::Ideal => omega,
             VelocitySource::Difference => {
-                let previous = state.previous_theta.unwrap_or(theta_meas);
-                (theta_meas - previous) * self.inv_ts
+                let previous = state.previous_theta.replace(theta_meas);
+                (theta_meas - previous.unwrap_or(theta_meas)) * self.inv_ts
             }
         };
-        state.previous_theta = Some(theta_meas);
         let filtered = match &self.filter {
             Some(f) => f.step(&mut state.filter, raw),
             None => raw,

@@ -3,6 +3,7 @@
 //! core's (see the parent module's docs for what it mirrors).
 
 use stribeck_core::blocks::{Command, Observers};
+use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
@@ -74,13 +75,26 @@ fn by_shape<F: Feed>(
     rows: &mut [&mut [f64]],
     feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
-    match (a.2.mode, !a.5.is_empty()) {
-        (ControlMode::None, false) => steps::<false, false, false, F>(a, rows, feed),
-        (ControlMode::None, true) => steps::<false, false, true, F>(a, rows, feed),
-        (ControlMode::Velocity, false) => steps::<true, false, false, F>(a, rows, feed),
-        (ControlMode::Velocity, true) => steps::<true, false, true, F>(a, rows, feed),
-        (ControlMode::Position, false) => steps::<true, true, false, F>(a, rows, feed),
-        (ControlMode::Position, true) => steps::<true, true, true, F>(a, rows, feed),
+    match a.2.mode {
+        ControlMode::None => by_sensor::<false, false, F>(a, rows, feed),
+        ControlMode::Velocity => by_sensor::<true, false, F>(a, rows, feed),
+        ControlMode::Position => by_sensor::<true, true, F>(a, rows, feed),
+    }
+}
+
+/// [`by_shape`] after the loop: whether the sensor is exact (its reading
+/// then passes the plant through) and whether anything is recorded.
+#[inline(always)]
+fn by_sensor<const VELOCITY: bool, const POSITION: bool, F: Feed>(
+    a: Args<'_, '_>,
+    rows: &mut [&mut [f64]],
+    feed: F,
+) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
+    match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
+        (false, false) => steps::<VELOCITY, POSITION, false, false, F>(a, rows, feed),
+        (false, true) => steps::<VELOCITY, POSITION, false, true, F>(a, rows, feed),
+        (true, false) => steps::<VELOCITY, POSITION, true, false, F>(a, rows, feed),
+        (true, true) => steps::<VELOCITY, POSITION, true, true, F>(a, rows, feed),
     }
 }
 
@@ -98,7 +112,13 @@ type Args<'a, 'j> = (
 /// each; after each chunk of periods, the cancel flag and the lanes'
 /// finiteness (see [`crate::guard`]).
 #[inline(always)]
-fn steps<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>(
+fn steps<
+    const VELOCITY: bool,
+    const POSITION: bool,
+    const SENSED: bool,
+    const RECORD: bool,
+    F: Feed,
+>(
     (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
     mut feed: F,
@@ -154,8 +174,9 @@ fn steps<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed
                     continue;
                 };
                 let inputs = (&feed, q);
-                need |= step::<VELOCITY, POSITION, RECORD, F>(shape, c, st, ac, sg, inputs, track)
-                    << (q * MOTORS_PER_REGISTER);
+                need |= step::<VELOCITY, POSITION, SENSED, RECORD, F>(
+                    shape, c, st, ac, sg, inputs, track,
+                ) << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &feed, need);
@@ -189,7 +210,13 @@ fn steps<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed
 /// they were).
 #[inline(always)]
 #[allow(clippy::too_many_arguments)]
-fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>(
+fn step<
+    const VELOCITY: bool,
+    const POSITION: bool,
+    const SENSED: bool,
+    const RECORD: bool,
+    F: Feed,
+>(
     shape: &Shape,
     c: &Coefficients,
     s: &mut State,
@@ -200,9 +227,12 @@ fn step<const VELOCITY: bool, const POSITION: bool, const RECORD: bool, F: Feed>
 ) -> u32 {
     let (theta, omega) = (Lanes(s.theta), Lanes(s.omega));
     // the sensor (the core's, in lanes): encoder, speed source, low-pass, noise
-    let reading = c
-        .sensor
-        .measure(&mut s.sensor, theta, omega, input.velocity_noise(q));
+    let noise = input.velocity_noise(q);
+    let reading = if SENSED {
+        c.sensor.measure(&mut s.sensor, theta, omega, noise)
+    } else {
+        Measurement::exact(theta, omega, noise)
+    };
     let measured = reading.omega;
     // the controller: the core's blocks, in lanes
     let observers = Observers {

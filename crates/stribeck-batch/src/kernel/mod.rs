@@ -107,6 +107,14 @@ struct Shape {
     symmetric: bool,
 }
 
+impl Shape {
+    /// Whether the sensor passes the plant through (no encoder, the true
+    /// speed, no low-pass; a delay is never the kernel's).
+    fn sensor_is_exact(&self) -> bool {
+        self.sensor == (false, VelocitySource::Ideal, false, false)
+    }
+}
+
 /// A register's lanes as the core's lane number.
 type L = Lanes<MOTORS_PER_REGISTER>;
 
