@@ -213,13 +213,14 @@ def test_bad_input_is_named(table1, monkeypatch):
     encoder=st.sampled_from([0, 0, 1000, 16384]),
     velocity=st.sampled_from(["ideal", "difference"]),
     speed_filter=st.sampled_from([None, None, 800.0]),
+    delay=st.booleans(),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, method, own_rtob,
                                                        asymmetric, noise, limit, encoder, velocity,
-                                                       speed_filter, seed):
-    """The lane-parallel kernel (ideal current source, Coulomb + viscous; any sensor without a
-    computation delay) against stribeck.simulate, every trace bit for bit: stick, breakaway,
+                                                       speed_filter, delay, seed):
+    """The lane-parallel kernel (ideal current source, Coulomb + viscous; any sensor, a computation
+    delay or none) against stribeck.simulate, every trace bit for bit: stick, breakaway,
     reversals, saturation, noise, an encoder's counts and the speed from their difference."""
     table1 = stribeck.paper_table1()
     rng = np.random.default_rng(seed)
@@ -231,7 +232,7 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
                                                                      reaction_cutoff=350.0 if own_rtob else None),
         sensor=replace(table1.sensor, current_noise=0.004 if noise else 0.0, velocity_noise=0.02 if noise else 0.0,
                        seed=int(seed % 1000), counts_per_revolution=encoder, velocity=velocity,
-                       velocity_filter_cutoff=speed_filter),
+                       velocity_filter_cutoff=speed_filter, computation_delay=delay),
     )
     duration, motors = 0.25, 11
     steps = int(round(duration / cfg.ts))

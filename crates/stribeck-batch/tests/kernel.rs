@@ -12,9 +12,9 @@
 //! command limited or not), with every compensation, the RTOB on
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
 //! observers, asymmetric friction laws and models; the sensor exact or with
-//! an encoder, the speed its difference or not, low-pass filtered or not.
-//! Some seeds add motors the kernel does not take (Stribeck friction, a
-//! computation delay, another sensor structure, another loop) to
+//! an encoder, the speed its difference or not, low-pass filtered or not, a
+//! computation delay or none. Some seeds add motors the kernel does not take
+//! (Stribeck friction, another sensor structure, another loop) to
 //! check that mixed batches stay exact. Some give the torque, the speed or
 //! angle reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
@@ -59,10 +59,12 @@ struct Structure {
     friction_from_reference: bool,
     method: Method,
     shared_filter: bool,
-    /// The sensor: an encoder, the speed as its difference, a low-pass.
+    /// The sensor: an encoder, the speed as its difference, a low-pass, a
+    /// computation delay.
     encoder: bool,
     difference: bool,
     speed_filter: bool,
+    delay: bool,
 }
 
 fn structure(rng: &mut Rng) -> Structure {
@@ -91,6 +93,7 @@ fn structure(rng: &mut Rng) -> Structure {
         encoder: rng.chance(0.3),
         difference: rng.chance(0.2),
         speed_filter: rng.chance(0.2),
+        delay: rng.chance(0.2),
     }
 }
 
@@ -144,13 +147,13 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
         } else {
             0.0
         },
-        computation_delay: false,
+        computation_delay: s.delay,
     };
     let mut mode = s.mode;
     if odd {
         match rng.next() % 4 {
             0 => friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4,
-            1 => sensor.computation_delay = true,
+            1 => sensor.computation_delay = !s.delay,
             // a group of mixed sensors is not the kernel's
             2 => sensor.counts_per_revolution = if s.encoder { 0 } else { 4096 },
             // a group of mixed loops is not the kernel's

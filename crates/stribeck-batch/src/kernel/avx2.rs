@@ -298,7 +298,15 @@ fn step<
     // plant: the core's whole-period step (the torque read again rather
     // than kept live in a register across the metrics)
     let tau = input.tau_ext(q);
-    let i = cmd + input.current_noise(q);
+    // what reaches the plant: this period's command, or with a computation
+    // delay the last one (`ClosedLoopConfig::step`'s `pending_current`)
+    let applied = if SENSED && shape.delayed() {
+        s.applied = core::mem::replace(&mut s.pending, cmd.0);
+        Lanes(s.applied)
+    } else {
+        cmd
+    };
+    let i = applied + input.current_noise(q);
     let plant = c.plant.step([theta, omega], i, tau, shape.symmetric);
     s.theta = plant.theta.0;
     s.omega = plant.omega.0;
@@ -351,7 +359,12 @@ fn fall_back(
             ..MotorState::default()
         };
         let input = feed.lane(l);
-        let applied = s.current[j] + input.current_noise;
+        let command = if config.sensor.computation_delay() {
+            s.applied[j]
+        } else {
+            s.current[j]
+        };
+        let applied = command + input.current_noise;
         let plant = config.motor.step(&mut motor, applied, input.tau_ext);
         s.theta[j] = motor.theta;
         s.omega[j] = motor.omega;

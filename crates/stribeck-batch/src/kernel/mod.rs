@@ -57,8 +57,8 @@
 //! a NaN) takes that one step through [`MotorConfig::step`] itself, the
 //! exact scalar code, and rejoins the lanes. A group any of whose configs is
 //! outside the fast case (another electrical model, Stribeck friction in the
-//! plant or the model, a computation delay, scaled units, or configs of one
-//! group that differ in mode, compensation, filter or sensor structure) runs the scalar
+//! plant or the model, scaled units, or configs of one group that differ in
+//! mode, compensation, filter or sensor structure) runs the scalar
 //! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
 //! for bit against [`ClosedLoopConfig::run`].
 
@@ -97,7 +97,7 @@ struct Shape {
     /// The loop closed (the same for every lane).
     mode: ControlMode,
     /// The sensor's structure (`SensorConfig::structure`: encoder, speed
-    /// source, low-pass; never a computation delay).
+    /// source, low-pass, computation delay).
     sensor: (bool, VelocitySource, bool, bool),
     compensation: Compensation,
     friction_from_reference: bool,
@@ -109,9 +109,14 @@ struct Shape {
 
 impl Shape {
     /// Whether the sensor passes the plant through (no encoder, the true
-    /// speed, no low-pass; a delay is never the kernel's).
+    /// speed, no low-pass, no computation delay).
     fn sensor_is_exact(&self) -> bool {
         self.sensor == (false, VelocitySource::Ideal, false, false)
+    }
+
+    /// Whether commands reach the plant one period late.
+    fn delayed(&self) -> bool {
+        self.sensor.3
     }
 }
 
@@ -144,8 +149,7 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
         let k = &c.controller;
         let plant = c.motor.ideal_plant()?;
         let previous_input = k.dob().uses_previous_input;
-        let fast = !c.sensor.computation_delay()
-            && !k.is_extended()
+        let fast = !k.is_extended()
             && *k.scaling() == Scaling::SI
             && !k.friction_model().has_stribeck
             && k.rtob().observer.uses_previous_input == previous_input;
@@ -222,6 +226,10 @@ struct State {
     omega: RegisterValues,
     /// `i[k-1]`, the last command after saturation.
     current: RegisterValues,
+    /// With a computation delay: the command applied over this period (the
+    /// one before `current`), and the one to apply over the next.
+    applied: RegisterValues,
+    pending: RegisterValues,
     sensor: SensorState<L>,
     dob: DobState<L>,
     rtob: DobState<L>,
