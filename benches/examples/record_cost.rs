@@ -1,4 +1,4 @@
-//! The loop of `stribeck.simulate` (`guard::run` feeding a
+//! The loop of `stribeck.simulate` (`guard::run_with` stepping into a
 //! `SampleRecorder<1>`, as the binding drives it) for profiling what
 //! recording costs per step, under callgrind or `perf`:
 //!
@@ -34,8 +34,8 @@ fn simulate(
     traces: &mut [&mut [f64]],
 ) -> bool {
     let mut recorder = SampleRecorder::<1>::new(Rows::new(fields, traces, 1, steps));
-    let result = guard::run(config, steps, inputs, &Cancel::new(), |_, sample| {
-        recorder.push(sample);
+    let result = guard::run_with(config, steps, inputs, &Cancel::new(), |k, state| {
+        recorder.push_with(|sample| config.step_into(state, &inputs.at(k), sample));
     });
     recorder.flush();
     result.is_ok()

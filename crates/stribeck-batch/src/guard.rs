@@ -99,14 +99,30 @@ pub fn run<T: Scalar>(
     cancel: &Cancel,
     mut record: impl FnMut(usize, &Sample),
 ) -> Result<(), Stop> {
+    run_with(config, steps, inputs, cancel, |k, state| {
+        let sample = config.step(state, &inputs.at(k));
+        record(k, &sample);
+    })
+}
+
+/// [`run`], with period `k` taken by `step(k, &mut state)`, which calls
+/// `config`'s step on `inputs.at(k)` itself: e.g. with
+/// [`ClosedLoopConfig::step_into`] a recorder's own storage, so that the
+/// sample is not copied there afterwards. The checks are [`run`]'s.
+pub fn run_with<T: Scalar>(
+    config: &ClosedLoopConfig<T>,
+    steps: usize,
+    inputs: &Inputs<'_>,
+    cancel: &Cancel,
+    mut step: impl FnMut(usize, &mut ClosedLoopState<T>),
+) -> Result<(), Stop> {
     let mut state = ClosedLoopState::<T>::default();
     let chunk = chunk(config.motor.substeps(), 1);
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
         for k in from..to {
-            let sample = config.step(&mut state, &inputs.at(k));
-            record(k, &sample);
+            step(k, &mut state);
         }
         if !finite(&state.motor) {
             return Err(Stop::Diverged {

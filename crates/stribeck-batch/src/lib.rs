@@ -52,7 +52,7 @@ pub mod record;
 
 use rayon::prelude::*;
 use record::{Rows, SampleRecorder};
-use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Scalar, Q24};
+use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q24};
 
 pub use guard::{Cancel, Stop};
 pub use inputs::MotorInputs;
@@ -459,6 +459,7 @@ fn run_group<T: Scalar>(
     let mut recorder =
         SampleRecorder::<GROUP_SIZE>::new(Rows::new(fields, rows, configs.len(), steps));
     let recording = recorder.is_recording();
+    let mut scratch = Sample::default();
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -475,11 +476,13 @@ fn run_group<T: Scalar>(
                     Some(lanes) => lanes.get(lane).map_or(shared, |i| i.at(k)),
                     None => shared,
                 };
-                let sample = config.step(state, &input);
-                acc.record(k, &sample);
-                if recording {
-                    recorder.put(slot, lane, &sample);
-                }
+                // the step writes its sample into the block (or `scratch`)
+                let sample = match recorder.sample_mut(slot, lane) {
+                    Some(sample) => sample,
+                    None => &mut scratch,
+                };
+                config.step_into(state, &input, sample);
+                acc.record(k, sample);
             }
         }
         if recording {

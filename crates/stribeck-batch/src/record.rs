@@ -12,7 +12,7 @@
 //! copied out column by column: per signal and motor one run of consecutive
 //! values, the signal chosen once per run, not per value.
 
-use stribeck_core::{Field, Sample};
+use stribeck_core::{Field, ReadField, Sample};
 
 /// Bytes of a scalar recorder's buffer ([`SampleRecorder`]): about an L1
 /// data cache, as each step writes a whole sample per lane into it and
@@ -177,16 +177,35 @@ fn gather<T, const LANES: usize>(
     }
 }
 
+/// [`gather`] of one signal, its getter chosen once per run ([`Field::read`]).
+struct Gather<'o, 'b, const LANES: usize> {
+    out: &'o mut [f64],
+    block: &'b [[Sample; LANES]],
+    lane: usize,
+}
+
+impl<const LANES: usize> ReadField for Gather<'_, '_, LANES> {
+    type Output = ();
+    #[inline(always)]
+    fn read(self, get: impl Fn(&Sample) -> f64 + Copy) {
+        gather(self.out, self.block, self.lane, get);
+    }
+}
+
 /// Records whole [`Sample`]s of up to `LANES` motors (the scalar loops):
-/// per step each lane's sample is copied into the block as its array of
-/// values ([`Sample::values`]: stored field by field, where a copy of the
-/// 160-byte struct would be a call to `memcpy` per sample), and a full
-/// block goes out signal by signal.
+/// each step's samples are written by the closed loop's step straight into
+/// the block ([`Self::sample_mut`] with
+/// [`stribeck_core::ClosedLoopConfig::step_into`]), and a full block goes
+/// out signal by signal, the requested signals only. Copying each sample
+/// into the block after the step was 20 of the 42 instructions a step that
+/// recording four signals added to `stribeck.simulate`.
 #[derive(Debug)]
 pub struct SampleRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
-    block: Vec<[[f64; Field::COUNT]; LANES]>,
+    block: Vec<[Sample; LANES]>,
     cursor: Cursor,
+    /// Where [`Self::push_with`]'s step writes when nothing is recorded.
+    scratch: Sample,
 }
 
 impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
@@ -198,9 +217,10 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
             block_steps(LANES * core::mem::size_of::<Sample>(), SAMPLE_BUFFER_BYTES)
         };
         Self {
-            block: vec![[[0.0; Field::COUNT]; LANES]; block_steps],
+            block: vec![[Sample::default(); LANES]; block_steps],
             rows,
             cursor: Cursor::new(block_steps),
+            scratch: Sample::default(),
         }
     }
 
@@ -211,27 +231,45 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
     }
 
     /// Opens the next step's slot (writing out the block first if it is
-    /// full); returns its index, for [`Self::put`].
+    /// full); returns its index, for [`Self::put`] and [`Self::sample_mut`].
     #[inline(always)]
     pub fn open_step(&mut self) -> usize {
         open_step(self, |r| &mut r.cursor, Self::flush)
     }
 
-    /// Stores lane `lane`'s sample of the step whose slot is `slot`.
+    /// Lane `lane`'s sample of the step whose slot is `slot`, for the step to
+    /// write (`None` if nothing is recorded).
+    #[inline(always)]
+    pub fn sample_mut(&mut self, slot: usize, lane: usize) -> Option<&mut Sample> {
+        self.block.get_mut(slot).and_then(|b| b.get_mut(lane))
+    }
+
+    /// Stores lane `lane`'s sample of the step whose slot is `slot` (a copy:
+    /// [`Self::sample_mut`] lets the step write it in place).
     #[inline(always)]
     pub fn put(&mut self, slot: usize, lane: usize, sample: &Sample) {
-        if let Some(s) = self.block.get_mut(slot).and_then(|b| b.get_mut(lane)) {
-            *s = sample.values();
+        if let Some(s) = self.sample_mut(slot, lane) {
+            *s = *sample;
         }
     }
 
     /// [`Self::open_step`] and [`Self::put`] for lane 0 (a single motor).
     #[inline(always)]
     pub fn push(&mut self, sample: &Sample) {
+        self.push_with(|s| *s = *sample);
+    }
+
+    /// The next step of lane 0 (a single motor): `write(sample)` fills its
+    /// slot in the block (or a scratch sample if nothing is recorded).
+    #[inline(always)]
+    pub fn push_with(&mut self, write: impl FnOnce(&mut Sample)) {
         if self.is_recording() {
             let slot = self.open_step();
-            self.put(slot, 0, sample);
+            if let Some(s) = self.block.get_mut(slot).and_then(|b| b.first_mut()) {
+                return write(s);
+            }
         }
+        write(&mut self.scratch);
     }
 
     /// Writes out the steps buffered so far.
@@ -242,11 +280,8 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
             self.cursor.drain(),
             usize::MAX,
             |_, field, lane, from, out| {
-                let j = field.index();
                 let block = block.get(from..).unwrap_or_default();
-                gather(out, block, lane, |values| {
-                    values.get(j).copied().unwrap_or(f64::NAN)
-                });
+                field.read(Gather { out, block, lane });
             },
         );
     }

@@ -144,6 +144,22 @@ impl<T: Scalar> ClosedLoopConfig<T> {
     /// One control period (see the module docs for the timeline).
     #[inline]
     pub fn step(&self, state: &mut ClosedLoopState<T>, input: &StepInput) -> Sample {
+        self.period(state, input)
+    }
+
+    /// [`Self::step`], its sample written into `out`: the caller's storage
+    /// (a recorder's buffer), so that a caller that keeps every sample does
+    /// not copy each one again (the step's own stores land there).
+    #[inline]
+    pub fn step_into(&self, state: &mut ClosedLoopState<T>, input: &StepInput, out: &mut Sample) {
+        // `period` in line: `*out = self.step(..)` would build the sample in
+        // a temporary and copy it (a call to memcpy)
+        *out = self.period(state, input);
+    }
+
+    /// The body of [`Self::step`] and [`Self::step_into`].
+    #[inline(always)]
+    fn period(&self, state: &mut ClosedLoopState<T>, input: &StepInput) -> Sample {
         let (theta, omega, z) = (state.motor.theta, state.motor.omega, state.motor.z);
         let meas = self
             .sensor

@@ -43,7 +43,7 @@ pub use lowpass::{LowpassConfig, LowpassState, Method};
 pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};
 pub use pid::{PidConfig, PidParams, PidState};
 pub use rtob::RtobConfig;
-pub use sample::Field;
+pub use sample::{Field, ReadField};
 pub use scalar::{Number, Scalar};
 pub use scaling::Scaling;
 pub use sensor::{SensorConfig, SensorParams, SensorState, VelocitySource};

@@ -49,6 +49,20 @@ macro_rules! signals {
             }
         }
 
+        impl Field {
+            /// `reader.read(get)`, `get(&sample)` being this signal's value:
+            /// one match here, and a `get` of its own type per signal, so a
+            /// loop over samples inside `read` is compiled per signal with
+            /// the field's offset fixed ([`Sample::get`] in the loop would
+            /// be a jump through a table per value).
+            #[inline(always)]
+            pub fn read<R: ReadField>(self, reader: R) -> R::Output {
+                match self {
+                    $(Field::$variant => reader.read(|s: &Sample| s.$field),)*
+                }
+            }
+        }
+
         impl Sample {
             /// The value of signal `f`.
             #[inline(always)]
@@ -108,6 +122,14 @@ signals! {
     ViscousHatNegative => viscous_hat_negative ["N*m*s/rad"];
     /// LuGre bristle deflection at `t` (0 for the static friction law).
     Z => z ["rad"];
+}
+
+/// What [`Field::read`] hands a signal's getter to.
+pub trait ReadField {
+    /// What reading gives.
+    type Output;
+    /// Reads with `get`, the signal's value of a sample.
+    fn read(self, get: impl Fn(&Sample) -> f64 + Copy) -> Self::Output;
 }
 
 impl Field {
@@ -180,6 +202,21 @@ mod tests {
             assert_eq!(f.index(), j);
             assert_eq!(s.get(f), (j + 1) as f64, "{}", f.name());
             assert_eq!(values[j], s.get(f));
+        }
+    }
+
+    #[test]
+    fn read_hands_over_the_signals_own_getter() {
+        struct Of<'a>(&'a Sample);
+        impl ReadField for Of<'_> {
+            type Output = f64;
+            fn read(self, get: impl Fn(&Sample) -> f64 + Copy) -> f64 {
+                get(self.0)
+            }
+        }
+        let s = numbered();
+        for (j, f) in Field::ALL.into_iter().enumerate() {
+            assert_eq!(f.read(Of(&s)), (j + 1) as f64, "{}", f.name());
         }
     }
 

@@ -133,8 +133,9 @@ fn run<T: Precision>(
     let (result, seconds) = interruptible(py, |cancel| {
         let start = std::time::Instant::now();
         let mut recorder = SampleRecorder::<1>::new(Rows::new(fields, traces, 1, steps));
-        let result = guard::run(&config, steps, inputs, cancel, |_, sample| {
-            recorder.push(sample);
+        // the step writes each sample straight into the recorder's block
+        let result = guard::run_with(&config, steps, inputs, cancel, |k, state| {
+            recorder.push_with(|sample| config.step_into(state, &inputs.at(k), sample));
         });
         recorder.flush();
         (result, start.elapsed().as_secs_f64())
