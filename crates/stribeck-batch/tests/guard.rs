@@ -84,6 +84,60 @@ fn a_chunked_run_is_bit_identical_to_an_unbroken_one() {
 }
 
 #[test]
+fn samples_stepped_into_the_recorder_are_the_unbroken_runs_bit_for_bit() {
+    use stribeck_batch::record::{Rows, SampleRecorder};
+    // stribeck.simulate's loop: each step writes its sample into the
+    // recorder's block (`step_into`); oracle: the core's own run, every
+    // signal. Lengths: under a block (204 samples), a block and one, blocks
+    // and chunks and a part of each.
+    let reference: Vec<f64> = (0..20_000).map(|k| (k as f64 * 1e-3).sin()).collect();
+    let subsets: [&[Field]; 3] = [
+        &Field::ALL,
+        &[
+            Field::Omega,
+            Field::IRef,
+            Field::TauDisHat,
+            Field::TauExtHat,
+        ],
+        &[Field::Z, Field::Theta, Field::CoulombHat],
+    ];
+    for steps in [1, 203, 205, 2 * guard::chunk(10, 1) + 3] {
+        let inputs = Inputs {
+            omega_ref: Signal::Series(&reference[..steps]),
+            ..Inputs::default()
+        };
+        let config = velocity(0.01, 10);
+        let mut whole = Vec::new();
+        config
+            .run(&mut ClosedLoopState::default(), steps, &inputs, |_, s| {
+                whole.push(*s)
+            })
+            .unwrap();
+        for fields in subsets {
+            let mut out = vec![vec![f64::NAN; steps]; fields.len()];
+            let mut rows: Vec<&mut [f64]> = out.iter_mut().map(|r| r.as_mut_slice()).collect();
+            let mut recorder = SampleRecorder::<1>::new(Rows::new(fields, &mut rows, 1, steps));
+            guard::run_with(&config, steps, &inputs, &Cancel::new(), |k, state| {
+                recorder.push_with(|s| config.step_into(state, &inputs.at(k), s))
+            })
+            .unwrap();
+            recorder.flush();
+            for (row, field) in out.iter().zip(fields) {
+                let want: Vec<u64> = whole.iter().map(|s| s.get(*field).to_bits()).collect();
+                let got: Vec<u64> = row.iter().map(|v| v.to_bits()).collect();
+                assert_eq!(
+                    got,
+                    want,
+                    "{} of {} signals, {steps} steps",
+                    field.name(),
+                    fields.len()
+                );
+            }
+        }
+    }
+}
+
+#[test]
 fn a_cancelled_run_stops_at_its_first_check() {
     let config = velocity(0.01, 10);
     let cancel = Cancel::new();
