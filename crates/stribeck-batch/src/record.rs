@@ -308,10 +308,15 @@ pub struct ColumnRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
     /// Per column, `Some(values)` if it is constant (`values[lane]`).
     constants: Vec<Option<Vec<f64>>>,
-    /// `buffer[c * block_steps + slot]`: column `c`'s lanes at a step.
+    /// `buffer[c * (block_steps + 1) + slot]`: column `c`'s lanes at a step
+    /// (a slot apart: a step writes every column at the same slot, and
+    /// columns a whole number of pages apart would share their L1 sets).
     buffer: Vec<[f64; LANES]>,
-    /// `scratch[lane * block_steps + slot]`: a column's runs, lane by lane.
+    /// `scratch[lane * scratch_stride + slot]`: a column's runs, lane by lane.
     scratch: Vec<f64>,
+    /// `block_steps` and a line: runs a whole number of pages apart would
+    /// share their L1 sets, and a tile's 16 runs evict each other.
+    scratch_stride: usize,
     cursor: Cursor,
 }
 
@@ -323,8 +328,9 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
         let constants: Vec<_> = rows.fields.iter().map(|f| constant(*f)).collect();
         let block_steps = column_block_steps(constants.len() * LANES * 8);
         Self {
-            buffer: vec![[0.0; LANES]; constants.len() * block_steps],
-            scratch: vec![0.0; LANES * block_steps],
+            buffer: vec![[0.0; LANES]; constants.len() * (block_steps + 1)],
+            scratch: vec![0.0; LANES * (block_steps + 8)],
+            scratch_stride: block_steps + 8,
             constants,
             rows,
             cursor: Cursor::new(block_steps),
@@ -340,13 +346,14 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
     /// Column `c`'s lanes at step slot `slot`, to fill.
     #[inline(always)]
     pub fn lanes_mut(&mut self, c: usize, slot: usize) -> Option<&mut [f64; LANES]> {
-        self.buffer.get_mut(c * self.cursor.block_steps + slot)
+        self.buffer
+            .get_mut(c * (self.cursor.block_steps + 1) + slot)
     }
 
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let block_steps = self.cursor.block_steps;
+        let (block_steps, stride) = (self.cursor.block_steps, self.scratch_stride);
         let (start, count) = self.cursor.drain();
         let rows = &mut self.rows;
         let (lanes, steps) = (rows.lanes.min(LANES), rows.steps);
@@ -360,21 +367,21 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
                 }
                 continue;
             }
-            let column = self.buffer.get(c * block_steps..).unwrap_or_default();
+            let column = self.buffer.get(c * (block_steps + 1)..).unwrap_or_default();
             let column = column.get(..count).unwrap_or_default();
             for from in (0..count).step_by(TILE_STEPS) {
                 let tile = column
                     .get(from..count.min(from + TILE_STEPS))
                     .unwrap_or_default();
                 for lane in 0..lanes {
-                    let at = lane * block_steps + from;
+                    let at = lane * stride + from;
                     if let Some(out) = self.scratch.get_mut(at..at + tile.len()) {
                         gather(out, tile, lane, |v| *v);
                     }
                 }
             }
             for lane in 0..lanes {
-                let at = lane * block_steps;
+                let at = lane * stride;
                 if let (Some(out), Some(values)) =
                     (row.get_mut(run(lane)), self.scratch.get(at..at + count))
                 {
