@@ -19,23 +19,17 @@ use stribeck_core::{Field, ReadField, Sample};
 /// the write-out reads it back once per recorded signal.
 const SAMPLE_BUFFER_BYTES: usize = 32 << 10;
 
-/// Steps of the kernel's blocks ([`ColumnRecorder`]): runs of 8 KiB per
-/// row, long enough for the C library's copy to write them as whole lines
-/// (it switches to that at 2 to 8 KiB), at most [`COLUMN_BUFFER_BYTES`].
-const COLUMN_BLOCK_STEPS: usize = 1024;
-
-/// Bytes of the kernel's buffer at most: 2.5 MiB, 1024 steps of all 20
-/// signals of 16 lanes (the buffer stays in L3 between blocks; the
-/// write-out reads it a tile at a time). The block spans several of the
-/// kernel's chunks ([`crate::guard::chunk`]) and is written out when full
-/// and at the end of the run: a run that stops early is discarded (or run
-/// again motor by motor), so what a stopped block held is never needed.
-const COLUMN_BUFFER_BYTES: usize = 5 << 19;
-
-/// Steps per block of the kernel's recorder for `bytes_per_step`.
-fn column_block_steps(bytes_per_step: usize) -> usize {
-    (COLUMN_BUFFER_BYTES / bytes_per_step.max(1)).clamp(16, COLUMN_BLOCK_STEPS)
-}
+/// Bytes of the kernel's buffer ([`ColumnRecorder`]): an L2 cache (1-2 MiB
+/// a core on current x86), not an L1. A step writes one value per run, so
+/// what has to stay in L1 is a line per run, not the buffer; the longer the
+/// block, the longer the runs the write-out writes. An L1-sized buffer held
+/// 16 steps of 20 signals of 16 lanes: per block 320 scattered 128-byte
+/// pieces, most of them partial lines, which made recording every signal
+/// cost 2.2 times what NumPy needs to write the same bytes. 1 MiB holds
+/// 409 steps of them (3.2 KiB runs), a whole chunk of the kernel's (16
+/// lanes of 10 plant substeps, [`crate::guard::chunk`]), which writes its
+/// block out after each chunk.
+const COLUMN_BUFFER_BYTES: usize = 1 << 20;
 
 /// Steps per block: `bytes_per_step` fitted into `budget`, at least 16 (a
 /// run of two 64-byte lines: shorter runs turn the write-out into scattered
@@ -295,28 +289,13 @@ impl<'w, 'r, const LANES: usize> SampleRecorder<'w, 'r, LANES> {
 
 /// Records per-lane values produced column by column (the kernel): column
 /// `c` is either buffered, `LANES` values per step, or constant per lane.
-///
-/// The write-out goes column by column: the block's column is transposed
-/// tile by tile ([`TILE_STEPS`] steps of every lane, read from L1) into
-/// `scratch`, one contiguous run per lane, and each run is then copied into
-/// its row whole (`copy_from_slice`: the C library's copy, which for runs
-/// of several KiB writes whole lines without reading them first; a loop of
-/// stores reads every line of the fresh output from memory before writing
-/// it, half as much traffic again as the write itself).
 #[derive(Debug)]
 pub struct ColumnRecorder<'w, 'r, const LANES: usize> {
     rows: Rows<'w, 'r>,
     /// Per column, `Some(values)` if it is constant (`values[lane]`).
     constants: Vec<Option<Vec<f64>>>,
-    /// `buffer[c * (block_steps + 1) + slot]`: column `c`'s lanes at a step
-    /// (a slot apart: a step writes every column at the same slot, and
-    /// columns a whole number of pages apart would share their L1 sets).
+    /// `buffer[c * block_steps + slot]`: column `c`'s lanes at a step.
     buffer: Vec<[f64; LANES]>,
-    /// `scratch[lane * scratch_stride + slot]`: a column's runs, lane by lane.
-    scratch: Vec<f64>,
-    /// `block_steps` and a line: runs a whole number of pages apart would
-    /// share their L1 sets, and a tile's 16 runs evict each other.
-    scratch_stride: usize,
     cursor: Cursor,
 }
 
@@ -326,11 +305,9 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
     /// not change over the run.
     pub fn new(rows: Rows<'w, 'r>, constant: impl Fn(Field) -> Option<Vec<f64>>) -> Self {
         let constants: Vec<_> = rows.fields.iter().map(|f| constant(*f)).collect();
-        let block_steps = column_block_steps(constants.len() * LANES * 8);
+        let block_steps = block_steps(constants.len() * LANES * 8, COLUMN_BUFFER_BYTES);
         Self {
-            buffer: vec![[0.0; LANES]; constants.len() * (block_steps + 1)],
-            scratch: vec![0.0; LANES * (block_steps + 8)],
-            scratch_stride: block_steps + 8,
+            buffer: vec![[0.0; LANES]; constants.len() * block_steps],
             constants,
             rows,
             cursor: Cursor::new(block_steps),
@@ -346,49 +323,26 @@ impl<'w, 'r, const LANES: usize> ColumnRecorder<'w, 'r, LANES> {
     /// Column `c`'s lanes at step slot `slot`, to fill.
     #[inline(always)]
     pub fn lanes_mut(&mut self, c: usize, slot: usize) -> Option<&mut [f64; LANES]> {
-        self.buffer
-            .get_mut(c * (self.cursor.block_steps + 1) + slot)
+        self.buffer.get_mut(c * self.cursor.block_steps + slot)
     }
 
     /// Writes out the steps buffered so far.
     #[inline(never)]
     pub fn flush(&mut self) {
-        let (block_steps, stride) = (self.cursor.block_steps, self.scratch_stride);
-        let (start, count) = self.cursor.drain();
-        let rows = &mut self.rows;
-        let (lanes, steps) = (rows.lanes.min(LANES), rows.steps);
-        for (c, row) in rows.rows.iter_mut().enumerate() {
-            let run = |lane: usize| lane * steps + start..lane * steps + start + count;
-            if let Some(Some(values)) = self.constants.get(c) {
-                for (lane, value) in values.iter().enumerate().take(lanes) {
-                    if let Some(out) = row.get_mut(run(lane)) {
-                        out.fill(*value);
-                    }
+        let block_steps = self.cursor.block_steps;
+        let (buffer, constants) = (&self.buffer, &self.constants);
+        self.rows.write_out(
+            self.cursor.drain(),
+            TILE_STEPS,
+            |c, _, lane, from, out| match constants.get(c) {
+                Some(Some(values)) => out.fill(values.get(lane).copied().unwrap_or(f64::NAN)),
+                _ => {
+                    let at = c * block_steps + from;
+                    let block = buffer.get(at..at + out.len()).unwrap_or_default();
+                    gather(out, block, lane, |v| *v);
                 }
-                continue;
-            }
-            let column = self.buffer.get(c * (block_steps + 1)..).unwrap_or_default();
-            let column = column.get(..count).unwrap_or_default();
-            for from in (0..count).step_by(TILE_STEPS) {
-                let tile = column
-                    .get(from..count.min(from + TILE_STEPS))
-                    .unwrap_or_default();
-                for lane in 0..lanes {
-                    let at = lane * stride + from;
-                    if let Some(out) = self.scratch.get_mut(at..at + tile.len()) {
-                        gather(out, tile, lane, |v| *v);
-                    }
-                }
-            }
-            for lane in 0..lanes {
-                let at = lane * stride;
-                if let (Some(out), Some(values)) =
-                    (row.get_mut(run(lane)), self.scratch.get(at..at + count))
-                {
-                    out.copy_from_slice(values);
-                }
-            }
-        }
+            },
+        );
     }
 }
 
@@ -455,10 +409,10 @@ mod tests {
     #[test]
     fn columns_and_constants_go_out_as_a_direct_write_would_leave_them() {
         let fields = [Field::Omega, Field::Z, Field::Theta];
-        // a block cut short by a flush at step 700, a full block (1024
-        // steps) and the rest, each written out in tiles of 32 steps and a
-        // shorter last one
-        let (lanes, steps) = (13, 2300);
+        // a full block (512 steps), a block cut short by a flush at step 700
+        // (the kernel flushes after each chunk of steps) and the rest, each
+        // written out in tiles of 32 steps and a shorter last one
+        let (lanes, steps) = (13, 1100);
         let mut out = vec![vec![f64::NAN; lanes * steps]; fields.len()];
         let mut rows: Vec<&mut [f64]> = out.iter_mut().map(|r| r.as_mut_slice()).collect();
         let z: Vec<f64> = (0..lanes).map(|l| sample(l, 0).z).collect();

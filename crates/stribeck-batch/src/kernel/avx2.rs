@@ -206,6 +206,9 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
                 record(&mut recorder, &sources, &signals, &feed);
             }
         }
+        if RECORD {
+            recorder.flush();
+        }
         if let Some(lane) = (0..configs.len()).position(|l| {
             let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
             let bounded = crate::guard::bounded;
@@ -219,10 +222,6 @@ fn steps<const VELOCITY: bool, const RECORD: bool, F: Feed>(
             return Err(GroupStop::Cancelled);
         }
         from = to;
-    }
-    // once, at the end: blocks longer than a chunk (see `crate::record`)
-    if RECORD {
-        recorder.flush();
     }
     Ok(acc)
 }
