@@ -2,6 +2,7 @@
 //! token): the kernel's arithmetic, operation for operation the scalar
 //! core's (see the parent module's docs for what it mirrors).
 
+use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
@@ -15,8 +16,7 @@ use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
 use crate::{Cancel, Field, GroupStop, Job};
 
-/// A group's whole run, handed to `pulp` so that it is compiled with the
-/// AVX2 features enabled (every call below it is inlined).
+/// A group's whole run.
 pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) job: &'a Job<'j>,
     pub(super) reference: Reference,
@@ -28,11 +28,17 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) cancel: &'a Cancel,
 }
 
-impl pulp::WithSimd for Kernel<'_, '_, '_> {
-    type Output = Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop>;
+type Output = Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop>;
 
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Self::Output {
+impl Kernel<'_, '_, '_> {
+    /// Runs the group: picks the instance of [`steps`] for its structure
+    /// (the feed, the loop, the sensor, whether anything is recorded) and
+    /// hands that instance alone to `pulp`, compiled with the AVX2 features
+    /// enabled (every call below it inlined). One context per instance keeps
+    /// each a function of its own, whose stack frame is one instance's (all
+    /// of them inlined into one context would need several MiB of stack in
+    /// a debug build).
+    pub(super) fn run(self, simd: V3) -> Output {
         let Kernel {
             job,
             reference,
@@ -43,58 +49,83 @@ impl pulp::WithSimd for Kernel<'_, '_, '_> {
             rows,
             cancel,
         } = self;
-        run(job, reference, shape, c, configs, fields, rows, cancel)
+        let a = (job, reference, shape, c, configs, fields, cancel);
+        // shared inputs (the common case) are broadcast as they always were; the
+        // per-lane feed is a separate instance, so it costs them nothing
+        if job.per_motor.is_empty() {
+            by_shape(simd, a, rows, Shared::new(job.inputs))
+        } else {
+            by_shape(simd, a, rows, PerLane::new(job, configs.len()))
+        }
     }
 }
 
-#[inline(always)]
-#[allow(clippy::too_many_arguments)]
-fn run(
-    job: &Job<'_>,
-    reference: Reference,
-    shape: &Shape,
-    c: &[Coefficients; REGISTERS_PER_GROUP],
-    configs: &[ClosedLoopConfig<f64>],
-    fields: &[Field],
-    rows: &mut [&mut [f64]],
-    cancel: &Cancel,
-) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
-    let a = (job, reference, shape, c, configs, fields, cancel);
-    // shared inputs (the common case) are broadcast as they always were; the
-    // per-lane feed is a separate instance, so it costs them nothing
-    if job.per_motor.is_empty() {
-        by_shape(a, rows, Shared::new(job.inputs))
-    } else {
-        by_shape(a, rows, PerLane::new(job, configs.len()))
-    }
-}
-
-#[inline(always)]
-fn by_shape<F: Feed>(
-    a: Args<'_, '_>,
-    rows: &mut [&mut [f64]],
-    feed: F,
-) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
+fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F) -> Output {
     match a.2.mode {
-        ControlMode::None => by_sensor::<false, false, F>(a, rows, feed),
-        ControlMode::Velocity => by_sensor::<true, false, F>(a, rows, feed),
-        ControlMode::Position => by_sensor::<true, true, F>(a, rows, feed),
+        ControlMode::None => by_sensor::<false, false, F>(simd, a, rows, feed),
+        ControlMode::Velocity => by_sensor::<true, false, F>(simd, a, rows, feed),
+        ControlMode::Position => by_sensor::<true, true, F>(simd, a, rows, feed),
     }
 }
 
 /// [`by_shape`] after the loop: whether the sensor is exact (its reading
 /// then passes the plant through) and whether anything is recorded.
-#[inline(always)]
 fn by_sensor<const VELOCITY: bool, const POSITION: bool, F: Feed>(
+    simd: V3,
     a: Args<'_, '_>,
     rows: &mut [&mut [f64]],
     feed: F,
-) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
+) -> Output {
     match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
-        (false, false) => steps::<VELOCITY, POSITION, false, false, F>(a, rows, feed),
-        (false, true) => steps::<VELOCITY, POSITION, false, true, F>(a, rows, feed),
-        (true, false) => steps::<VELOCITY, POSITION, true, false, F>(a, rows, feed),
-        (true, true) => steps::<VELOCITY, POSITION, true, true, F>(a, rows, feed),
+        (false, false) => pulp::Simd::vectorize(
+            simd,
+            Instance::<VELOCITY, POSITION, false, false, F> { a, rows, feed },
+        ),
+        (false, true) => pulp::Simd::vectorize(
+            simd,
+            Instance::<VELOCITY, POSITION, false, true, F> { a, rows, feed },
+        ),
+        (true, false) => pulp::Simd::vectorize(
+            simd,
+            Instance::<VELOCITY, POSITION, true, false, F> { a, rows, feed },
+        ),
+        (true, true) => pulp::Simd::vectorize(
+            simd,
+            Instance::<VELOCITY, POSITION, true, true, F> { a, rows, feed },
+        ),
+    }
+}
+
+/// One instance of [`steps`], as `pulp` runs it.
+struct Instance<
+    'a,
+    'j,
+    'r,
+    'g,
+    const VELOCITY: bool,
+    const POSITION: bool,
+    const SENSED: bool,
+    const RECORD: bool,
+    F,
+> {
+    a: Args<'a, 'j>,
+    rows: &'g mut [&'r mut [f64]],
+    feed: F,
+}
+
+impl<
+        const VELOCITY: bool,
+        const POSITION: bool,
+        const SENSED: bool,
+        const RECORD: bool,
+        F: Feed,
+    > pulp::WithSimd for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, F>
+{
+    type Output = Output;
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> Output {
+        steps::<VELOCITY, POSITION, SENSED, RECORD, F>(self.a, self.rows, self.feed)
     }
 }
 

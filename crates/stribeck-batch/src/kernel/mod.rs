@@ -375,7 +375,7 @@ pub(crate) fn run_group(
             rows,
             cancel,
         };
-        let acc = match pulp::Simd::vectorize(simd, kernel) {
+        let acc = match kernel.run(simd) {
             Ok(acc) => acc,
             Err(stop) => return Some(Err(stop)),
         };
