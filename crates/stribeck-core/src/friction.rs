@@ -17,18 +17,20 @@
 use crate::error::{coefficient, non_negative, positive, ConfigError, COEFFICIENT_RANGE};
 use crate::interpolant::Table;
 use crate::lanes::Lanes;
+use crate::real::Real;
 use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
-/// Friction magnitudes in one direction of motion (all `>= 0`).
+/// Friction magnitudes in one direction of motion (all `>= 0`), in `f64`
+/// or (for the plant in lanes, [`StaticLaw`]) any [`Real`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct DirectionFriction {
+pub struct DirectionFriction<T = f64> {
     /// Coulomb (kinetic) friction `Tc`, N*m.
-    pub coulomb: f64,
+    pub coulomb: T,
     /// Static (breakaway) friction `Ts >= Tc`, N*m; the peak of the Stribeck curve.
-    pub breakaway: f64,
+    pub breakaway: T,
     /// Viscous coefficient `B`, N*m*s/rad.
-    pub viscous: f64,
+    pub viscous: T,
 }
 
 /// The bristle parameters of LuGre dynamic friction (Canudas de Wit, Olsson,
@@ -167,15 +169,22 @@ impl FrictionParams {
         }
     }
 
+    /// The static law alone, as the plant's substeps evaluate it (in `f64`,
+    /// or gathered into lanes with [`StaticLaw::lanes`]).
+    #[inline(always)]
+    pub fn law(&self) -> StaticLaw<f64> {
+        StaticLaw {
+            positive: self.positive,
+            negative: self.negative,
+            stribeck_velocity: self.stribeck_velocity,
+            stribeck_exponent: self.stribeck_exponent,
+        }
+    }
+
     /// `exp(-|omega/omega_s|^delta)`, the Stribeck shape in [0, 1].
     #[inline]
     pub fn stribeck_shape(&self, omega: f64) -> f64 {
-        let x = libm::fabs(omega) / self.stribeck_velocity;
-        if self.stribeck_exponent == 2.0 {
-            libm::exp(-x * x)
-        } else {
-            libm::exp(-libm::pow(x, self.stribeck_exponent))
-        }
+        self.law().shape(omega)
     }
 
     /// Whether any direction has a Stribeck bump (`Ts > Tc`).
@@ -195,17 +204,7 @@ impl FrictionParams {
     /// (exact exponential; the plant's law). Opposes motion: same sign as `omega`.
     #[inline]
     pub fn kinetic(&self, omega: f64) -> f64 {
-        let d = self.direction(omega);
-        let magnitude = if d.breakaway > d.coulomb {
-            d.coulomb + (d.breakaway - d.coulomb) * self.stribeck_shape(omega)
-        } else {
-            d.coulomb
-        };
-        if omega >= 0.0 {
-            magnitude
-        } else {
-            -magnitude
-        }
+        self.law().kinetic(omega)
     }
 
     /// The whole law `F(omega)` with `sgn(0) = 0`, for reference and tests.
@@ -214,6 +213,89 @@ impl FrictionParams {
             0.0
         } else {
             self.kinetic(omega) + self.direction(omega).viscous * omega
+        }
+    }
+}
+
+/// The plant's static law `F(omega)` without its stick state, in any
+/// [`Real`]: written once for the `f64` plant ([`FrictionParams::law`]) and
+/// for lanes of motors ([`StaticLaw::lanes`]), each lane with its own
+/// parameters and the `f64` law's bits.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct StaticLaw<T> {
+    /// Magnitudes for `omega >= 0`.
+    pub positive: DirectionFriction<T>,
+    /// Magnitudes for `omega < 0`.
+    pub negative: DirectionFriction<T>,
+    /// `omega_s`, rad/s.
+    pub stribeck_velocity: T,
+    /// `delta`.
+    pub stribeck_exponent: T,
+}
+
+impl<T: Real> StaticLaw<T> {
+    /// The magnitudes for the direction of `sign` (`>= 0` is positive).
+    #[inline(always)]
+    pub fn direction(&self, sign: T) -> DirectionFriction<T> {
+        let m = sign.cmp_ge(T::ZERO);
+        let (p, n) = (&self.positive, &self.negative);
+        let lanewise = DirectionFriction {
+            coulomb: T::select(m, p.coulomb, n.coulomb),
+            breakaway: T::select(m, p.breakaway, n.breakaway),
+            viscous: T::select(m, p.viscous, n.viscous),
+        };
+        T::pick(m, p, n, lanewise)
+    }
+
+    /// `exp(-|omega/omega_s|^delta)` in [0, 1] (`delta = 2`: `exp(-x*x)`,
+    /// without `pow`).
+    #[inline(always)]
+    pub fn shape(&self, omega: T) -> T {
+        let x = omega.abs().div(self.stribeck_velocity);
+        let square = self.stribeck_exponent.cmp_eq(T::splat(2.0));
+        let gaussian = || (-x * x).exp();
+        let general = || (-x.pow(self.stribeck_exponent)).exp();
+        if T::all(square) {
+            gaussian()
+        } else if T::all(!square) {
+            general()
+        } else {
+            T::select(square, gaussian(), general())
+        }
+    }
+
+    /// Friction without its viscous part while sliding at `omega != 0`:
+    /// `+-(Tc_d + (Ts_d - Tc_d)*shape(omega))`, the sign of `omega`
+    /// (`Tc_d` alone where `Ts_d = Tc_d`).
+    #[inline(always)]
+    pub fn kinetic(&self, omega: T) -> T {
+        let d = self.direction(omega);
+        let bump = d.breakaway.cmp_gt(d.coulomb);
+        let with_bump = || d.coulomb + (d.breakaway - d.coulomb) * self.shape(omega);
+        let magnitude = if T::all(!bump) {
+            d.coulomb
+        } else if T::all(bump) {
+            with_bump()
+        } else {
+            T::select(bump, with_bump(), d.coulomb)
+        };
+        T::select(omega.cmp_ge(T::ZERO), magnitude, -magnitude)
+    }
+}
+
+impl<const N: usize> StaticLaw<Lanes<N>> {
+    /// The laws of `N` plants side by side, lane `l` that of `each[l]`.
+    pub fn lanes(each: &[&StaticLaw<f64>; N]) -> Self {
+        let dir = |d: fn(&StaticLaw<f64>) -> &DirectionFriction| DirectionFriction {
+            coulomb: Lanes::gather(each, |l| d(l).coulomb),
+            breakaway: Lanes::gather(each, |l| d(l).breakaway),
+            viscous: Lanes::gather(each, |l| d(l).viscous),
+        };
+        Self {
+            positive: dir(|l| &l.positive),
+            negative: dir(|l| &l.negative),
+            stribeck_velocity: Lanes::gather(each, |l| l.stribeck_velocity),
+            stribeck_exponent: Lanes::gather(each, |l| l.stribeck_exponent),
         }
     }
 }

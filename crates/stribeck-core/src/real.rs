@@ -1,26 +1,58 @@
-//! [`Real`]: the numbers of the plant side (the sensor), `f64` or
-//! [`Lanes`] of `f64`, which may round where the controller's [`Number`]
-//! may not (fixed point has no `floor` of its own to offer).
+//! [`Real`]: the numbers of the plant side (the sensor, the plant's
+//! friction law and substeps), `f64` or [`Lanes`] of `f64`, which may round,
+//! divide and take exponentials where the controller's [`Number`] may not
+//! (fixed point has no `floor` or `exp` of its own to offer).
 //!
 //! Each operation gives the same bits for a lane as for the `f64` scalar, so
 //! a block written once against this trait (the encoder of
-//! [`crate::sensor`]) is one implementation for `simulate` and the batch
-//! kernel.
+//! [`crate::sensor`], the plant of [`crate::motor`]) is one implementation
+//! for `simulate` and the batch kernel. For `f64` they are `libm`'s; for
+//! lanes, `floor` and `exp` are `libm`'s algorithms written with operations
+//! that pack (each case a select instead of a branch, tested against `libm`
+//! to the bit), and `pow` is `libm::pow` lane by lane.
 
 use crate::lanes::Lanes;
 use crate::scalar::Number;
 
-/// A [`Number`] that can be rounded down.
+/// A [`Number`] that can be rounded down, divided and exponentiated.
 pub trait Real: Number {
     /// The largest integer not above `self` (`floor`, IEEE: `-0.0` stays
     /// `-0.0`, and a NaN or an infinity passes through).
     fn floor(self) -> Self;
+
+    /// `v` (in every lane).
+    fn splat(v: f64) -> Self;
+
+    /// `self / rhs` (IEEE).
+    fn div(self, rhs: Self) -> Self;
+
+    /// `e^self`, `libm::exp`'s bits (error below 1 ulp).
+    fn exp(self) -> Self;
+
+    /// `self^e`, `libm::pow`'s bits.
+    fn pow(self, e: Self) -> Self;
 }
 
 impl Real for f64 {
     #[inline(always)]
     fn floor(self) -> f64 {
         libm::floor(self)
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> f64 {
+        v
+    }
+    #[inline(always)]
+    fn div(self, rhs: f64) -> f64 {
+        self / rhs
+    }
+    #[inline(always)]
+    fn exp(self) -> f64 {
+        libm::exp(self)
+    }
+    #[inline(always)]
+    fn pow(self, e: f64) -> f64 {
+        libm::pow(self, e)
     }
 }
 
@@ -49,10 +81,128 @@ fn floor_lane(x: f64) -> f64 {
     }
 }
 
+/// `x` truncated towards zero, for `|x| < 2^52` (and `x` itself beyond).
+#[inline(always)]
+fn trunc_lane(x: f64) -> f64 {
+    if x < 0.0 {
+        -floor_lane(-x)
+    } else {
+        floor_lane(x)
+    }
+}
+
+/// The `f64` whose bits are `high << 32`: a bound on the high word of `|x|`
+/// in `libm::exp` as a bound on `|x|` itself (positive floats order as
+/// their bits do).
+#[inline(always)]
+fn from_high_word(high: u64) -> f64 {
+    f64::from_bits(high << 32)
+}
+
+// libm::exp's constants (FreeBSD e_exp.c), as libm spells them.
+#[allow(clippy::excessive_precision)]
+const LN2HI: f64 = 6.931_471_803_691_238_164_90e-1;
+#[allow(clippy::excessive_precision)]
+const LN2LO: f64 = 1.908_214_929_270_587_700_02e-10;
+/// `1/ln 2` (libm's `INVLN2`, the same bits).
+const INVLN2: f64 = core::f64::consts::LOG2_E;
+#[allow(clippy::excessive_precision)]
+const P1: f64 = 1.666_666_666_666_660_190_37e-1;
+#[allow(clippy::excessive_precision)]
+const P2: f64 = -2.777_777_777_701_559_338_42e-3;
+#[allow(clippy::excessive_precision)]
+const P3: f64 = 6.613_756_321_437_934_361_17e-5;
+#[allow(clippy::excessive_precision)]
+const P4: f64 = -1.653_390_220_546_525_153_90e-6;
+#[allow(clippy::excessive_precision)]
+const P5: f64 = 4.138_136_797_057_238_460_39e-8;
+
+/// `2^n` for an integer `n` in `[-1022, 1023]` (given as an `f64`): its
+/// biased exponent `n + 1023` is the low bits of `n + (2^52 + 1023)`, moved
+/// up to the exponent field (the shift drops the sum's own exponent).
+#[inline(always)]
+fn power_of_two(n: f64) -> f64 {
+    f64::from_bits((n + (INTEGERS_FROM + 1023.0)).to_bits() << 52)
+}
+
+/// `libm::exp` (FreeBSD `e_exp.c`) with each case a select: the argument
+/// reduction `x = k ln2 + r` (`k = 0` for `|x| <= ln2/2`, where the
+/// reduction then gives `r = x` exactly), the rational approximation on
+/// `r`, the scaling by `2^k` (`libm::scalbn`'s one pre-scaling step where
+/// `2^k` is out of range, which is all `exp` needs), then the special cases:
+/// NaN, overflow, underflow to 0 and `|x| <= 2^-28` (`1 + x`).
+#[inline(always)]
+#[allow(clippy::excessive_precision)] // libm's bounds, as it spells them
+fn exp_lane(x: f64) -> f64 {
+    let magnitude = f64::from_bits(x.to_bits() & !(1u64 << 63));
+    let negative = x.to_bits() >> 63 == 1;
+    let k = if magnitude >= from_high_word(0x3ff0_a2b2) {
+        trunc_lane(INVLN2 * x + if negative { -0.5 } else { 0.5 })
+    } else if magnitude >= from_high_word(0x3fd6_2e43) {
+        if negative {
+            -1.0
+        } else {
+            1.0
+        }
+    } else {
+        0.0
+    };
+    let hi = x - k * LN2HI;
+    let lo = k * LN2LO;
+    let r = hi - lo;
+    let rr = r * r;
+    let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
+    let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
+    // scalbn(y, k); with k = 0 the product is y * 1, y itself
+    let (y, n) = if k > 1023.0 {
+        (y * from_high_word(0x7fe0_0000), k - 1023.0)
+    } else if k < -1022.0 {
+        (y * f64::from_bits(0x0360_0000_0000_0000), k + 969.0)
+    } else {
+        (y, k)
+    };
+    let scaled = y * power_of_two(n);
+    if x.is_nan() {
+        x
+    } else if x > 709.782_712_893_383_973_096 {
+        x * from_high_word(0x7fe0_0000)
+    } else if x < -745.133_219_101_941_108_42 {
+        0.0
+    } else if magnitude < from_high_word(0x3e30_0001) {
+        1.0 + x
+    } else {
+        scaled
+    }
+}
+
 impl<const N: usize> Real for Lanes<N> {
     #[inline(always)]
     fn floor(self) -> Self {
         Lanes(self.0.map(floor_lane))
+    }
+    #[inline(always)]
+    fn splat(v: f64) -> Self {
+        Lanes([v; N])
+    }
+    #[inline(always)]
+    fn div(self, rhs: Self) -> Self {
+        let mut out = self.0;
+        for (o, r) in out.iter_mut().zip(rhs.0.iter()) {
+            *o /= *r;
+        }
+        Lanes(out)
+    }
+    #[inline(always)]
+    fn exp(self) -> Self {
+        Lanes(self.0.map(exp_lane))
+    }
+    #[inline(always)]
+    fn pow(self, e: Self) -> Self {
+        let mut out = self.0;
+        for (o, e) in out.iter_mut().zip(e.0.iter()) {
+            *o = libm::pow(*o, *e);
+        }
+        Lanes(out)
     }
 }
 
@@ -93,5 +243,65 @@ mod tests {
             check([draw(), draw(), draw(), draw()]);
         }
         assert!(Lanes([f64::NAN; 2]).floor().0.iter().all(|y| y.is_nan()));
+    }
+
+    fn check_exp(x: f64) {
+        let got = Lanes([x, -x]).exp();
+        for (x, y) in [x, -x].iter().zip(got.0) {
+            assert_eq!(y.to_bits(), libm::exp(*x).to_bits(), "exp({x:e})");
+        }
+    }
+
+    #[test]
+    #[allow(clippy::excessive_precision)] // libm's bounds, as it spells them
+    fn lanes_exp_is_libm_exp_to_the_bit() {
+        // each case's bounds, one ulp either side, and the special values
+        let bounds = [
+            0.0,
+            f64::MIN_POSITIVE,
+            5e-324,
+            from_high_word(0x3e30_0000),
+            from_high_word(0x3e30_0001),
+            from_high_word(0x3fd6_2e42),
+            from_high_word(0x3fd6_2e43),
+            from_high_word(0x3ff0_a2b2),
+            from_high_word(0x4086_232b),
+            0.5 * core::f64::consts::LN_2,
+            1.5 * core::f64::consts::LN_2,
+            708.396_418_532_264_106_22,
+            709.782_712_893_383_973_096,
+            745.133_219_101_941_108_42,
+            1e3,
+            f64::MAX,
+            f64::INFINITY,
+        ];
+        for b in bounds {
+            for x in [
+                b,
+                f64::from_bits(b.to_bits().saturating_sub(1)),
+                f64::from_bits(b.to_bits() + 1),
+            ] {
+                check_exp(x);
+            }
+        }
+        assert_eq!(INVLN2.to_bits(), 0x3ff7_1547_652b_82fe, "libm's INVLN2");
+        let nan = Lanes([f64::NAN, -f64::NAN]).exp();
+        assert!(nan.0.iter().all(|y| y.is_nan()));
+        let mut state = 0x2545_f491_4f6c_dd1du64;
+        let mut draw = || {
+            state ^= state << 13;
+            state ^= state >> 7;
+            state ^= state << 17;
+            state
+        };
+        for _ in 0..20_000 {
+            // uniform in [-750, 750] and log-uniform magnitudes from 2^-40 to 2^10
+            let u = (draw() >> 11) as f64 / (1u64 << 53) as f64;
+            check_exp((u - 0.5) * 1500.0);
+            let e = (draw() % 50) as i32 - 40;
+            check_exp(libm::scalbn(1.0 + u, e));
+            // the plant's argument: -(omega/omega_s)^2
+            check_exp(-(u * 30.0) * (u * 30.0));
+        }
     }
 }

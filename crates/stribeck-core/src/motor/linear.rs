@@ -7,15 +7,19 @@
 
 use nalgebra::SMatrix;
 
+use crate::lanes::Lanes;
+use crate::scalar::Number;
+
 /// Number of plant states: `[theta, omega, i, int(i_ref - i)]`.
 pub(super) const N: usize = 4;
 
 /// `x[k+1] = phi*x[k] + gamma*[i_ref, tau]` over one substep, for the
-/// leading `D` plant states (2: ideal source, 3: current lag, 4: voltage).
+/// leading `D` plant states (2: ideal source, 3: current lag, 4: voltage);
+/// built in `f64`, applied in `f64` or lanes ([`Discrete::lanes`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Discrete<const D: usize> {
-    phi: [[f64; D]; D],
-    gamma: [[f64; 2]; D],
+pub(super) struct Discrete<const D: usize, T = f64> {
+    phi: [[T; D]; D],
+    gamma: [[T; 2]; D],
 }
 
 impl<const D: usize> Discrete<D> {
@@ -41,19 +45,26 @@ impl<const D: usize> Discrete<D> {
         Self { phi, gamma }
     }
 
+    /// `(phi, gamma)`, read-only (for [`super::MotorConfig::ideal_period`]).
+    pub(super) fn parts(&self) -> ([[f64; D]; D], [[f64; 2]; D]) {
+        (self.phi, self.gamma)
+    }
+}
+
+impl<const D: usize, T: Number> Discrete<D, T> {
     /// `gamma*u`.
     #[inline(always)]
-    pub(super) fn input(&self, u: [f64; 2]) -> [f64; D] {
+    pub(super) fn input(&self, u: [T; 2]) -> [T; D] {
         self.gamma.map(|g| g[0] * u[0] + g[1] * u[1])
     }
 
-    /// `phi*x + gamma_u`.
+    /// `phi*x + gamma_u`, each row summed left to right.
     #[inline(always)]
-    pub(super) fn apply_with(&self, x: &[f64; D], gamma_u: &[f64; D]) -> [f64; D] {
+    pub(super) fn apply_with(&self, x: &[T; D], gamma_u: &[T; D]) -> [T; D] {
         let mut next = *gamma_u;
         for (n, pr) in next.iter_mut().zip(&self.phi) {
             for (p, xv) in pr.iter().zip(x) {
-                *n += p * xv;
+                *n = *n + *p * *xv;
             }
         }
         next
@@ -61,25 +72,75 @@ impl<const D: usize> Discrete<D> {
 
     /// `phi*x + gamma*u`.
     #[inline(always)]
-    pub(super) fn apply(&self, x: &[f64; D], u: [f64; 2]) -> [f64; D] {
+    pub(super) fn apply(&self, x: &[T; D], u: [T; 2]) -> [T; D] {
         self.apply_with(x, &self.input(u))
     }
 
-    /// `(phi, gamma)`, read-only (for [`super::MotorConfig::ideal_period`]).
-    pub(super) fn parts(&self) -> ([[f64; D]; D], [[f64; 2]; D]) {
-        (self.phi, self.gamma)
+    /// `a` where `m`, else `b`, entry by entry (a scalar reads only the chosen one).
+    #[inline(always)]
+    pub(super) fn pick(m: T::Mask, a: &Self, b: &Self) -> Self {
+        let mut lanewise = *b;
+        for (l, a) in lanewise.entries_mut().zip(a.entries()) {
+            *l = T::select(m, a, *l);
+        }
+        T::pick(m, a, b, lanewise)
+    }
+
+    /// Every entry of `phi`, then of `gamma`, row by row.
+    #[inline(always)]
+    fn entries(&self) -> impl Iterator<Item = T> + '_ {
+        let phi = self.phi.iter().flatten();
+        phi.chain(self.gamma.iter().flatten()).copied()
+    }
+
+    /// [`Self::entries`], to write.
+    #[inline(always)]
+    fn entries_mut(&mut self) -> impl Iterator<Item = &mut T> {
+        let phi = self.phi.iter_mut().flatten();
+        phi.chain(self.gamma.iter_mut().flatten())
+    }
+}
+
+impl<const D: usize, const N: usize> Discrete<D, Lanes<N>> {
+    /// `N` discretisations side by side, lane `l` that of `each[l]`.
+    fn lanes(each: &[&Discrete<D>; N]) -> Self {
+        let mut out = Self {
+            phi: [[Lanes::ZERO; D]; D],
+            gamma: [[Lanes::ZERO; 2]; D],
+        };
+        for (lane, d) in each.iter().enumerate() {
+            for (o, v) in out.entries_mut().zip(d.entries()) {
+                if let Some(slot) = o.0.get_mut(lane) {
+                    *slot = v;
+                }
+            }
+        }
+        out
     }
 }
 
 /// One discretisation for `omega >= 0` and one for `omega < 0`: the viscous
 /// coefficient may differ per direction.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct Linear<const D: usize> {
-    pub(super) forward: Discrete<D>,
-    pub(super) backward: Discrete<D>,
+pub(super) struct Linear<const D: usize, T = f64> {
+    pub(super) forward: Discrete<D, T>,
+    pub(super) backward: Discrete<D, T>,
     /// The same over a whole control period (all substeps at once).
-    pub(super) forward_period: Discrete<D>,
-    pub(super) backward_period: Discrete<D>,
+    pub(super) forward_period: Discrete<D, T>,
+    pub(super) backward_period: Discrete<D, T>,
+}
+
+impl<const D: usize, const N: usize> Linear<D, Lanes<N>> {
+    /// `N` plants' linear parts side by side, lane `l` that of `each[l]`.
+    pub(super) fn lanes(each: &[&Linear<D>; N]) -> Self {
+        let gather = |d: fn(&Linear<D>) -> &Discrete<D>| Discrete::lanes(&each.map(d));
+        Self {
+            forward: gather(|l| &l.forward),
+            backward: gather(|l| &l.backward),
+            forward_period: gather(|l| &l.forward_period),
+            backward_period: gather(|l| &l.backward_period),
+        }
+    }
 }
 
 impl<const D: usize> Linear<D> {

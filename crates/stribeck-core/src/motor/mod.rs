@@ -38,10 +38,13 @@ pub mod limits;
 mod linear;
 pub mod lugre;
 pub mod period;
+pub mod substeps;
 
 use linear::{Linear, N};
 use lugre::LugrePlant;
 pub use period::{IdealPeriod, Period, Slide};
+pub use substeps::StaticPlant;
+use substeps::{Armature, VoltageLimit};
 
 #[cfg(test)]
 mod tests;
@@ -85,26 +88,14 @@ pub struct MotorParams {
     pub friction: FrictionParams,
 }
 
-/// A supply voltage limit on the PI current loop.
-#[derive(Clone, Copy, Debug, PartialEq)]
-struct VoltageLimit {
-    kp: f64,
-    ki: f64,
-    supply: f64,
-    /// `[theta, omega, i]` driven by `[v, tau]`, for substeps in saturation.
-    saturated: Linear<3>,
-}
-
-/// The linear part, sized for the electrical model so the substep loop is
-/// fully unrolled.
+/// The plant: the static law integrated in substeps (with the whole-period
+/// step taken first when the current source is ideal and the friction
+/// Coulomb + viscous), or LuGre friction.
 #[derive(Clone, Copy, Debug, PartialEq)]
 // Built once per config, never moved in a loop: the size difference is harmless.
 #[allow(clippy::large_enum_variant)]
 enum Plant {
-    /// With the whole-period step when the friction is Coulomb + viscous.
-    Ideal(Linear<2>, Option<IdealPeriod<f64>>),
-    Lag(Linear<3>),
-    Voltage(Linear<4>, Option<VoltageLimit>),
+    Static(StaticPlant<f64>, Option<IdealPeriod<f64>>),
     /// LuGre friction, ideal current source or current lag.
     Lugre(LugrePlant),
 }
@@ -141,12 +132,12 @@ impl MotorState {
 
 /// What the plant did over one control period.
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct MotorStep {
+pub struct MotorStep<T = f64> {
     /// Friction torque acting at the start of the period, N*m (the full
     /// balancing torque while stuck).
-    pub friction: f64,
+    pub friction: T,
     /// Armature current at the start of the period, A.
-    pub current: f64,
+    pub current: T,
 }
 
 /// One exact step of the ideal-current plant over a whole control period,
@@ -291,24 +282,38 @@ impl MotorConfig {
         let mut backward_a = a;
         backward_a[(1, 1)] = -params.friction.negative.viscous / j;
         let (f, r) = (&forward_a, &backward_a);
-        let plant = match kind {
+        let (armature, period) = match kind {
             2 => {
                 let linear = Linear::new(f, r, &b, h, substeps);
                 let period = (!params.friction.has_stribeck())
                     .then(|| ideal_period(&linear, kt, &params.friction));
-                Plant::Ideal(linear, period)
+                (Armature::Ideal(linear), period)
             }
-            3 => Plant::Lag(Linear::new(f, r, &b, h, substeps)),
-            _ => Plant::Voltage(
-                Linear::new(f, r, &b, h, substeps),
-                limit.map(|(kp, ki, supply, fs, bs, b_sat)| VoltageLimit {
-                    kp,
-                    ki,
-                    supply,
-                    saturated: Linear::new(&fs, &bs, &b_sat, h, substeps),
-                }),
+            3 => (Armature::Lag(Linear::new(f, r, &b, h, substeps)), None),
+            _ => (
+                Armature::Voltage(
+                    Linear::new(f, r, &b, h, substeps),
+                    limit.map(|(kp, ki, supply, fs, bs, b_sat)| VoltageLimit {
+                        kp,
+                        ki,
+                        supply,
+                        saturated: Linear::new(&fs, &bs, &b_sat, h, substeps),
+                    }),
+                ),
+                None,
             ),
         };
+        let friction = &params.friction;
+        let plant = StaticPlant {
+            torque_constant: kt,
+            law: friction.law(),
+            coulomb_only: !friction.has_stribeck(),
+            // the viscous coefficients alone set the linear part's direction
+            symmetric: friction.positive.viscous == friction.negative.viscous,
+            substeps,
+            armature,
+        };
+        let plant = Plant::Static(plant, period);
         // After the checks above: every parameter is finite and positive here.
         limits::check(&params, h)?;
         Ok(Self {
@@ -335,7 +340,13 @@ impl MotorConfig {
     /// for every other plant. Read-only; the step itself is unchanged.
     pub fn ideal_period(&self) -> Option<[PeriodStep; 2]> {
         match &self.plant {
-            Plant::Ideal(l, Some(_)) => {
+            Plant::Static(
+                StaticPlant {
+                    armature: Armature::Ideal(l),
+                    ..
+                },
+                Some(_),
+            ) => {
                 let step = |d: &linear::Discrete<2>| {
                     let (phi, gamma) = d.parts();
                     PeriodStep { phi, gamma }
@@ -351,22 +362,26 @@ impl MotorConfig {
     /// lane-parallel kernels to run in lanes ([`IdealPeriod::lanes`]).
     pub fn ideal_plant(&self) -> Option<&IdealPeriod<f64>> {
         match &self.plant {
-            Plant::Ideal(_, period) => period.as_ref(),
-            _ => None,
+            Plant::Static(_, period) => period.as_ref(),
+            Plant::Lugre(_) => None,
+        }
+    }
+
+    /// The substep integration [`MotorConfig::step`] runs for every plant
+    /// with the static friction law (`None` with LuGre friction), for
+    /// lane-parallel kernels to run in lanes ([`StaticPlant::lanes`]).
+    pub fn static_plant(&self) -> Option<&StaticPlant<f64>> {
+        match &self.plant {
+            Plant::Static(plant, _) => Some(plant),
+            Plant::Lugre(_) => None,
         }
     }
 
     /// Advances the plant by one control period with the current reference
     /// `i_ref` (A) and external torque `tau_ext` (N*m) held constant.
     pub fn step(&self, state: &mut MotorState, i_ref: f64, tau_ext: f64) -> MotorStep {
-        let mut x = [
-            state.theta,
-            state.omega,
-            state.current,
-            state.current_error_integral,
-        ];
-        let first = match &self.plant {
-            Plant::Ideal(l, period) => {
+        match &self.plant {
+            Plant::Static(plant, period) => {
                 if let Some(p) = period {
                     let out = p.step([state.theta, state.omega], i_ref, tau_ext, false);
                     if out.done {
@@ -377,181 +392,27 @@ impl MotorConfig {
                         };
                     }
                 }
-                self.integrate(l, &mut x, i_ref, tau_ext)
-            }
-            Plant::Lag(l) => self.integrate(l, &mut x, i_ref, tau_ext),
-            Plant::Voltage(l, None) => self.integrate(l, &mut x, i_ref, tau_ext),
-            Plant::Voltage(l, Some(limit)) => {
-                self.integrate_limited(l, limit, &mut x, i_ref, tau_ext)
+                let mut x = [
+                    state.theta,
+                    state.omega,
+                    state.current,
+                    state.current_error_integral,
+                ];
+                let first = plant.step(&mut x, i_ref, tau_ext);
+                [
+                    state.theta,
+                    state.omega,
+                    state.current,
+                    state.current_error_integral,
+                ] = x;
+                first
             }
             Plant::Lugre(l) => {
                 let mut x = [state.theta, state.omega, state.z, state.current];
                 let first = l.step(&mut x, i_ref, tau_ext);
                 [state.theta, state.omega, state.z, state.current] = x;
-                return first;
+                first
             }
-        };
-        [
-            state.theta,
-            state.omega,
-            state.current,
-            state.current_error_integral,
-        ] = x;
-        first
-    }
-
-    /// The substeps of one control period on the leading `D` states of `full`.
-    #[inline(always)]
-    fn integrate<const D: usize>(
-        &self,
-        linear: &Linear<D>,
-        full: &mut [f64; N],
-        i_ref: f64,
-        tau_ext: f64,
-    ) -> MotorStep {
-        let mut x = [0.0; D];
-        for (v, f) in x.iter_mut().zip(full.iter()) {
-            *v = *f;
-        }
-        let friction = &self.params.friction;
-        let coulomb_only = !friction.has_stribeck();
-        let first = self.substep(linear, &mut x, i_ref, tau_ext);
-        // Sliding with Coulomb friction, the input over a substep depends only
-        // on the direction: hoist it out of the loop.
-        let forward_input = linear
-            .forward
-            .input([i_ref, tau_ext - friction.positive.coulomb]);
-        let backward_input = linear
-            .backward
-            .input([i_ref, tau_ext + friction.negative.coulomb]);
-        let mut n = 1;
-        while n < self.substeps {
-            let omega = x.get(1).copied().unwrap_or(0.0);
-            if coulomb_only && omega != 0.0 {
-                let (discrete, input) = if omega > 0.0 {
-                    (&linear.forward, &forward_input)
-                } else {
-                    (&linear.backward, &backward_input)
-                };
-                // Slide while the direction holds: the hot loop of a run.
-                while n < self.substeps {
-                    x = discrete.apply_with(&x, input);
-                    n += 1;
-                    if x.get(1).copied().unwrap_or(0.0) * omega <= 0.0 {
-                        self.stick_at_zero(&mut x, omega, i_ref, tau_ext);
-                        break;
-                    }
-                }
-            } else {
-                self.substep(linear, &mut x, i_ref, tau_ext);
-                n += 1;
-            }
-        }
-        for (f, v) in full.iter_mut().zip(x) {
-            *f = v;
-        }
-        if D == 2 {
-            full[2] = i_ref;
-        }
-        first
-    }
-
-    /// The voltage-driven motor with a supply limit: each substep checks the
-    /// PI output `v` and takes the saturated model while `|v| > V_max`.
-    fn integrate_limited(
-        &self,
-        linear: &Linear<4>,
-        limit: &VoltageLimit,
-        x: &mut [f64; N],
-        i_ref: f64,
-        tau_ext: f64,
-    ) -> MotorStep {
-        let mut first = None;
-        for _ in 0..self.substeps {
-            let [theta, omega, current, integral] = *x;
-            let v = limit.kp * (i_ref - current) + limit.ki * integral;
-            let step = if libm::fabs(v) <= limit.supply {
-                self.substep(linear, x, i_ref, tau_ext)
-            } else {
-                let mut armature = [theta, omega, current];
-                let v = v.clamp(-limit.supply, limit.supply);
-                let step = self.substep(&limit.saturated, &mut armature, v, tau_ext);
-                [x[0], x[1], x[2]] = armature;
-                step
-            };
-            first.get_or_insert(step);
-        }
-        first.unwrap_or_default()
-    }
-
-    /// A substep that carried the rotor through zero ends there if the
-    /// rotor sticks at zero: the net applied torque does not exceed the
-    /// breakaway friction of its direction. Otherwise (always, without
-    /// friction) it moves on, and the plant stays linear.
-    #[inline(always)]
-    fn stick_at_zero<const D: usize>(
-        &self,
-        x: &mut [f64; D],
-        heading: f64,
-        i_ref: f64,
-        tau_ext: f64,
-    ) {
-        let current = x.get(2).copied().unwrap_or(i_ref);
-        if let Some(omega) = x.get_mut(1) {
-            if *omega * heading <= 0.0 {
-                let drive = self.params.torque_constant * current + tau_ext;
-                if libm::fabs(drive) <= self.params.friction.direction(drive).breakaway {
-                    *omega = 0.0;
-                }
-            }
-        }
-    }
-
-    /// One substep in general: stiction, breakaway and the Stribeck curve.
-    #[inline(always)]
-    fn substep<const D: usize>(
-        &self,
-        linear: &Linear<D>,
-        x: &mut [f64; D],
-        i_ref: f64,
-        tau_ext: f64,
-    ) -> MotorStep {
-        let friction = &self.params.friction;
-        // With an ideal source (D = 2) there is no current state.
-        let current = x.get(2).copied().unwrap_or(i_ref);
-        let drive = self.params.torque_constant * current + tau_ext;
-        let omega = x.get(1).copied().unwrap_or(0.0);
-        // Direction of motion, or of the drive while stuck.
-        let heading = if omega != 0.0 { omega } else { drive };
-        let direction = friction.direction(heading);
-        // Without friction nothing holds the rotor, not even at zero torque.
-        let stuck =
-            omega == 0.0 && direction.breakaway > 0.0 && libm::fabs(drive) <= direction.breakaway;
-        let (nonlinear, total) = if stuck {
-            (drive, drive)
-        } else {
-            let kinetic = friction.kinetic(heading);
-            (kinetic, kinetic + direction.viscous * omega)
-        };
-        let discrete = if heading >= 0.0 {
-            &linear.forward
-        } else {
-            &linear.backward
-        };
-        let theta = x.first().copied().unwrap_or(0.0);
-        let mut next = discrete.apply(x, [i_ref, tau_ext - nonlinear]);
-        if stuck {
-            if let [theta_next, omega_next, ..] = next.as_mut_slice() {
-                *theta_next = theta;
-                *omega_next = 0.0;
-            }
-        } else {
-            self.stick_at_zero(&mut next, heading, i_ref, tau_ext);
-        }
-        *x = next;
-        MotorStep {
-            friction: total,
-            current,
         }
     }
 }
