@@ -171,19 +171,20 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
     let stop = guard::run(&unstable, steps, &inputs, &Cancel::new(), |_, _| {});
     assert_eq!(stop, Err(Stop::Diverged { step: first }));
     // Motors 0..40 are stable but for 23 and 37; with an ideal current
-    // source the group of 23 takes the lane kernel, with a current lag the
-    // scalar group loop, and both name motor 23 and its exact step.
+    // plant with static friction the group of 23 takes the lane kernel, with
+    // LuGre friction the scalar group loop, and both name motor 23 and its
+    // exact step.
     let mut kp = vec![0.01; 40];
     kp[23] = 1e3;
     kp[37] = 1e3;
     let mut overrides = Overrides::new();
     overrides.push("velocity_pid.kp", &kp, 40).unwrap();
-    for lag in [false, true] {
-        let build = table1_velocity(&overrides, lag);
+    for lugre in [false, true] {
+        let build = table1_velocity(&overrides, lugre);
         let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
         assert_eq!(
             stribeck_batch::kernel::takes(&group),
-            !lag && kernel::available()
+            !lugre && kernel::available()
         );
         let first = oracle(&build(23).unwrap(), &inputs, steps).unwrap();
         for threads in [1, 2] {
@@ -194,7 +195,7 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
                 &Cancel::new(),
             ) {
                 Err(BatchError::Diverged { motor, step }) => {
-                    assert_eq!((motor, step), (23, first), "lag {lag}")
+                    assert_eq!((motor, step), (23, first), "lugre {lugre}")
                 }
                 other => panic!("{other:?}"),
             }
@@ -213,7 +214,7 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
         ..Inputs::default()
     };
     let (motors, steps) = (40, 3000);
-    for lag in [false, true] {
+    for lugre in [false, true] {
         let mut kp = vec![0.01; motors];
         kp[23] = 1e3;
         kp[37] = 1e3;
@@ -225,8 +226,8 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
         stable_overrides
             .push("velocity_pid.kp", &all_stable, motors)
             .unwrap();
-        let stable = table1_velocity(&stable_overrides, lag);
-        let mixed = table1_velocity(&mixed_overrides, lag);
+        let stable = table1_velocity(&stable_overrides, lugre);
+        let mixed = table1_velocity(&mixed_overrides, lugre);
         let first = oracle(&mixed(23).unwrap(), &inputs, steps).unwrap();
         let fields = vec![stribeck_batch::Field::Omega];
         let run = |build: &(dyn Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync),
@@ -275,17 +276,18 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
 }
 
 /// Table I in a velocity loop without a current limit, with `overrides`, and
-/// a current lag of 0.1 ms or an ideal current source.
+/// LuGre friction (the scalar group loop) or the static law (the kernel).
 fn table1_velocity<'a>(
     overrides: &'a Overrides<'a>,
-    lag: bool,
+    lugre: bool,
 ) -> impl Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync + 'a {
     move |m| {
         let mut motor = presets::table1_motor();
-        if lag {
-            motor.electrical = Electrical::CurrentLag {
-                time_constant: 1e-4,
-            };
+        if lugre {
+            motor.friction.lugre = Some(Lugre {
+                bristle_stiffness: 50.0,
+                bristle_damping: 0.05,
+            });
         }
         let mut controller = ControllerParams {
             current_limit: f64::INFINITY,

@@ -13,9 +13,12 @@
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
 //! observers, asymmetric friction laws and models; the sensor exact or with
 //! an encoder, the speed its difference or not, low-pass filtered or not, a
-//! computation delay or none. Some seeds add motors the kernel does not take
-//! (Stribeck friction, another sensor structure, another loop) to
-//! check that mixed batches stay exact. Some give the torque, the speed or
+//! computation delay or none; the plant an ideal current source (Coulomb +
+//! viscous, or with a Stribeck bump of any exponent), a current lag or a
+//! voltage-driven armature with or without a supply limit, with 1, 3 or 10
+//! substeps. Some seeds add motors the kernel does not take in their group
+//! (another plant, another sensor structure, another loop) to check that
+//! mixed batches stay exact. Some give the torque, the speed or
 //! angle reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
@@ -65,6 +68,20 @@ struct Structure {
     difference: bool,
     speed_filter: bool,
     delay: bool,
+    /// The plant's electrical model and friction law, and its substeps.
+    plant: Plant,
+    substeps: u32,
+}
+
+#[derive(Clone, Copy, Debug, PartialEq)]
+enum Plant {
+    /// Ideal current source, Coulomb + viscous: the whole-period step.
+    Ideal,
+    /// Ideal current source with a Stribeck bump: the substeps.
+    Stribeck,
+    Lag,
+    Voltage,
+    VoltageLimited,
 }
 
 fn structure(rng: &mut Rng) -> Structure {
@@ -82,7 +99,8 @@ fn structure(rng: &mut Rng) -> Structure {
             Compensation::DobRtob,
             Compensation::DobRtob,
         ]),
-        friction_from_reference: rng.chance(0.3),
+        // (under dob_rtob a low-speed extension: the scalar core's)
+        friction_from_reference: rng.chance(0.15),
         method: rng.pick(&[
             Method::Zoh,
             Method::Zoh,
@@ -94,6 +112,16 @@ fn structure(rng: &mut Rng) -> Structure {
         difference: rng.chance(0.2),
         speed_filter: rng.chance(0.2),
         delay: rng.chance(0.2),
+        plant: rng.pick(&[
+            Plant::Ideal,
+            Plant::Ideal,
+            Plant::Ideal,
+            Plant::Stribeck,
+            Plant::Lag,
+            Plant::Voltage,
+            Plant::VoltageLimited,
+        ]),
+        substeps: rng.pick(&[1, 3, 10, 10]),
     }
 }
 
@@ -149,10 +177,27 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
         },
         computation_delay: s.delay,
     };
+    // with a bump both ways (or one), each motor its own curve
+    let mut plant = s.plant;
+    let bump = |rng: &mut Rng| rng.uniform(1.0, 2.0);
+    if plant != Plant::Ideal && rng.chance(0.5) || plant == Plant::Stribeck {
+        friction.positive.breakaway = friction.positive.coulomb * bump(rng) + 1e-4;
+        if rng.chance(0.7) {
+            friction.negative.breakaway = friction.negative.coulomb * bump(rng);
+        }
+        friction.stribeck_velocity = rng.uniform(0.05, 3.0);
+        friction.stribeck_exponent = rng.pick(&[2.0, 2.0, 1.0, 0.7, 3.5]);
+    }
     let mut mode = s.mode;
     if odd {
         match rng.next() % 4 {
-            0 => friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4,
+            // another plant: the whole-period step among substeps, or
+            // substeps of another electrical model
+            0 if plant == Plant::Ideal => {
+                friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4
+            }
+            0 if plant == Plant::Lag => plant = Plant::Voltage,
+            0 => plant = Plant::Lag,
             1 => sensor.computation_delay = !s.delay,
             // a group of mixed sensors is not the kernel's
             2 => sensor.counts_per_revolution = if s.encoder { 0 } else { 4096 },
@@ -163,10 +208,25 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
     }
     let inertia = presets::INERTIA * rng.uniform(0.5, 2.0);
     let kt = presets::TORQUE_CONSTANT * rng.uniform(0.8, 1.2);
+    let voltage = |supply_voltage| Electrical::Voltage {
+        resistance: 1.2,
+        inductance: 1e-3,
+        back_emf_constant: kt,
+        current_loop_bandwidth: 4000.0,
+        supply_voltage,
+    };
+    let electrical = match plant {
+        Plant::Ideal | Plant::Stribeck => Electrical::IdealCurrent,
+        Plant::Lag => Electrical::CurrentLag {
+            time_constant: rng.uniform(5e-5, 1e-3),
+        },
+        Plant::Voltage => voltage(f64::INFINITY),
+        Plant::VoltageLimited => voltage(rng.uniform(0.3, 3.0)),
+    };
     let m = MotorParams {
         inertia,
         torque_constant: kt,
-        electrical: Electrical::IdealCurrent,
+        electrical,
         friction,
     };
     let model = if rng.chance(0.5) {
@@ -255,9 +315,10 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
 
 fn build(
     (m, c, s): &(MotorParams, ControllerParams, SensorParams),
+    substeps: u32,
 ) -> Result<ClosedLoopConfig<f64>, ConfigError> {
     Ok(ClosedLoopConfig {
-        motor: MotorConfig::new(*m, TS, 10)?,
+        motor: MotorConfig::new(*m, TS, substeps)?,
         sensor: SensorConfig::new(s, TS)?,
         controller: ControllerConfig::new(c, TS)?,
     })
@@ -350,7 +411,7 @@ fn check(seed: u64) -> (usize, usize) {
         current_noise: given(2),
         velocity_noise: given(3),
     };
-    let configure = |m: usize| build(&params[m]);
+    let configure = |m: usize| build(&params[m], s.substeps);
     let options = MetricOptions {
         ts: TS,
         at: Some(rng.next() as usize % steps),
@@ -458,7 +519,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
             };
             let mut c = controller;
             c.observer.nominal_inertia = j;
-            build(&(m, c, SensorParams::default())).unwrap()
+            build(&(m, c, SensorParams::default()), 10).unwrap()
         })
         .collect();
     assert_eq!(kernel::takes(&configs), kernel::available());
@@ -472,7 +533,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
     };
     position.speed_limit = 30.0;
     let mut loops: Vec<_> = (0..kernel::GROUP_SIZE)
-        .map(|_| build(&(motor, position, SensorParams::default())).unwrap())
+        .map(|_| build(&(motor, position, SensorParams::default()), 10).unwrap())
         .collect();
     assert_eq!(kernel::takes(&loops), kernel::available());
     loops[5] = configs[5];
@@ -501,7 +562,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
             (motor, controller, SensorParams::default())
         })
         .collect();
-    let configs: Vec<_> = params.iter().map(|p| build(p).unwrap()).collect();
+    let configs: Vec<_> = params.iter().map(|p| build(p, 10).unwrap()).collect();
     assert!(configs.iter().all(|c| c.motor.ideal_period().is_none()));
     assert!(!kernel::takes(&configs[..kernel::GROUP_SIZE]));
     let steps = 3000;
@@ -536,7 +597,7 @@ fn lugre_plants_take_the_scalar_path_bit_for_bit() {
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,
     };
-    simulate(&job, |m| build(&params[m]), Some(recording)).unwrap();
+    simulate(&job, |m| build(&params[m], 10), Some(recording)).unwrap();
     let z = fields.iter().position(|f| *f == Field::Z).unwrap();
     for (m, config) in configs.iter().enumerate() {
         let mut state = ClosedLoopState::default();

@@ -9,8 +9,8 @@ use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, St
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
-    constant, Coefficients, Out, Shape, Signals, Source, State, GROUP_SIZE, L, MOTORS_PER_REGISTER,
-    REGISTERS_PER_GROUP,
+    constant, Coefficients, LanePlant, Out, Shape, Signals, Source, State, GROUP_SIZE, L,
+    MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
@@ -338,28 +338,43 @@ fn step<
         cmd
     };
     let i = applied + input.current_noise(q);
-    let plant = c.plant.step([theta, omega], i, tau, shape.symmetric);
-    s.theta = plant.theta.0;
-    s.omega = plant.omega.0;
+    let (plant, need) = match &c.plant {
+        LanePlant::Period(period) => {
+            let p = period.step([theta, omega], i, tau, shape.symmetric);
+            // (the bits of flags take a dozen instructions: only where needed)
+            let need = if p.all_done { 0 } else { (!p.done).bits() };
+            ([p.theta, p.omega, p.friction, i], need)
+        }
+        LanePlant::Substeps(substeps) => {
+            let mut x = [
+                theta,
+                omega,
+                Lanes(s.armature_current),
+                Lanes(s.current_integral),
+            ];
+            let first = substeps.step(&mut x, i, tau);
+            let [theta, omega, current, integral] = x;
+            (s.armature_current, s.current_integral) = (current.0, integral.0);
+            ([theta, omega, first.friction, first.current], 0)
+        }
+    };
+    let [theta_next, omega_next, friction, current] = plant;
+    s.theta = theta_next.0;
+    s.omega = omega_next.0;
     s.current = cmd.0;
     if RECORD {
-        out.set(Out::TauFric, plant.friction.0);
+        out.set(Out::TauFric, friction.0);
         out.set(Out::Theta, theta.0);
         out.set(Out::Omega, omega.0);
         out.set(Out::ThetaMeas, reading.theta.0);
         out.set(Out::OmegaMeas, measured.0);
         out.set(Out::IRef, cmd.0);
-        out.set(Out::Current, i.0);
+        out.set(Out::Current, current.0);
         out.set(Out::TauDisHat, dis.0);
         out.set(Out::TauExtHat, ext.0);
         out.set(Out::Compensation, comp.0);
     }
-    // (the bits of flags take a dozen instructions: only where needed)
-    if plant.all_done {
-        0
-    } else {
-        (!plant.done).bits()
-    }
+    need
 }
 
 /// The plant step of the lanes in `need`, by the core's own code.

@@ -64,7 +64,7 @@
 
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::CoulombViscous;
-use stribeck_core::motor::IdealPeriod;
+use stribeck_core::motor::{IdealPeriod, StaticPlant};
 use stribeck_core::sensor::SensorState;
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, DobConfig, Lanes, PidConfig, PidState, RtobConfig,
@@ -103,8 +103,31 @@ struct Shape {
     friction_from_reference: bool,
     rtob_shares_dob_filter: bool,
     previous_input: bool,
-    /// Every lane's plant has the same discretisation both ways (no selects).
+    /// How the plant is stepped.
+    plant: PlantShape,
+    /// Every lane's plant has the same whole-period discretisation both
+    /// ways (no selects; [`PlantShape::Period`] only).
     symmetric: bool,
+}
+
+/// How a group's plant is stepped (the same for every lane).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum PlantShape {
+    /// Ideal current source with Coulomb + viscous friction: the core's
+    /// whole-period step, its substeps in the scalar core where that is
+    /// not done.
+    Period,
+    /// Any other plant with the static friction law: the core's substeps.
+    Substeps,
+}
+
+/// A quad's plant, in lanes: the core's own step.
+#[derive(Clone, Copy, Debug)]
+// One per quad, never moved in the loop: the size difference is harmless.
+#[allow(clippy::large_enum_variant)]
+enum LanePlant {
+    Period(IdealPeriod<L>),
+    Substeps(StaticPlant<L>),
 }
 
 impl Shape {
@@ -136,8 +159,8 @@ struct Coefficients {
     speed_limit: L,
     inv_kt: L,
     limit: L,
-    // the plant's whole-period step (the core's)
-    plant: IdealPeriod<L>,
+    // the plant (the core's)
+    plant: LanePlant,
 }
 
 /// The shape and coefficients of a group, or `None` if a config is outside
@@ -147,7 +170,9 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
-        let plant = c.motor.ideal_plant()?;
+        // the static friction law (not LuGre)
+        c.motor.static_plant()?;
+        let period = c.motor.ideal_plant();
         let previous_input = k.dob().uses_previous_input;
         let fast = !k.is_extended()
             && *k.scaling() == Scaling::SI
@@ -160,7 +185,11 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
-            symmetric: plant.is_symmetric(),
+            plant: match period {
+                Some(_) => PlantShape::Period,
+                None => PlantShape::Substeps,
+            },
+            symmetric: period.map_or(true, IdealPeriod::is_symmetric),
         })
     };
     let shape = shape_of(first)?;
@@ -178,34 +207,44 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
     }
     let shape = Shape { symmetric, ..shape };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
-    let mut plants = [first.motor.ideal_plant()?; GROUP_SIZE];
-    for (l, p) in plants.iter_mut().enumerate() {
-        *p = lane(l).motor.ideal_plant()?;
-    }
-    Some((
-        shape,
-        core::array::from_fn(|q| coefficients(q, &lane, &plants)),
-    ))
+    let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
+    Some((shape, [a?, b?, c?, d?]))
 }
 
-/// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of the group.
+/// `[f(each[0]), ...]`, or `None` if `f` refuses any.
+fn all_of<A, R: Copy, const N: usize>(
+    each: &[A; N],
+    f: impl Fn(&A) -> Option<R>,
+) -> Option<[R; N]> {
+    let mut out = [f(each.first()?)?; N];
+    for (o, a) in out.iter_mut().zip(each) {
+        *o = f(a)?;
+    }
+    Some(out)
+}
+
+/// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of
+/// the group (`None` if its plants cannot share lanes).
 fn coefficients<'c>(
     q: usize,
     lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
-    plants: &[&IdealPeriod<f64>; GROUP_SIZE],
-) -> Coefficients {
+    plant: PlantShape,
+) -> Option<Coefficients> {
     let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues {
         core::array::from_fn(|j| f(lane(q * MOTORS_PER_REGISTER + j)))
     };
     let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
         core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
     let controllers = each.map(|c| &c.controller);
-    let [fallback, ..] = *plants;
-    let quad: [&IdealPeriod<f64>; MOTORS_PER_REGISTER] = core::array::from_fn(|j| {
-        let l = q * MOTORS_PER_REGISTER + j;
-        plants.get(l).copied().unwrap_or(fallback)
-    });
-    Coefficients {
+    let plant = match plant {
+        PlantShape::Period => LanePlant::Period(IdealPeriod::lanes(&all_of(&each, |c| {
+            c.motor.ideal_plant()
+        })?)),
+        PlantShape::Substeps => LanePlant::Substeps(StaticPlant::lanes(&all_of(&each, |c| {
+            c.motor.static_plant()
+        })?)?),
+    };
+    Some(Coefficients {
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
@@ -215,8 +254,8 @@ fn coefficients<'c>(
         speed_limit: Lanes(v(&|c| c.controller.speed_limit())),
         inv_kt: Lanes(v(&|c| c.controller.inv_torque_constant())),
         limit: Lanes(v(&|c| c.controller.current_limit())),
-        plant: IdealPeriod::lanes(&quad),
-    }
+        plant,
+    })
 }
 
 /// The loop's memory for the lanes.
@@ -226,6 +265,10 @@ struct State {
     omega: RegisterValues,
     /// `i[k-1]`, the last command after saturation.
     current: RegisterValues,
+    /// The plant's armature current and current-loop integral (with a
+    /// current lag or a voltage-driven motor).
+    armature_current: RegisterValues,
+    current_integral: RegisterValues,
     /// With a computation delay: the command applied over this period (the
     /// one before `current`), and the one to apply over the next.
     applied: RegisterValues,
