@@ -11,9 +11,10 @@
 //! - [`Command::step`]: torque mode or the velocity PID with clamping
 //!   anti-windup ([`crate::pid`]), after the compensation current.
 //!
-//! The friction model's torque is [`crate::friction::CoulombViscous::torque`]
-//! (lanes) or [`crate::FrictionModel::torque`] (scalars, with the Stribeck
-//! bump), one function under both.
+//! The friction model's torque is [`crate::friction::StribeckModel::torque`]
+//! or, without a Stribeck bump, [`crate::friction::CoulombViscous::torque`]
+//! (lanes), and [`crate::FrictionModel::torque`] (scalars), one function
+//! under all three.
 
 use crate::dob::{DobConfig, DobState};
 use crate::pid::{PidConfig, PidOutput, PidState};

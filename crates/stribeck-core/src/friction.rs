@@ -13,10 +13,14 @@
 //! `exp`, so it replaces `sgn(omega)` by the ramp `sat(omega/omega_eps)` and
 //! the Stribeck bump by a piecewise-linear interpolant built when the config
 //! is built; [`FrictionModel::stribeck_error`] reports its largest error.
+//! Its torque is written once for every [`Number`]: [`FrictionModel::torque`]
+//! (scalars), [`CoulombViscous::torque`] (no bump) and
+//! [`StribeckModel::torque`] (lanes, one table per lane: [`LaneShapes`])
+//! share `F_hat` and `g_hat`.
 
 use crate::error::{coefficient, non_negative, positive, ConfigError, COEFFICIENT_RANGE};
-use crate::interpolant::Table;
-use crate::lanes::Lanes;
+use crate::interpolant::{LaneTables, Table};
+use crate::lanes::{LaneMask, Lanes};
 use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
@@ -334,11 +338,66 @@ fn model_torque<T: Number>(
     directions: [&DirectionModel<T>; 2],
     gain: &[T; 2],
     omega: T,
-    magnitude: impl FnOnce(&DirectionModel<T>) -> T,
+    magnitude: &impl Magnitude<T>,
 ) -> T {
     let [positive, negative] = directions;
     let d = DirectionModel::of_sign(positive, negative, omega);
-    signed_torque(ramp(gain, omega), magnitude(&d), d.viscous, omega)
+    signed_torque(ramp(gain, omega), magnitude.of(&d, omega), d.viscous, omega)
+}
+
+/// A model's magnitude `g(d)` of direction `d` at `omega` (a trait, not a
+/// closure: its body is always inlined, where a closure as large as a lane
+/// lookup called from two places is not, and then runs without the
+/// caller's SIMD features).
+trait Magnitude<T: Number> {
+    fn of(&self, d: &DirectionModel<T>, omega: T) -> T;
+}
+
+/// Coulomb + viscous: `g(d) = Tc_d`.
+struct Coulomb;
+
+impl<T: Number> Magnitude<T> for Coulomb {
+    #[inline(always)]
+    fn of(&self, d: &DirectionModel<T>, _: T) -> T {
+        d.coulomb
+    }
+}
+
+/// With the Stribeck bump where the shape has one ([`stribeck_magnitude`]).
+struct Bumped<'s, S>(&'s S);
+
+impl<T: Number, S: StribeckShape<T>> Magnitude<T> for Bumped<'_, S> {
+    #[inline(always)]
+    fn of(&self, d: &DirectionModel<T>, omega: T) -> T {
+        stribeck_magnitude(d, self.0, omega)
+    }
+}
+
+/// Where a model finds its Stribeck shape: a scalar model's own table
+/// ([`FrictionModel`]) or one table per lane ([`LaneShapes`]).
+pub trait StribeckShape<T: Number> {
+    /// Where the bump applies (`Ts > Tc` in some direction): a flag, or one per lane.
+    fn bump(&self) -> T::Mask;
+    /// `phi(|omega|)` in [0, 1], the tabulated `exp(-|omega/omega_s|^delta)`.
+    fn phi(&self, omega: T) -> T;
+}
+
+/// `g_hat(omega) = Tc_d + (Ts_d - Tc_d)*phi(|omega|)`, N*m, of direction `d`
+/// where `shape` has a bump, else `Tc_d` (`phi` not evaluated where no lane
+/// has one): the model's magnitude, written once for scalars and lanes.
+#[inline(always)]
+fn stribeck_magnitude<T: Number>(
+    d: &DirectionModel<T>,
+    shape: &impl StribeckShape<T>,
+    omega: T,
+) -> T {
+    let bump = shape.bump();
+    if T::all(!bump) {
+        d.coulomb
+    } else {
+        let with_bump = T::settle(d.coulomb.acc() + d.stribeck_excess.mul_acc(shape.phi(omega)));
+        T::select(bump, with_bump, d.coulomb)
+    }
 }
 
 /// `sign * magnitude + viscous*omega`, saturated once.
@@ -349,7 +408,8 @@ fn signed_torque<T: Number>(sign: T, magnitude: T, viscous: T, omega: T) -> T {
 
 /// The controller's friction model without a Stribeck bump (Coulomb +
 /// viscous with the zero-speed ramp), in any [`Number`]: what the batch
-/// kernel evaluates for `N` motors at once ([`Self::lanes`]).
+/// kernel evaluates for `N` motors at once ([`Self::lanes`]) in a group
+/// whose models have no bump (else [`StribeckModel`]).
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct CoulombViscous<T: Number> {
     /// For `omega >= 0`.
@@ -369,7 +429,7 @@ impl<T: Number> CoulombViscous<T> {
             [&self.positive, &self.negative],
             &self.ramp_gain,
             omega,
-            |d| d.coulomb,
+            &Coulomb,
         )
     }
 }
@@ -390,6 +450,69 @@ impl<const N: usize> CoulombViscous<Lanes<N>> {
                 Lanes::gather(each, |m| m.ramp_gain[0]),
                 Lanes::gather(each, |m| m.ramp_gain[1]),
             ],
+        }
+    }
+}
+
+/// The Stribeck shapes of `N` motors' models: lane `l` has its own table
+/// (its own Stribeck velocity and exponent) and its own flag.
+#[derive(Clone, Copy, Debug)]
+pub struct LaneShapes<'a, const N: usize> {
+    /// Lane `l`'s [`FrictionModel::shape`].
+    pub tables: LaneTables<'a, N, STRIBECK_TABLE>,
+    /// Lane `l`'s [`FrictionModel::has_stribeck`].
+    pub bump: LaneMask<N>,
+}
+
+impl<const N: usize> StribeckShape<Lanes<N>> for LaneShapes<'_, N> {
+    #[inline(always)]
+    fn bump(&self) -> LaneMask<N> {
+        self.bump
+    }
+
+    /// Lane `l`'s `phi(|omega[l]|)`, its absolute value the scalar's.
+    #[inline(always)]
+    fn phi(&self, omega: Lanes<N>) -> Lanes<N> {
+        self.tables.at(Lanes(omega.0.map(Scalar::abs_val)))
+    }
+}
+
+/// The controller's friction model with its Stribeck bump, in any
+/// [`Number`]: the Coulomb + viscous model and where its shape is
+/// ([`StribeckShape`]). In lanes ([`Self::lanes`]) what the batch kernel
+/// evaluates for `N` motors at once.
+#[derive(Clone, Copy, Debug)]
+pub struct StribeckModel<T: Number, S> {
+    /// The directions (with their `Ts - Tc`) and the ramp.
+    pub coulomb_viscous: CoulombViscous<T>,
+    /// The shape `phi` and where it applies.
+    pub shape: S,
+}
+
+impl<T: Number, S: StribeckShape<T>> StribeckModel<T, S> {
+    /// `F_hat(omega) = sat(omega/omega_eps)*g_hat(omega) + B_d*omega`, N*m:
+    /// [`FrictionModel::torque`], to the bit.
+    #[inline(always)]
+    pub fn torque(&self, omega: T) -> T {
+        let CoulombViscous {
+            positive,
+            negative,
+            ramp_gain,
+        } = &self.coulomb_viscous;
+        model_torque([positive, negative], ramp_gain, omega, &Bumped(&self.shape))
+    }
+}
+
+impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
+    /// The models of `N` motors side by side, lane `l` that of `each[l]`,
+    /// with its bump if it has one.
+    pub fn lanes(each: &[&'a FrictionModel<f64>; N]) -> Self {
+        Self {
+            coulomb_viscous: CoulombViscous::lanes(each),
+            shape: LaneShapes {
+                tables: LaneTables::new(each.map(|m| &m.shape)),
+                bump: LaneMask::new(each.map(|m| m.has_stribeck)),
+            },
         }
     }
 }
@@ -525,11 +648,7 @@ impl<T: Scalar> FrictionModel<T> {
     /// `g_hat(omega) = Tc + (Ts - Tc)*phi(|omega|)` of direction `d`, N*m (>= 0).
     #[inline(always)]
     pub fn magnitude(&self, d: &DirectionModel<T>, omega: T) -> T {
-        if self.has_stribeck {
-            T::settle(d.coulomb.acc() + d.stribeck_excess.mul_acc(self.shape(omega.abs_val())))
-        } else {
-            d.coulomb
-        }
+        stribeck_magnitude(d, self, omega)
     }
 
     /// `sign * g_hat(omega) + B*omega` with the magnitudes `d`, N*m: the law
@@ -543,14 +662,24 @@ impl<T: Scalar> FrictionModel<T> {
     #[inline(always)]
     pub fn torque(&self, omega: T) -> T {
         let directions = [&self.positive, &self.negative];
-        model_torque(directions, &self.ramp_gain, omega, |d| {
-            self.magnitude(d, omega)
-        })
+        model_torque(directions, &self.ramp_gain, omega, &Bumped(self))
     }
 
     /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.
     pub fn stribeck_error(&self) -> f64 {
         self.stribeck_error
+    }
+}
+
+impl<T: Scalar> StribeckShape<T> for FrictionModel<T> {
+    #[inline(always)]
+    fn bump(&self) -> bool {
+        self.has_stribeck
+    }
+
+    #[inline(always)]
+    fn phi(&self, omega: T) -> T {
+        self.shape(omega.abs_val())
     }
 }
 

@@ -12,8 +12,22 @@
 //! and a shift), so the step needs no division, `exp` or search, and its cost
 //! does not grow with `N`. The interpolation error is at most
 //! `h^2 max|f''|/8` with `h = x_end/(N - 1)`.
+//!
+//! [`LaneTables`] evaluates one `f64` table per lane of [`Lanes`]: each
+//! lane's entry is found by its own table's [`Table::entry`] (the scalar
+//! code, one lane at a time: an index is a load per lane) and the entries
+//! are interpolated by the same [`interpolate`] in lanes, so a lane's value
+//! is its table's [`Table::at`] to the bit.
 
-use crate::scalar::Scalar;
+use crate::lanes::Lanes;
+use crate::scalar::{Number, Scalar};
+
+/// `v + s * fraction`, saturated once: an entry `v` of a table, its slope
+/// `s` to the next entry and the weight of that slope, in any [`Number`].
+#[inline(always)]
+pub fn interpolate<T: Number>(value: T, slope: T, fraction: T) -> T {
+    T::settle(value.acc() + slope.mul_acc(fraction))
+}
 
 /// A function of `x >= 0` tabulated at `N` uniform points, `x` in units.
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -58,11 +72,27 @@ impl<T: Scalar, const N: usize> Table<T, N> {
     /// `f(x)` for `x >= 0` (`f(0)` for negative `x`).
     #[inline(always)]
     pub fn at(&self, x: T) -> T {
+        match self.entry(x) {
+            Some((value, slope, fraction)) => interpolate(value, slope, fraction),
+            None => self.end(),
+        }
+    }
+
+    /// The entry `v[i]` below `x`, its slope `s[i]` and the slope's weight
+    /// `p - i` ([`Scalar::table_position`]); `None` beyond the last entry.
+    #[inline(always)]
+    pub fn entry(&self, x: T) -> Option<(T, T, T)> {
         let (i, fraction) = x.table_position(self.scale);
         match (self.values.get(i), self.slopes.get(i)) {
-            (Some(v), Some(s)) => T::settle(v.acc() + s.mul_acc(fraction)),
-            _ => self.values.last().copied().unwrap_or(T::ZERO),
+            (Some(v), Some(s)) => Some((*v, *s, fraction)),
+            _ => None,
         }
+    }
+
+    /// `f` beyond `x_end`: the last entry.
+    #[inline(always)]
+    pub fn end(&self) -> T {
+        self.values.last().copied().unwrap_or(T::ZERO)
     }
 
     /// Largest `|f(x) - exact(x)|` on `n + 1` points spread over `[0, x_end]`
@@ -74,6 +104,67 @@ impl<T: Scalar, const N: usize> Table<T, N> {
                 libm::fabs(self.at(T::from_f64(x / unit)).to_f64() - exact(x))
             })
             .fold(0.0, f64::max)
+    }
+}
+
+/// One `f64` table per lane: lane `l` is evaluated in `tables[l]` (each
+/// with its own grid and values).
+#[derive(Clone, Copy, Debug)]
+pub struct LaneTables<'a, const L: usize, const N: usize> {
+    tables: [&'a Table<f64, N>; L],
+    /// Each lane's [`Table::scale`] and [`Table::end`], gathered once.
+    scale: Lanes<L>,
+    end: Lanes<L>,
+}
+
+/// `2^52`: a value in `[0, 2^52)` plus this is rounded to an integer, held
+/// in the sum's low bits.
+const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0;
+
+impl<'a, const L: usize, const N: usize> LaneTables<'a, L, N> {
+    /// Lane `l` evaluated in `tables[l]`.
+    pub fn new(tables: [&'a Table<f64, N>; L]) -> Self {
+        Self {
+            tables,
+            scale: Lanes(tables.map(|t| t.scale)),
+            end: Lanes(tables.map(Table::end)),
+        }
+    }
+
+    /// Lane `l` is `tables[l].at(x[l])`, bit for bit. The position is
+    /// `f64::table_position`'s, `p = if x*scale > 0 { x*scale } else { 0 }`
+    /// (NaN to 0); where `p < N` its integer part is found by rounding
+    /// (`p + 2^52 - 2^52`, one less where that rounded up: `floor`, which
+    /// is the scalar's truncating `as usize` for `p >= 0`), in lanes, and
+    /// its entries are loaded lane by lane; the interpolation is
+    /// [`interpolate`] in lanes; a lane at or beyond `p = N` (the scalar's
+    /// index out of its table) takes its table's end.
+    #[inline(always)]
+    pub fn at(&self, x: Lanes<L>) -> Lanes<L> {
+        let position = Lanes::ZERO.peak(x * self.scale);
+        let inside = position.cmp_lt(Lanes::splat(N as f64));
+        // a lane beyond its table reads entry 0 (then takes its end)
+        let p = Lanes::select(inside, position, Lanes::ZERO);
+        let shifted = p + Lanes::splat(INTEGERS_FROM);
+        let rounded = shifted - Lanes::splat(INTEGERS_FROM);
+        let up = rounded.cmp_gt(p);
+        let whole = Lanes::select(up, rounded - Lanes::ONE, rounded);
+        let fraction = p - whole;
+        let (mut value, mut slope) = ([0.0; L], [0.0; L]);
+        let entries = value.iter_mut().zip(slope.iter_mut()).zip(&self.tables);
+        for (l, ((v, s), table)) in entries.enumerate() {
+            // the sum's low bits are the rounded integer
+            let bits = shifted.0.get(l).map_or(0, |x| x.to_bits());
+            let index = bits
+                .wrapping_sub(INTEGERS_FROM.to_bits())
+                .wrapping_sub(u64::from(up.get(l)));
+            let index = usize::try_from(index).unwrap_or(usize::MAX);
+            if let (Some(value), Some(step)) = (table.values.get(index), table.slopes.get(index)) {
+                (*v, *s) = (*value, *step);
+            }
+        }
+        let within = interpolate(Lanes(value), Lanes(slope), fraction);
+        Lanes::select(inside, within, self.end)
     }
 }
 

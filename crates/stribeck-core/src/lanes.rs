@@ -2,7 +2,7 @@
 //! operation is the `f64` one, lane by lane.
 //!
 //! The blocks of a controller step (the DOB and the RTOB, the friction
-//! model's Coulomb + viscous torque, the velocity PID, the compensation)
+//! model's torque with its Stribeck bump, the velocity PID, the compensation)
 //! are written once against [`Number`]; instantiated for [`Lanes`] they are
 //! the step of `N` motors at once, and each lane's results are those of the
 //! `f64` step of its own config, to the bit: `+`, `-`, `*` are the IEEE

@@ -26,7 +26,7 @@ use core::ops::{Add, BitAnd, BitOr, Mul, Neg, Not, Sub};
 /// What a block's step computes with: one number ([`Scalar`]: `f32`, `f64`,
 /// Q-format fixed point) or a set of lanes, one number per motor
 /// ([`crate::lanes::Lanes`]). Each step of the DOB, the RTOB, the friction
-/// model's Coulomb + viscous torque and the PID is written once against
+/// model's torque (with its tabulated Stribeck bump) and the PID is written once against
 /// this trait and compiled for both.
 ///
 /// A comparison gives a [`Number::Mask`] (`bool` for a scalar, a flag per
@@ -466,20 +466,20 @@ macro_rules! float_scalar {
         }
         #[inline(always)]
         fn table_position(self, scale: Self) -> (usize, Self) {
-            // max(0) also maps NaN to 0, and so does the compare; `as`
-            // saturates. The compare on an Arm FPU: without VMAXNM
+            // The compare maps NaN and -0 to +0, the same operation as
+            // `crate::interpolant::LaneTables` (on x86 one `maxsd`, as
+            // `max(0.0)` is); `as` saturates. On an Arm FPU without VMAXNM
             // (Cortex-M4F) `max` is a call to fmaxf, which makes every
             // caller save registers for it; in soft float the compare is
             // the call (about 25 instructions) and fmaxf is cheaper.
             let product = self * scale;
-            let position = if cfg!(all(target_arch = "arm", target_abi = "eabihf")) {
-                if product > 0.0 {
-                    product
-                } else {
-                    0.0
-                }
-            } else {
+            let soft_float = cfg!(all(target_arch = "arm", not(target_abi = "eabihf")));
+            let position = if soft_float {
                 product.max(0.0)
+            } else if product > 0.0 {
+                product
+            } else {
+                0.0
             };
             let index = position as usize;
             (index, position - index as Self)
