@@ -270,6 +270,18 @@ impl BatchScenario {
         }
     }
 
+    /// The same with a Stribeck bump in the controller's friction model
+    /// (`Ts = 1.5 Tc`, `omega_s = 5 rad/s`, exponent 2: the speed after the
+    /// pulse within its table); the plant's friction stays Coulomb + viscous.
+    pub fn with_stribeck_model(mut self) -> Self {
+        let model = &mut self.controller.friction_model;
+        for d in [&mut model.positive, &mut model.negative] {
+            d.breakaway = 1.5 * d.coulomb;
+        }
+        model.stribeck_velocity = 5.0;
+        self
+    }
+
     /// The job on `threads` threads.
     pub fn job(&self, threads: usize) -> Job<'_> {
         Job {

@@ -14,10 +14,13 @@
 //! observers, asymmetric friction laws and models; the sensor exact or with
 //! an encoder, the speed its difference or not, low-pass filtered or not, a
 //! computation delay or none. Some seeds add motors the kernel does not take
-//! (Stribeck friction, another sensor structure, another loop) to
-//! check that mixed batches stay exact. Some give the torque, the speed or
-//! angle reference or the noise one series per motor (`Job::per_motor`) instead of
-//! one shared series: each motor must then match the single run of its own.
+//! (Stribeck friction in the plant, another sensor structure, another loop)
+//! to check that mixed batches stay exact. The friction models are Coulomb +
+//! viscous or (in none, some or all motors of a seed) have a Stribeck bump of
+//! their own velocity and exponent over the Coulomb + viscous plant, which
+//! the kernel takes. Some give the torque, the speed or angle reference or
+//! the noise one series per motor (`Job::per_motor`) instead of one shared
+//! series: each motor must then match the single run of its own.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
 
 use stribeck_batch::{
@@ -109,8 +112,15 @@ fn direction(rng: &mut Rng, coulomb: f64) -> DirectionFriction {
     }
 }
 
-/// One motor's parameters; `odd` asks for something the kernel does not take.
-fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerParams, SensorParams) {
+/// One motor's parameters; `odd` asks for something the kernel does not
+/// take, `bump` for a friction model with a Stribeck bump (the plant's
+/// friction stays Coulomb + viscous).
+fn motor(
+    rng: &mut Rng,
+    s: &Structure,
+    odd: bool,
+    bump: bool,
+) -> (MotorParams, ControllerParams, SensorParams) {
     let tc = if rng.chance(0.1) {
         0.0
     } else {
@@ -179,15 +189,26 @@ fn motor(rng: &mut Rng, s: &Structure, odd: bool) -> (MotorParams, ControllerPar
             ..friction
         }
     };
+    // Ts > Tc in most directions of a bumped model, on a Stribeck velocity
+    // of 0.03 to 50 rad/s (its table's end below and above the speeds reached)
+    let mut bumped = |d: DirectionFriction| DirectionFriction {
+        breakaway: if bump && rng.chance(0.8) {
+            d.coulomb * rng.uniform(1.0, 3.0) + rng.uniform(2e-4, 4e-3)
+        } else {
+            d.coulomb
+        },
+        ..d
+    };
+    let (positive, negative) = (bumped(model.positive), bumped(model.negative));
     let model = FrictionParams {
-        positive: DirectionFriction {
-            breakaway: model.positive.coulomb,
-            ..model.positive
+        positive,
+        negative,
+        stribeck_velocity: if bump {
+            10f64.powf(rng.uniform(-1.5, 1.7))
+        } else {
+            1.0
         },
-        negative: DirectionFriction {
-            breakaway: model.negative.coulomb,
-            ..model.negative
-        },
+        stribeck_exponent: if bump { rng.uniform(0.5, 4.0) } else { 2.0 },
         ..model
     };
     let cutoff = rng.uniform(50.0, 1500.0);
@@ -283,16 +304,19 @@ fn bits(m: &stribeck_batch::Metrics) -> Vec<u64> {
     m.values().iter().map(|v| v.to_bits()).collect()
 }
 
-fn check(seed: u64) -> (usize, usize) {
+fn check(seed: u64) -> (usize, usize, usize) {
     let mut rng = Rng(seed);
     let s = structure(&mut rng);
     let motors = 1 + rng.next() as usize % 20;
     let steps = 500 + rng.next() as usize % 2500;
     let with_odd = rng.chance(0.25);
+    // no model with a Stribeck bump, some, or every one
+    let bumps = rng.pick(&[0.0, 0.5, 1.0]);
     let params: Vec<_> = (0..motors)
         .map(|_| {
             let odd = with_odd && rng.chance(0.2);
-            motor(&mut rng, &s, odd)
+            let bump = rng.chance(bumps);
+            motor(&mut rng, &s, odd, bump)
         })
         .collect();
     let noise = rng.chance(0.3);
@@ -376,6 +400,12 @@ fn check(seed: u64) -> (usize, usize) {
     let configs: Vec<_> = (0..motors).map(|m| configure(m).unwrap()).collect();
     let groups: Vec<_> = configs.chunks(kernel::GROUP_SIZE).collect();
     let fast = groups.iter().filter(|g| kernel::takes(g)).count();
+    let bumped =
+        |g: &&[ClosedLoopConfig<f64>]| g.iter().any(|c| c.controller.friction_model().has_stribeck);
+    let fast_bumped = groups
+        .iter()
+        .filter(|g| bumped(g) && kernel::takes(g))
+        .count();
     for threads in [1, 2] {
         let job = Job {
             motors,
@@ -418,25 +448,33 @@ fn check(seed: u64) -> (usize, usize) {
             );
         }
     }
-    (fast, groups.len())
+    (fast, fast_bumped, groups.len())
 }
 
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
-    let (mut fast, mut all) = (0, 0);
+    let (mut fast, mut fast_bumped, mut all) = (0, 0, 0);
     // fewer in a debug build (CI's `cargo test`), more with --release
     let seeds = if cfg!(debug_assertions) { 48 } else { 240 };
     for seed in 0..seeds {
-        let (f, g) = check(seed);
+        let (f, b, g) = check(seed);
         fast += f;
+        fast_bumped += b;
         all += g;
     }
-    eprintln!("{fast} of {all} groups took the kernel");
-    // most groups must have gone through the kernel, or this tests nothing
+    eprintln!(
+        "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the model"
+    );
+    // most groups must have gone through the kernel, or this tests nothing;
+    // models with a Stribeck bump among them
     if kernel::available() {
         assert!(
             fast * 10 >= all * 7,
             "{fast} of {all} groups took the kernel"
+        );
+        assert!(
+            fast_bumped * 3 >= fast,
+            "{fast_bumped} of {fast} groups in the kernel had a Stribeck model"
         );
     }
 }
@@ -462,6 +500,23 @@ fn the_benchmark_scenario_takes_the_kernel() {
         })
         .collect();
     assert_eq!(kernel::takes(&configs), kernel::available());
+    // a friction model with a Stribeck bump (the plant's still Coulomb +
+    // viscous), in one motor of the group or in every one
+    let mut bumped = controller;
+    let model = &mut bumped.friction_model;
+    model.positive.breakaway = 1.6 * model.positive.coulomb;
+    model.negative.breakaway = 1.3 * model.negative.coulomb;
+    model.stribeck_velocity = 0.8;
+    let with_bump = |c: &ClosedLoopConfig<f64>| ClosedLoopConfig {
+        controller: ControllerConfig::new(&bumped, TS).unwrap(),
+        ..*c
+    };
+    let mut one = configs.clone();
+    one[7] = with_bump(&one[7]);
+    assert!(one[7].controller.friction_model().has_stribeck);
+    assert_eq!(kernel::takes(&one), kernel::available());
+    let every: Vec<_> = configs.iter().map(with_bump).collect();
+    assert_eq!(kernel::takes(&every), kernel::available());
     // the position loop too, and a group that mixes loops is not taken
     let mut position = ControllerParams {
         position_pid: PidParams {

@@ -21,7 +21,7 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) job: &'a Job<'j>,
     pub(super) reference: Reference,
     pub(super) shape: &'a Shape,
-    pub(super) c: &'a [Coefficients; REGISTERS_PER_GROUP],
+    pub(super) c: &'a [Coefficients<'a>; REGISTERS_PER_GROUP],
     pub(super) configs: &'a [ClosedLoopConfig<f64>],
     pub(super) fields: &'a [Field],
     pub(super) rows: &'a mut [&'r mut [f64]],
@@ -61,16 +61,20 @@ impl Kernel<'_, '_, '_> {
 }
 
 fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F) -> Output {
-    match a.2.mode {
-        ControlMode::None => by_sensor::<false, false, F>(simd, a, rows, feed),
-        ControlMode::Velocity => by_sensor::<true, false, F>(simd, a, rows, feed),
-        ControlMode::Position => by_sensor::<true, true, F>(simd, a, rows, feed),
+    // a group whose models have no Stribeck bump runs an instance without it
+    match (a.2.mode, a.2.stribeck) {
+        (ControlMode::None, false) => by_sensor::<false, false, false, F>(simd, a, rows, feed),
+        (ControlMode::None, true) => by_sensor::<false, false, true, F>(simd, a, rows, feed),
+        (ControlMode::Velocity, false) => by_sensor::<true, false, false, F>(simd, a, rows, feed),
+        (ControlMode::Velocity, true) => by_sensor::<true, false, true, F>(simd, a, rows, feed),
+        (ControlMode::Position, false) => by_sensor::<true, true, false, F>(simd, a, rows, feed),
+        (ControlMode::Position, true) => by_sensor::<true, true, true, F>(simd, a, rows, feed),
     }
 }
 
-/// [`by_shape`] after the loop: whether the sensor is exact (its reading
-/// then passes the plant through) and whether anything is recorded.
-fn by_sensor<const VELOCITY: bool, const POSITION: bool, F: Feed>(
+/// [`by_shape`] after the loop and the model: whether the sensor is exact
+/// (its reading then passes the plant through) and whether anything is recorded.
+fn by_sensor<const VELOCITY: bool, const POSITION: bool, const STRIBECK: bool, F: Feed>(
     simd: V3,
     a: Args<'_, '_>,
     rows: &mut [&mut [f64]],
@@ -79,19 +83,19 @@ fn by_sensor<const VELOCITY: bool, const POSITION: bool, F: Feed>(
     match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
         (false, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, false, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, false, STRIBECK, F> { a, rows, feed },
         ),
         (false, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, true, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, true, STRIBECK, F> { a, rows, feed },
         ),
         (true, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, false, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, false, STRIBECK, F> { a, rows, feed },
         ),
         (true, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, true, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, true, STRIBECK, F> { a, rows, feed },
         ),
     }
 }
@@ -106,6 +110,7 @@ struct Instance<
     const POSITION: bool,
     const SENSED: bool,
     const RECORD: bool,
+    const STRIBECK: bool,
     F,
 > {
     a: Args<'a, 'j>,
@@ -118,14 +123,15 @@ impl<
         const POSITION: bool,
         const SENSED: bool,
         const RECORD: bool,
+        const STRIBECK: bool,
         F: Feed,
-    > pulp::WithSimd for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, F>
+    > pulp::WithSimd for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>
 {
     type Output = Output;
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Output {
-        steps::<VELOCITY, POSITION, SENSED, RECORD, F>(self.a, self.rows, self.feed)
+        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>(self.a, self.rows, self.feed)
     }
 }
 
@@ -133,7 +139,7 @@ type Args<'a, 'j> = (
     &'a Job<'j>,
     Reference,
     &'a Shape,
-    &'a [Coefficients; REGISTERS_PER_GROUP],
+    &'a [Coefficients<'a>; REGISTERS_PER_GROUP],
     &'a [ClosedLoopConfig<f64>],
     &'a [Field],
     &'a Cancel,
@@ -148,6 +154,7 @@ fn steps<
     const POSITION: bool,
     const SENSED: bool,
     const RECORD: bool,
+    const STRIBECK: bool,
     F: Feed,
 >(
     (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
@@ -205,7 +212,7 @@ fn steps<
                     continue;
                 };
                 let inputs = (&feed, q);
-                need |= step::<VELOCITY, POSITION, SENSED, RECORD, F>(
+                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>(
                     shape, c, st, ac, sg, inputs, track,
                 ) << (q * MOTORS_PER_REGISTER);
             }
@@ -246,10 +253,11 @@ fn step<
     const POSITION: bool,
     const SENSED: bool,
     const RECORD: bool,
+    const STRIBECK: bool,
     F: Feed,
 >(
     shape: &Shape,
-    c: &Coefficients,
+    c: &Coefficients<'_>,
     s: &mut State,
     acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
     out: &mut Signals,
@@ -274,7 +282,7 @@ fn step<
     };
     let current = Lanes(s.current);
     let dis = observers.disturbance(&mut s.dob, current, measured);
-    let friction = c.model.torque(measured);
+    let friction = model::<STRIBECK>(c, measured);
     let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
     // the speed the velocity loop follows: omega_ref, plus the position
     // loop's output (from the measured angle) in position mode
@@ -291,7 +299,7 @@ fn step<
         input.omega_ref(q)
     };
     let from_reference = shape.friction_from_reference;
-    let at_reference = || c.model.torque(speed_command);
+    let at_reference = || model::<STRIBECK>(c, speed_command);
     let torque = (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
     let command = Command {
         pid: &c.velocity_pid,
@@ -359,6 +367,17 @@ fn step<
         0
     } else {
         (!plant.done).bits()
+    }
+}
+
+/// The controller's `F_hat(omega)`, with the Stribeck bump only in a group
+/// where some lane's model has one ([`Shape`]'s `stribeck`).
+#[inline(always)]
+fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
+    if STRIBECK {
+        c.model.torque(omega)
+    } else {
+        c.model.coulomb_viscous.torque(omega)
     }
 }
 

@@ -19,11 +19,15 @@
 //! DOB and the RTOB through the DOB's filter or its own, the compensation
 //! choice, the velocity PID with clamping anti-windup or torque mode, and
 //! the position PID around it, whose output limited to `speed_limit` plus
-//! `omega_ref` is the velocity loop's reference) and
-//! [`CoulombViscous::torque`] (the friction model `F_hat` without a Stribeck
-//! bump), instantiated for [`Lanes`] of four motors, with configs gathered
-//! from the lanes' own (`DobConfig::lanes`, ...). Each lane's operations are
-//! the `f64` step's, in the same order, so the results are its to the bit.
+//! `omega_ref` is the velocity loop's reference) and the friction model
+//! `F_hat`: [`StribeckModel::torque`], with each lane's own Stribeck bump
+//! (`Tc + (Ts - Tc)*phi(|omega|)`, `phi` read from that lane's own 257-point
+//! table, its own Stribeck velocity and exponent: a load per lane), or, in a
+//! group none of whose models has a bump (a separate instance of the step),
+//! `CoulombViscous::torque`, which never looks a table up; instantiated for
+//! [`Lanes`] of four motors, with configs gathered from the lanes' own
+//! (`DobConfig::lanes`, ...). Each lane's operations are the `f64` step's,
+//! in the same order, so the results are its to the bit.
 //!
 //! So is the plant, for an ideal current source with Coulomb + viscous
 //! friction: [`IdealPeriod::step`] (gathered from each lane's
@@ -47,8 +51,8 @@
 //!
 //! A structural choice uniform across the group is a branch around the
 //! lanes' code (mode, compensation, shared RTOB filter, `b_prev`, the
-//! sensor's structure, whether
-//! every lane's plant is the same both ways, which skips the plant's
+//! sensor's structure, whether some lane's model has a Stribeck bump,
+//! whether every lane's plant is the same both ways, which skips the plant's
 //! per-direction selects): the lanes' arithmetic is the same either way.
 //!
 //! # What falls back to the core
@@ -57,13 +61,14 @@
 //! a NaN) takes that one step through [`MotorConfig::step`] itself, the
 //! exact scalar code, and rejoins the lanes. A group any of whose configs is
 //! outside the fast case (another electrical model, Stribeck friction in the
-//! plant or the model, scaled units, or configs of one group that differ in
-//! mode, compensation, filter or sensor structure) runs the scalar
-//! group loop (`Lane::run_group` of the scalar core) instead. Tests check every motor bit
-//! for bit against [`ClosedLoopConfig::run`].
+//! plant, a low-speed extension of the controller, scaled units, or configs
+//! of one group that differ in mode, compensation, filter or sensor
+//! structure) runs the scalar group loop (`Lane::run_group` of the scalar
+//! core) instead; a Stribeck bump in the controller's model does not.
+//! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
 use stribeck_core::dob::DobState;
-use stribeck_core::friction::CoulombViscous;
+use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::motor::IdealPeriod;
 use stribeck_core::sensor::SensorState;
 use stribeck_core::{
@@ -105,6 +110,9 @@ struct Shape {
     previous_input: bool,
     /// Every lane's plant has the same discretisation both ways (no selects).
     symmetric: bool,
+    /// Some lane's friction model has a Stribeck bump (else the model is
+    /// Coulomb + viscous throughout, its shape never looked up).
+    stribeck: bool,
 }
 
 impl Shape {
@@ -125,12 +133,12 @@ type L = Lanes<MOTORS_PER_REGISTER>;
 
 /// Per-lane coefficients, read off each lane's config.
 #[derive(Clone, Copy, Debug)]
-struct Coefficients {
+struct Coefficients<'c> {
     sensor: SensorConfig<L>,
     // the controller's blocks, in lanes (the core's own step functions)
     dob: DobConfig<L>,
     rtob: RtobConfig<L>,
-    model: CoulombViscous<L>,
+    model: StribeckModel<L, LaneShapes<'c, MOTORS_PER_REGISTER>>,
     velocity_pid: PidConfig<L>,
     position_pid: PidConfig<L>,
     speed_limit: L,
@@ -143,7 +151,9 @@ struct Coefficients {
 /// The shape and coefficients of a group, or `None` if a config is outside
 /// the fast case (see the module docs). RegisterValues beyond `configs.len()` repeat
 /// the last config.
-fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGISTERS_PER_GROUP])> {
+fn plan(
+    configs: &[ClosedLoopConfig<f64>],
+) -> Option<(Shape, [Coefficients<'_>; REGISTERS_PER_GROUP])> {
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
@@ -151,7 +161,6 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
         let previous_input = k.dob().uses_previous_input;
         let fast = !k.is_extended()
             && *k.scaling() == Scaling::SI
-            && !k.friction_model().has_stribeck
             && k.rtob().observer.uses_previous_input == previous_input;
         fast.then_some(Shape {
             mode: k.mode(),
@@ -161,22 +170,29 @@ fn plan(configs: &[ClosedLoopConfig<f64>]) -> Option<(Shape, [Coefficients; REGI
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             symmetric: plant.is_symmetric(),
+            stribeck: k.friction_model().has_stribeck,
         })
     };
     let shape = shape_of(first)?;
-    let mut symmetric = true;
+    let (mut symmetric, mut stribeck) = (true, false);
     for c in configs {
         let other = shape_of(c)?;
         if (Shape {
             symmetric: shape.symmetric,
+            stribeck: shape.stribeck,
             ..other
         }) != shape
         {
             return None;
         }
         symmetric &= other.symmetric;
+        stribeck |= other.stribeck;
     }
-    let shape = Shape { symmetric, ..shape };
+    let shape = Shape {
+        symmetric,
+        stribeck,
+        ..shape
+    };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let mut plants = [first.motor.ideal_plant()?; GROUP_SIZE];
     for (l, p) in plants.iter_mut().enumerate() {
@@ -193,7 +209,7 @@ fn coefficients<'c>(
     q: usize,
     lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
     plants: &[&IdealPeriod<f64>; GROUP_SIZE],
-) -> Coefficients {
+) -> Coefficients<'c> {
     let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues {
         core::array::from_fn(|j| f(lane(q * MOTORS_PER_REGISTER + j)))
     };
@@ -209,7 +225,7 @@ fn coefficients<'c>(
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
-        model: CoulombViscous::lanes(&controllers.map(|k| k.friction_model())),
+        model: StribeckModel::lanes(&controllers.map(|k| k.friction_model())),
         velocity_pid: PidConfig::lanes(&controllers.map(|k| k.velocity_pid())),
         position_pid: PidConfig::lanes(&controllers.map(|k| k.position_pid())),
         speed_limit: Lanes(v(&|c| c.controller.speed_limit())),
