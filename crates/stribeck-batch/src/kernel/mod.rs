@@ -29,11 +29,17 @@
 //! (`DobConfig::lanes`, ...). Each lane's operations are the `f64` step's,
 //! in the same order, so the results are its to the bit.
 //!
-//! So is the plant, for an ideal current source with Coulomb + viscous
-//! friction: [`IdealPeriod::step`] (gathered from each lane's
+//! So is the plant. For an ideal current source with Coulomb + viscous
+//! friction it is [`IdealPeriod::step`] (gathered from each lane's
 //! [`MotorConfig::ideal_plant`]), the whole-period step that
 //! [`MotorConfig::step`] takes first, in its two cheap cases (sliding a whole
-//! period one way, stuck at zero speed); and the metrics' per-sample terms
+//! period one way, stuck at zero speed). For every other plant with the
+//! static friction law (a Stribeck bump, a current lag, a voltage-driven
+//! armature with or without its supply limit) it is the substeps themselves,
+//! [`StaticPlant::step`] (gathered from each lane's
+//! [`MotorConfig::static_plant`]; the lanes of a quad share the electrical
+//! model and the number of substeps), with no fallback. The metrics'
+//! per-sample terms are the core's too
 //! (`crate::metrics::Running`, the scalar [`crate::Accumulator::record`]'s).
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
 //! order (Rust never contracts `a*b + c` into an FMA, and nothing here is
@@ -57,14 +63,15 @@
 //!
 //! # What falls back to the core
 //!
-//! A lane whose plant step is neither (a zero crossing to find, a breakaway,
-//! a NaN) takes that one step through [`MotorConfig::step`] itself, the
-//! exact scalar code, and rejoins the lanes. A group any of whose configs is
-//! outside the fast case (another electrical model, Stribeck friction in the
-//! plant, a low-speed extension of the controller, scaled units, or configs
-//! of one group that differ in mode, compensation, filter or sensor
-//! structure) runs the scalar group loop (`Lane::run_group` of the scalar
-//! core) instead; a Stribeck bump in the controller's model does not.
+//! A lane whose whole-period step is neither (a zero crossing to find, a
+//! breakaway, a NaN) takes that one step through [`MotorConfig::step`]
+//! itself, the exact scalar code, and rejoins the lanes. A group any of
+//! whose configs is outside the fast case (LuGre friction in the plant, a
+//! low-speed extension of the controller, scaled units, or configs of one
+//! group that differ in mode, compensation, filter, sensor structure or the
+//! plant's kind, or of one quad in the electrical model or the substeps)
+//! runs the scalar group loop (`Lane::run_group` of the scalar core)
+//! instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
 use stribeck_core::dob::DobState;
