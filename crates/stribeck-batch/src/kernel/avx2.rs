@@ -4,13 +4,14 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
+use stribeck_core::motor::StaticPlant;
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
-    constant, Coefficients, LanePlant, Out, Shape, Signals, Source, State, GROUP_SIZE, L,
-    MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    constant, Coefficients, LanePlant, Out, PlantShape, Shape, Signals, Source, State, GROUP_SIZE,
+    L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
@@ -61,20 +62,35 @@ impl Kernel<'_, '_, '_> {
 }
 
 fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F) -> Output {
-    // a group whose models have no Stribeck bump runs an instance without it
-    match (a.2.mode, a.2.stribeck) {
-        (ControlMode::None, false) => by_sensor::<false, false, false, F>(simd, a, rows, feed),
-        (ControlMode::None, true) => by_sensor::<false, false, true, F>(simd, a, rows, feed),
-        (ControlMode::Velocity, false) => by_sensor::<true, false, false, F>(simd, a, rows, feed),
-        (ControlMode::Velocity, true) => by_sensor::<true, false, true, F>(simd, a, rows, feed),
-        (ControlMode::Position, false) => by_sensor::<true, true, false, F>(simd, a, rows, feed),
-        (ControlMode::Position, true) => by_sensor::<true, true, true, F>(simd, a, rows, feed),
+    use ControlMode::{None as Torque, Position, Velocity};
+    use PlantShape::{Period, Substeps};
+    // a group whose models have no Stribeck bump runs an instance without
+    // it, and a group whose plant takes substeps an instance of its own (in
+    // the same loop the substeps' code spills the whole-period step's
+    // registers: 49.9 instructions per motor-step of the common case where
+    // 43.0 without it); the substeps' groups always take the model's bump
+    match (a.2.mode, a.2.plant, a.2.stribeck) {
+        (Torque, Period, false) => by_sensor::<false, false, false, false, F>(simd, a, rows, feed),
+        (Torque, Period, true) => by_sensor::<false, false, true, false, F>(simd, a, rows, feed),
+        (Torque, Substeps, _) => by_sensor::<false, false, true, true, F>(simd, a, rows, feed),
+        (Velocity, Period, false) => by_sensor::<true, false, false, false, F>(simd, a, rows, feed),
+        (Velocity, Period, true) => by_sensor::<true, false, true, false, F>(simd, a, rows, feed),
+        (Velocity, Substeps, _) => by_sensor::<true, false, true, true, F>(simd, a, rows, feed),
+        (Position, Period, false) => by_sensor::<true, true, false, false, F>(simd, a, rows, feed),
+        (Position, Period, true) => by_sensor::<true, true, true, false, F>(simd, a, rows, feed),
+        (Position, Substeps, _) => by_sensor::<true, true, true, true, F>(simd, a, rows, feed),
     }
 }
 
 /// [`by_shape`] after the loop and the model: whether the sensor is exact
 /// (its reading then passes the plant through) and whether anything is recorded.
-fn by_sensor<const VELOCITY: bool, const POSITION: bool, const STRIBECK: bool, F: Feed>(
+fn by_sensor<
+    const VELOCITY: bool,
+    const POSITION: bool,
+    const STRIBECK: bool,
+    const SUBSTEPS: bool,
+    F: Feed,
+>(
     simd: V3,
     a: Args<'_, '_>,
     rows: &mut [&mut [f64]],
@@ -83,19 +99,19 @@ fn by_sensor<const VELOCITY: bool, const POSITION: bool, const STRIBECK: bool, F
     match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
         (false, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, false, STRIBECK, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, F> { a, rows, feed },
         ),
         (false, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, true, STRIBECK, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, F> { a, rows, feed },
         ),
         (true, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, false, STRIBECK, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, F> { a, rows, feed },
         ),
         (true, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, true, STRIBECK, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, F> { a, rows, feed },
         ),
     }
 }
@@ -111,6 +127,7 @@ struct Instance<
     const SENSED: bool,
     const RECORD: bool,
     const STRIBECK: bool,
+    const SUBSTEPS: bool,
     F,
 > {
     a: Args<'a, 'j>,
@@ -124,14 +141,18 @@ impl<
         const SENSED: bool,
         const RECORD: bool,
         const STRIBECK: bool,
+        const SUBSTEPS: bool,
         F: Feed,
-    > pulp::WithSimd for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>
+    > pulp::WithSimd
+    for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>
 {
     type Output = Output;
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Output {
-        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>(self.a, self.rows, self.feed)
+        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
+            self.a, self.rows, self.feed,
+        )
     }
 }
 
@@ -155,6 +176,7 @@ fn steps<
     const SENSED: bool,
     const RECORD: bool,
     const STRIBECK: bool,
+    const SUBSTEPS: bool,
     F: Feed,
 >(
     (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
@@ -212,7 +234,7 @@ fn steps<
                     continue;
                 };
                 let inputs = (&feed, q);
-                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, F>(
+                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
                     shape, c, st, ac, sg, inputs, track,
                 ) << (q * MOTORS_PER_REGISTER);
             }
@@ -254,6 +276,7 @@ fn step<
     const SENSED: bool,
     const RECORD: bool,
     const STRIBECK: bool,
+    const SUBSTEPS: bool,
     F: Feed,
 >(
     shape: &Shape,
@@ -353,18 +376,11 @@ fn step<
             let need = if p.all_done { 0 } else { (!p.done).bits() };
             ([p.theta, p.omega, p.friction, i], need)
         }
-        LanePlant::Substeps(substeps) => {
-            let mut x = [
-                theta,
-                omega,
-                Lanes(s.armature_current),
-                Lanes(s.current_integral),
-            ];
-            let first = substeps.step(&mut x, i, tau);
-            let [theta, omega, current, integral] = x;
-            (s.armature_current, s.current_integral) = (current.0, integral.0);
-            ([theta, omega, first.friction, first.current], 0)
-        }
+        LanePlant::Substeps(p) if SUBSTEPS => (substeps(p, s, [theta, omega], i, tau), 0),
+        // the plan gives substeps to the SUBSTEPS instances only (here the
+        // substeps' code would cost the whole-period step its registers):
+        // should it come here, every lane takes the core's own step
+        LanePlant::Substeps(_) => ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1),
     };
     let [theta_next, omega_next, friction, current] = plant;
     s.theta = theta_next.0;
@@ -396,6 +412,22 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
     }
 }
 
+/// A quad's plant over one period by the core's substeps: `[theta, omega,
+/// friction, current]` (the friction and current of the first substep).
+#[inline(always)]
+fn substeps(p: &StaticPlant<L>, s: &mut State, [theta, omega]: [L; 2], i: L, tau: L) -> [L; 4] {
+    let mut x = [
+        theta,
+        omega,
+        Lanes(s.armature_current),
+        Lanes(s.current_integral),
+    ];
+    let first = p.step(&mut x, i, tau);
+    let [theta, omega, current, integral] = x;
+    (s.armature_current, s.current_integral) = (current.0, integral.0);
+    [theta, omega, first.friction, first.current]
+}
+
 /// The plant step of the lanes in `need`, by the core's own code.
 #[inline(never)]
 #[cold]
@@ -421,6 +453,8 @@ fn fall_back(
         let mut motor = MotorState {
             theta: s.theta[j],
             omega: s.omega[j],
+            current: s.armature_current[j],
+            current_error_integral: s.current_integral[j],
             ..MotorState::default()
         };
         let input = feed.lane(l);
@@ -433,12 +467,15 @@ fn fall_back(
         let plant = config.motor.step(&mut motor, applied, input.tau_ext);
         s.theta[j] = motor.theta;
         s.omega[j] = motor.omega;
-        if let Some(friction) = out
-            .0
-            .get_mut(Out::TauFric as usize)
-            .and_then(|r| r.get_mut(j))
-        {
-            *friction = plant.friction;
+        s.armature_current[j] = motor.current;
+        s.current_integral[j] = motor.current_error_integral;
+        for (field, value) in [
+            (Out::TauFric, plant.friction),
+            (Out::Current, plant.current),
+        ] {
+            if let Some(slot) = out.0.get_mut(field as usize).and_then(|r| r.get_mut(j)) {
+                *slot = value;
+            }
         }
     }
 }
