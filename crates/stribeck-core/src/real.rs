@@ -81,16 +81,6 @@ fn floor_lane(x: f64) -> f64 {
     }
 }
 
-/// `x` truncated towards zero, for `|x| < 2^52` (and `x` itself beyond).
-#[inline(always)]
-fn trunc_lane(x: f64) -> f64 {
-    if x < 0.0 {
-        -floor_lane(-x)
-    } else {
-        floor_lane(x)
-    }
-}
-
 /// The `f64` whose bits are `high << 32`: a bound on the high word of `|x|`
 /// in `libm::exp` as a bound on `|x|` itself (positive floats order as
 /// their bits do).
@@ -125,54 +115,57 @@ fn power_of_two(n: f64) -> f64 {
     f64::from_bits((n + (INTEGERS_FROM + 1023.0)).to_bits() << 52)
 }
 
-/// `libm::exp` (FreeBSD `e_exp.c`) with each case a select: the argument
-/// reduction `x = k ln2 + r` (`k = 0` for `|x| <= ln2/2`, where the
-/// reduction then gives `r = x` exactly), the rational approximation on
-/// `r`, the scaling by `2^k` (`libm::scalbn`'s one pre-scaling step where
-/// `2^k` is out of range, which is all `exp` needs), then the special cases:
-/// NaN, overflow, underflow to 0 and `|x| <= 2^-28` (`1 + x`).
+/// `libm::exp` (FreeBSD `e_exp.c`) for lanes, each case a select and each
+/// operation one over all lanes (so that it packs: a per-lane function
+/// with these branches stays scalar): the argument reduction `x = k ln2 + r`
+/// (`k = 0` for `|x| <= ln2/2`, where the reduction then gives `r = x`
+/// exactly; elsewhere `x != 0`, so its sign is `x < 0`), the rational
+/// approximation on `r`, the scaling by `2^k` (`libm::scalbn`'s one
+/// pre-scaling step where `2^k` is out of range, which is all `exp` needs;
+/// with `k = 0` the product is `y * 1`, `y` itself), then the special
+/// cases: NaN, overflow, underflow to 0 and `|x| <= 2^-28` (`1 + x`).
 #[inline(always)]
 #[allow(clippy::excessive_precision)] // libm's bounds, as it spells them
-fn exp_lane(x: f64) -> f64 {
-    let magnitude = f64::from_bits(x.to_bits() & !(1u64 << 63));
-    let negative = x.to_bits() >> 63 == 1;
-    let k = if magnitude >= from_high_word(0x3ff0_a2b2) {
-        trunc_lane(INVLN2 * x + if negative { -0.5 } else { 0.5 })
-    } else if magnitude >= from_high_word(0x3fd6_2e43) {
-        if negative {
-            -1.0
-        } else {
-            1.0
-        }
-    } else {
-        0.0
-    };
-    let hi = x - k * LN2HI;
-    let lo = k * LN2LO;
+fn exp_lanes<const N: usize>(x: Lanes<N>) -> Lanes<N> {
+    type T<const N: usize> = Lanes<N>;
+    let c = T::<N>::splat;
+    let magnitude = x.abs();
+    let negative = x.cmp_lt(T::ZERO);
+    let sign = T::select(negative, c(-1.0), c(1.0));
+    let t = c(INVLN2) * x + T::select(negative, c(-0.5), c(0.5));
+    let truncated = T::select(t.cmp_lt(T::ZERO), -(-t).floor(), t.floor());
+    let k = T::select(
+        magnitude.cmp_ge(c(from_high_word(0x3ff0_a2b2))),
+        truncated,
+        T::select(magnitude.cmp_ge(c(from_high_word(0x3fd6_2e43))), sign, T::ZERO),
+    );
+    let hi = x - k * c(LN2HI);
+    let lo = k * c(LN2LO);
     let r = hi - lo;
     let rr = r * r;
-    let c = r - rr * (P1 + rr * (P2 + rr * (P3 + rr * (P4 + rr * P5))));
-    let y = 1.0 + (r * c / (2.0 - c) - lo + hi);
-    // scalbn(y, k); with k = 0 the product is y * 1, y itself
-    let (y, n) = if k > 1023.0 {
-        (y * from_high_word(0x7fe0_0000), k - 1023.0)
-    } else if k < -1022.0 {
-        (y * f64::from_bits(0x0360_0000_0000_0000), k + 969.0)
-    } else {
-        (y, k)
-    };
-    let scaled = y * power_of_two(n);
-    if x.is_nan() {
-        x
-    } else if x > 709.782_712_893_383_973_096 {
-        x * from_high_word(0x7fe0_0000)
-    } else if x < -745.133_219_101_941_108_42 {
-        0.0
-    } else if magnitude < from_high_word(0x3e30_0001) {
-        1.0 + x
-    } else {
-        scaled
-    }
+    let p = c(P1) + rr * (c(P2) + rr * (c(P3) + rr * (c(P4) + rr * c(P5))));
+    let q = r - rr * p;
+    let y = c(1.0) + ((r * q).div(c(2.0) - q) - lo + hi);
+    let (over, under) = (k.cmp_gt(c(1023.0)), k.cmp_lt(c(-1022.0)));
+    let prescale = T::select(
+        over,
+        c(from_high_word(0x7fe0_0000)),
+        T::select(under, c(f64::from_bits(0x0360_0000_0000_0000)), c(1.0)),
+    );
+    let n = k - T::select(over, c(1023.0), T::select(under, c(-969.0), T::ZERO));
+    let scaled = (y * prescale) * Lanes(n.0.map(power_of_two));
+    let result = T::select(
+        magnitude.cmp_lt(c(from_high_word(0x3e30_0001))),
+        c(1.0) + x,
+        scaled,
+    );
+    let result = T::select(x.cmp_lt(c(-745.133_219_101_941_108_42)), T::ZERO, result);
+    let result = T::select(
+        x.cmp_gt(c(709.782_712_893_383_973_096)),
+        x * c(from_high_word(0x7fe0_0000)),
+        result,
+    );
+    T::select(x.cmp_eq(x), result, x)
 }
 
 impl<const N: usize> Real for Lanes<N> {
@@ -194,7 +187,7 @@ impl<const N: usize> Real for Lanes<N> {
     }
     #[inline(always)]
     fn exp(self) -> Self {
-        Lanes(self.0.map(exp_lane))
+        exp_lanes(self)
     }
     #[inline(always)]
     fn pow(self, e: Self) -> Self {
