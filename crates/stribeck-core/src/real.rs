@@ -126,9 +126,16 @@ fn power_of_two(n: f64) -> f64 {
 /// cases: NaN, overflow, underflow to 0 and `|x| <= 2^-28` (`1 + x`).
 #[inline(always)]
 #[allow(clippy::excessive_precision)] // libm's bounds, as it spells them
-fn exp_lanes<const N: usize>(x: Lanes<N>) -> Lanes<N> {
+fn exp_lanes<const N: usize>(given: Lanes<N>) -> Lanes<N> {
     type T<const N: usize> = Lanes<N>;
     let c = T::<N>::splat;
+    let (lowest, highest) = (c(-745.133_219_101_941_108_42), c(709.782_712_893_383_973_096));
+    // the special cases' lanes (beyond the range, NaN) take the general
+    // path at 0, whose value is then replaced: at their own argument it
+    // would scale by garbage powers of two and could pass through
+    // subnormal numbers, which cost a microcode assist per operation
+    let special = !(given.cmp_ge(lowest) & given.cmp_le(highest));
+    let x = T::select(special, T::ZERO, given);
     let magnitude = x.abs();
     let negative = x.cmp_lt(T::ZERO);
     let sign = T::select(negative, c(-1.0), c(1.0));
@@ -159,13 +166,13 @@ fn exp_lanes<const N: usize>(x: Lanes<N>) -> Lanes<N> {
         c(1.0) + x,
         scaled,
     );
-    let result = T::select(x.cmp_lt(c(-745.133_219_101_941_108_42)), T::ZERO, result);
+    let result = T::select(given.cmp_lt(lowest), T::ZERO, result);
     let result = T::select(
-        x.cmp_gt(c(709.782_712_893_383_973_096)),
-        x * c(from_high_word(0x7fe0_0000)),
+        given.cmp_gt(highest),
+        given * c(from_high_word(0x7fe0_0000)),
         result,
     );
-    T::select(x.cmp_eq(x), result, x)
+    T::select(given.cmp_eq(given), result, given)
 }
 
 impl<const N: usize> Real for Lanes<N> {
