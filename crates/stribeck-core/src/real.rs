@@ -140,7 +140,10 @@ fn power_of_two(n: f64) -> f64 {
 fn exp_lanes<const N: usize>(given: Lanes<N>) -> Lanes<N> {
     type T<const N: usize> = Lanes<N>;
     let c = T::<N>::splat;
-    let (lowest, highest) = (c(-745.133_219_101_941_108_42), c(709.782_712_893_383_973_096));
+    let (lowest, highest) = (
+        c(-745.133_219_101_941_108_42),
+        c(709.782_712_893_383_973_096),
+    );
     // the special cases' lanes (beyond the range, NaN) take the general
     // path at 0, whose value is then replaced: at their own argument it
     // would scale by garbage powers of two and could pass through
@@ -155,7 +158,11 @@ fn exp_lanes<const N: usize>(given: Lanes<N>) -> Lanes<N> {
     let k = T::select(
         magnitude.cmp_ge(c(from_high_word(0x3ff0_a2b2))),
         truncated,
-        T::select(magnitude.cmp_ge(c(from_high_word(0x3fd6_2e43))), sign, T::ZERO),
+        T::select(
+            magnitude.cmp_ge(c(from_high_word(0x3fd6_2e43))),
+            sign,
+            T::ZERO,
+        ),
     );
     let hi = x - k * c(LN2HI);
     let lo = k * c(LN2LO);
