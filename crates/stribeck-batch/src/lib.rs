@@ -188,6 +188,10 @@ pub struct Outcome {
     pub lane_parallel_motors: usize,
 }
 
+/// Stack of each batch worker thread, bytes (reserved, touched only as deep
+/// as a step goes).
+const KERNEL_STACK: usize = 32 << 20;
+
 /// Runs `job.motors` closed loops, motor `m` built by `build(m)`.
 ///
 /// Builders run on the worker threads, one call per motor. If some fail,
@@ -255,6 +259,10 @@ where
     }
     let pool = rayon::ThreadPoolBuilder::new()
         .num_threads(job.threads)
+        // the kernel's instances inline every block of the step (the
+        // substeps' plant, exp, the Stribeck lookup): unoptimised, one frame
+        // takes more than the 2 MiB a thread gets by default
+        .stack_size(KERNEL_STACK)
         .build()
         .map_err(|e| BatchError::Threads(e.to_string()))?;
     let reference = Reference::of(&job.inputs, steps);
