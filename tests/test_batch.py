@@ -258,15 +258,20 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
 
 
 def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
-    """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel), the second with one
-    (scalar loop), the last partial one without; f32 and a Stribeck config run no motor in the kernel."""
+    """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel: the whole-period step),
+    the second with one in every other motor (the two plants' steps in one group: scalar loop), the last
+    partial one without; a Stribeck config (kernel: the substeps) runs every motor in the kernel, f32 and
+    a LuGre plant none."""
     size = stribeck._native.GROUP_SIZE
     motors = 2 * size + 3
     static = np.full(motors, table1.friction.coulomb)
-    static[size:2 * size] *= 1.5
+    static[size:2 * size:2] *= 1.5
     params = {"friction.static": static}
     result = stribeck.simulate_batch(table1, 0.01, params=params, record="metrics")
     assert result.lane_parallel_motors == ((size + 3) if KERNEL else 0)
     assert stribeck.simulate_batch(table1, 0.01, motors=motors, precision="f32").lane_parallel_motors == 0
     bump = replace(table1, friction=replace(table1.friction, static=1.5 * table1.friction.coulomb))
-    assert stribeck.simulate_batch(bump, 0.01, motors=motors).lane_parallel_motors == 0
+    assert stribeck.simulate_batch(bump, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
+    lugre = replace(table1, friction=replace(table1.friction, model="lugre", bristle_stiffness=50.0,
+                                             bristle_damping=0.05))
+    assert stribeck.simulate_batch(lugre, 0.01, motors=motors).lane_parallel_motors == 0

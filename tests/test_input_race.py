@@ -59,7 +59,7 @@ def test_a_thread_writing_nan_into_tau_ext_cannot_change_simulate(slow):
 def test_a_thread_writing_nan_into_inputs_and_params_cannot_change_a_batch(slow):
     inertia = slow.motor.inertia * np.linspace(0.9, 1.1, 4)
     reference = np.linspace(0.0, 5.0, slow.steps(0.05))
-    # the lag's plant is outside the lane kernel: the scalar group loop, which takes the 10000 substeps
+    # the lane kernel takes the lag's plant, 10000 substeps a period
     cfg = replace(slow, controller="velocity", velocity_pid=stribeck.Pid(kp=0.05))
     signals = ["omega", "i_ref", "omega_ref"]
     clean = stribeck.simulate_batch(cfg, 0.05, params={"motor.inertia": inertia.copy()},
