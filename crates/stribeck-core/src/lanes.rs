@@ -268,6 +268,19 @@ impl<const N: usize> Number for Lanes<N> {
     }
 }
 
+/// `[f(each[0]), ...]`, or `None` if `f` refuses any: `N` configs'
+/// parts, each present, to gather into lanes.
+pub fn all_of<A, R: Copy, const N: usize>(
+    each: &[A; N],
+    f: impl Fn(&A) -> Option<R>,
+) -> Option<[R; N]> {
+    let mut out = [f(each.first()?)?; N];
+    for (o, a) in out.iter_mut().zip(each) {
+        *o = f(a)?;
+    }
+    Some(out)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -76,6 +76,7 @@
 
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
+use stribeck_core::lanes::all_of;
 use stribeck_core::motor::{IdealPeriod, StaticPlant};
 use stribeck_core::sensor::SensorState;
 use stribeck_core::{
@@ -232,18 +233,6 @@ fn plan(
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
     Some((shape, [a?, b?, c?, d?]))
-}
-
-/// `[f(each[0]), ...]`, or `None` if `f` refuses any.
-fn all_of<A, R: Copy, const N: usize>(
-    each: &[A; N],
-    f: impl Fn(&A) -> Option<R>,
-) -> Option<[R; N]> {
-    let mut out = [f(each.first()?)?; N];
-    for (o, a) in out.iter_mut().zip(each) {
-        *o = f(a)?;
-    }
-    Some(out)
 }
 
 /// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of

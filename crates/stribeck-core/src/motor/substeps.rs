@@ -30,7 +30,7 @@
 use super::linear::{Discrete, Linear};
 use super::MotorStep;
 use crate::friction::StaticLaw;
-use crate::lanes::Lanes;
+use crate::lanes::{all_of, Lanes};
 use crate::real::Real;
 use crate::scalar::Number;
 
@@ -310,18 +310,6 @@ impl<const N: usize> StaticPlant<Lanes<N>> {
             armature: Armature::lanes(&each.map(|p| &p.armature))?,
         })
     }
-}
-
-/// `[f(each[0]), ...]`, or `None` if `f` refuses any.
-fn all_of<A, R: Copy, const N: usize>(
-    each: &[A; N],
-    f: impl Fn(&A) -> Option<R>,
-) -> Option<[R; N]> {
-    let mut out = [f(each.first()?)?; N];
-    for (o, a) in out.iter_mut().zip(each) {
-        *o = f(a)?;
-    }
-    Some(out)
 }
 
 impl<const N: usize> Armature<Lanes<N>> {
