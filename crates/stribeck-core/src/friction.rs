@@ -252,20 +252,24 @@ impl<T: Real> StaticLaw<T> {
     }
 
     /// `exp(-|omega/omega_s|^delta)` in [0, 1] (`delta = 2`: `exp(-x*x)`,
-    /// without `pow`).
+    /// without `pow`). (No closures here or in [`Self::kinetic`], and `exp`
+    /// written once: a closure called twice is not inlined, and then runs
+    /// without the kernel's SIMD features.)
     #[inline(always)]
     pub fn shape(&self, omega: T) -> T {
         let x = omega.abs().div(self.stribeck_velocity);
         let square = self.stribeck_exponent.cmp_eq(T::splat(2.0));
-        let gaussian = || (-x * x).exp();
-        let general = || (-x.pow(self.stribeck_exponent)).exp();
-        if T::all(square) {
-            gaussian()
-        } else if T::all(!square) {
-            general()
+        let exponent = if T::all(square) {
+            -x * x
         } else {
-            T::select(square, gaussian(), general())
-        }
+            let general = -x.pow(self.stribeck_exponent);
+            if T::all(!square) {
+                general
+            } else {
+                T::select(square, -x * x, general)
+            }
+        };
+        exponent.exp()
     }
 
     /// Friction without its viscous part while sliding at `omega != 0`:
@@ -275,13 +279,15 @@ impl<T: Real> StaticLaw<T> {
     pub fn kinetic(&self, omega: T) -> T {
         let d = self.direction(omega);
         let bump = d.breakaway.cmp_gt(d.coulomb);
-        let with_bump = || d.coulomb + (d.breakaway - d.coulomb) * self.shape(omega);
         let magnitude = if T::all(!bump) {
             d.coulomb
-        } else if T::all(bump) {
-            with_bump()
         } else {
-            T::select(bump, with_bump(), d.coulomb)
+            let with_bump = d.coulomb + (d.breakaway - d.coulomb) * self.shape(omega);
+            if T::all(bump) {
+                with_bump
+            } else {
+                T::select(bump, with_bump, d.coulomb)
+            }
         };
         T::select(omega.cmp_ge(T::ZERO), magnitude, -magnitude)
     }

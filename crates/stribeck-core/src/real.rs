@@ -59,6 +59,17 @@ impl Real for f64 {
 /// `2^52`: from there on every `f64` is an integer.
 const INTEGERS_FROM: f64 = 4_503_599_627_370_496.0;
 
+/// `f(x)` in every lane, a loop the optimiser packs (`array::map` is a
+/// call it does not always inline, and then runs without the kernel's
+/// SIMD features).
+#[inline(always)]
+fn each_lane<const N: usize>(mut x: Lanes<N>, f: fn(f64) -> f64) -> Lanes<N> {
+    for v in x.0.iter_mut() {
+        *v = f(*v);
+    }
+    x
+}
+
 /// `floor(x)` with operations that pack (add, compare, select), exactly
 /// `libm::floor` (tested): below `2^52` in magnitude, `x + 2^52 - 2^52` (for
 /// `x < 0`: `x - 2^52 + 2^52`) is `x` rounded to an integer, one less where
@@ -167,7 +178,7 @@ fn exp_lanes<const N: usize>(given: Lanes<N>) -> Lanes<N> {
         T::select(under, c(f64::from_bits(0x0360_0000_0000_0000)), c(1.0)),
     );
     let n = k - T::select(over, c(1023.0), T::select(under, c(-969.0), T::ZERO));
-    let scaled = (y * prescale) * Lanes(n.0.map(power_of_two));
+    let scaled = (y * prescale) * each_lane(n, power_of_two);
     let result = T::select(
         magnitude.cmp_lt(c(from_high_word(0x3e30_0001))),
         c(1.0) + x,
@@ -185,7 +196,7 @@ fn exp_lanes<const N: usize>(given: Lanes<N>) -> Lanes<N> {
 impl<const N: usize> Real for Lanes<N> {
     #[inline(always)]
     fn floor(self) -> Self {
-        Lanes(self.0.map(floor_lane))
+        each_lane(self, floor_lane)
     }
     #[inline(always)]
     fn splat(v: f64) -> Self {

@@ -99,19 +99,39 @@ fn by_sensor<
     match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
         (false, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, F> {
+                simd,
+                a,
+                rows,
+                feed,
+            },
         ),
         (false, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, F> {
+                simd,
+                a,
+                rows,
+                feed,
+            },
         ),
         (true, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, F> {
+                simd,
+                a,
+                rows,
+                feed,
+            },
         ),
         (true, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, F> { a, rows, feed },
+            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, F> {
+                simd,
+                a,
+                rows,
+                feed,
+            },
         ),
     }
 }
@@ -130,6 +150,7 @@ struct Instance<
     const SUBSTEPS: bool,
     F,
 > {
+    simd: V3,
     a: Args<'a, 'j>,
     rows: &'g mut [&'r mut [f64]],
     feed: F,
@@ -151,7 +172,7 @@ impl<
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> Output {
         steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
-            self.a, self.rows, self.feed,
+            self.simd, self.a, self.rows, self.feed,
         )
     }
 }
@@ -179,6 +200,7 @@ fn steps<
     const SUBSTEPS: bool,
     F: Feed,
 >(
+    simd: V3,
     (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
     rows: &mut [&mut [f64]],
     mut feed: F,
@@ -235,7 +257,7 @@ fn steps<
                 };
                 let inputs = (&feed, q);
                 need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
-                    shape, c, st, ac, sg, inputs, track,
+                    simd, shape, c, st, ac, sg, inputs, track,
                 ) << (q * MOTORS_PER_REGISTER);
             }
             if need != 0 {
@@ -279,6 +301,7 @@ fn step<
     const SUBSTEPS: bool,
     F: Feed,
 >(
+    simd: V3,
     shape: &Shape,
     c: &Coefficients<'_>,
     s: &mut State,
@@ -376,7 +399,7 @@ fn step<
             let need = if p.all_done { 0 } else { (!p.done).bits() };
             ([p.theta, p.omega, p.friction, i], need)
         }
-        LanePlant::Substeps(p) if SUBSTEPS => (substeps(p, s, [theta, omega], i, tau), 0),
+        LanePlant::Substeps(p) if SUBSTEPS => (substeps(simd, p, s, [theta, omega], i, tau), 0),
         // the plan gives substeps to the SUBSTEPS instances only (here the
         // substeps' code would cost the whole-period step its registers):
         // should it come here, every lane takes the core's own step
@@ -414,18 +437,42 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
 
 /// A quad's plant over one period by the core's substeps: `[theta, omega,
 /// friction, current]` (the friction and current of the first substep).
-#[inline(always)]
-fn substeps(p: &StaticPlant<L>, s: &mut State, [theta, omega]: [L; 2], i: L, tau: L) -> [L; 4] {
-    let mut x = [
-        theta,
-        omega,
-        Lanes(s.armature_current),
-        Lanes(s.current_integral),
-    ];
-    let first = p.step(&mut x, i, tau);
-    let [theta, omega, current, integral] = x;
-    (s.armature_current, s.current_integral) = (current.0, integral.0);
-    [theta, omega, first.friction, first.current]
+/// One function, in an AVX2 context of its own, that the 24 instances with
+/// substeps call: inlined into each, its code (the friction law's `exp`,
+/// ten substeps' selects) took the release build past 9 minutes; the call
+/// costs a few instructions against the substeps' hundreds.
+#[inline(never)]
+fn substeps(simd: V3, p: &StaticPlant<L>, s: &mut State, x: [L; 2], i: L, tau: L) -> [L; 4] {
+    pulp::Simd::vectorize(simd, Substeps { p, s, x, i, tau })
+}
+
+/// [`substeps`]' arguments, as `pulp` runs it.
+struct Substeps<'a> {
+    p: &'a StaticPlant<L>,
+    s: &'a mut State,
+    x: [L; 2],
+    i: L,
+    tau: L,
+}
+
+impl pulp::WithSimd for Substeps<'_> {
+    type Output = [L; 4];
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> [L; 4] {
+        let Substeps { p, s, x, i, tau } = self;
+        let [theta, omega] = x;
+        let mut x = [
+            theta,
+            omega,
+            Lanes(s.armature_current),
+            Lanes(s.current_integral),
+        ];
+        let first = p.step(&mut x, i, tau);
+        let [theta, omega, current, integral] = x;
+        (s.armature_current, s.current_integral) = (current.0, integral.0);
+        [theta, omega, first.friction, first.current]
+    }
 }
 
 /// The plant step of the lanes in `need`, by the core's own code.

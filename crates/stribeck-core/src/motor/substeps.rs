@@ -188,24 +188,17 @@ impl<T: Real> StaticPlant<T> {
             current: T::ZERO,
         };
         for n in 0..self.substeps {
-            let [theta, omega, current, integral] = *x;
+            let [_, _, current, integral] = *x;
             let v = limit.kp * (i_ref - current) + limit.ki * integral;
             let within = v.abs().cmp_le(limit.supply);
-            let saturated = |x: &mut [T; 4]| {
-                let mut armature = [theta, omega, current];
-                let v = v.clamp_to(-limit.supply, limit.supply);
-                let step = self.substep(&limit.saturated, &mut armature, v, tau_ext);
-                [x[0], x[1], x[2]] = armature;
-                step
-            };
             let step = if T::all(within) {
                 self.substep(linear, x, i_ref, tau_ext)
             } else if T::all(!within) {
-                saturated(x)
+                self.saturated_substep(limit, x, v, tau_ext)
             } else {
                 let mut free = *x;
                 let free_step = self.substep(linear, &mut free, i_ref, tau_ext);
-                let held = saturated(x);
+                let held = self.saturated_substep(limit, x, v, tau_ext);
                 *x = select_all(within, free, *x);
                 MotorStep {
                     friction: T::select(within, free_step.friction, held.friction),
@@ -217,6 +210,26 @@ impl<T: Real> StaticPlant<T> {
             }
         }
         first
+    }
+
+    /// A substep in saturation: the armature `[theta, omega, i]` driven by
+    /// the PI output `v` limited to `+-V_max`; the integral holds. (A method,
+    /// not a closure: a closure called twice is not inlined, and then runs
+    /// without the kernel's SIMD features.)
+    #[inline(always)]
+    fn saturated_substep(
+        &self,
+        limit: &VoltageLimit<T>,
+        x: &mut [T; 4],
+        v: T,
+        tau_ext: T,
+    ) -> MotorStep<T> {
+        let [theta, omega, current, _] = *x;
+        let mut armature = [theta, omega, current];
+        let v = v.clamp_to(-limit.supply, limit.supply);
+        let step = self.substep(&limit.saturated, &mut armature, v, tau_ext);
+        [x[0], x[1], x[2]] = armature;
+        step
     }
 
     /// A substep that carried the rotor through zero ends there if the
