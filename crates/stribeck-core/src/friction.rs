@@ -46,36 +46,68 @@ pub struct DirectionFriction<T = f64> {
 /// ```
 ///
 /// In steady sliding `F = g(omega)*sgn(omega) + B*omega`, the static curve.
+/// In `f64`, or (for the plant in lanes, [`crate::motor::lugre`]) any [`Real`].
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct Lugre {
+pub struct Lugre<T = f64> {
     /// Bristle stiffness `sigma0`, N*m/rad (> 0).
-    pub bristle_stiffness: f64,
+    pub bristle_stiffness: T,
     /// Bristle damping `sigma1`, N*m*s/rad (>= 0).
-    pub bristle_damping: f64,
+    pub bristle_damping: T,
 }
 
-impl Lugre {
-    /// `sigma0*|omega|/g(omega)`, 1/s: the rate at which the bristle state
-    /// relaxes towards its steady deflection `g(omega)*sgn(omega)/sigma0`
-    /// while sliding (0 at rest). `friction` gives `g` (see
-    /// [`FrictionParams::stribeck_magnitude`]; `> 0` once validated).
+impl<T: Real> Lugre<T> {
+    /// `a(omega) = sigma0*|omega|/g(omega)`, 1/s: the rate at which the
+    /// bristle state relaxes towards its steady deflection
+    /// `g(omega)*sgn(omega)/sigma0` while sliding (0 at rest), with `g` the
+    /// magnitude of `law`'s [`StaticLaw::kinetic`] (`> 0` once validated).
+    #[inline(always)]
+    pub fn relaxation_rate_in(&self, law: &StaticLaw<T>, omega: T) -> T {
+        (self.bristle_stiffness * omega.abs()).div(law.kinetic(omega).abs())
+    }
+
+    /// `dz/dt = omega - a(omega)*z`, rad/s, with `law` giving `g`.
+    #[inline(always)]
+    pub fn bristle_rate_in(&self, law: &StaticLaw<T>, omega: T, z: T) -> T {
+        omega - self.relaxation_rate_in(law, omega) * z
+    }
+
+    /// `F = sigma0*z + sigma1*dz/dt + B_d*omega`, N*m (opposing motion when
+    /// positive), with `law` giving `g` and `B_d`.
+    #[inline(always)]
+    pub fn torque_in(&self, law: &StaticLaw<T>, omega: T, z: T) -> T {
+        self.bristle_stiffness * z
+            + self.bristle_damping * self.bristle_rate_in(law, omega, z)
+            + law.direction(omega).viscous * omega
+    }
+}
+
+impl Lugre<f64> {
+    /// [`Lugre::relaxation_rate_in`] of `friction`'s static law, 1/s.
     #[inline]
     pub fn relaxation_rate(&self, friction: &FrictionParams, omega: f64) -> f64 {
-        self.bristle_stiffness * libm::fabs(omega) / friction.stribeck_magnitude(omega)
+        self.relaxation_rate_in(&friction.law(), omega)
     }
 
-    /// `dz/dt = omega - sigma0*|omega|*z/g(omega)`, rad/s.
+    /// [`Lugre::bristle_rate_in`] of `friction`'s static law, rad/s.
     #[inline]
     pub fn bristle_rate(&self, friction: &FrictionParams, omega: f64, z: f64) -> f64 {
-        omega - self.relaxation_rate(friction, omega) * z
+        self.bristle_rate_in(&friction.law(), omega, z)
     }
 
-    /// `F = sigma0*z + sigma1*dz/dt + B*omega`, N*m (opposing motion when positive).
+    /// [`Lugre::torque_in`] of `friction`'s static law, N*m.
     #[inline]
     pub fn torque(&self, friction: &FrictionParams, omega: f64, z: f64) -> f64 {
-        self.bristle_stiffness * z
-            + self.bristle_damping * self.bristle_rate(friction, omega, z)
-            + friction.direction(omega).viscous * omega
+        self.torque_in(&friction.law(), omega, z)
+    }
+}
+
+impl<const N: usize> Lugre<Lanes<N>> {
+    /// The bristles of `N` plants side by side, lane `l` that of `each[l]`.
+    pub fn lanes(each: &[&Lugre<f64>; N]) -> Self {
+        Self {
+            bristle_stiffness: Lanes::gather(each, |b| b.bristle_stiffness),
+            bristle_damping: Lanes::gather(each, |b| b.bristle_damping),
+        }
     }
 }
 

@@ -41,35 +41,41 @@
 //! second-order midpoint keeps the whole step second order (the local error
 //! of the frozen coefficient is `O(h^3)`); tests show the error falling 4x
 //! per doubling of the substeps.
+//!
+//! Written once in any [`Real`]: `f64` for [`super::MotorConfig::step`] and
+//! `Lanes<N>` for the batch kernel ([`LugrePlant::lanes`]). The scheme has
+//! no branch on the data (the static law's own per-lane selects aside), so
+//! each lane does the `f64` step's operations and gets its bits; the ideal
+//! source or the current lag is a choice of the structure, shared by every
+//! lane.
 
 use super::MotorStep;
-use crate::friction::{FrictionParams, Lugre};
+use crate::friction::{Lugre, StaticLaw};
+use crate::lanes::Lanes;
+use crate::real::Real;
 
 /// `gamma` of the two-stage L-stable SDIRK.
 const GAMMA: f64 = 1.0 - core::f64::consts::FRAC_1_SQRT_2;
 
-/// The LuGre plant of one substep length.
+/// The LuGre plant of one substep length, in `f64` or lanes (see the module docs).
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub(super) struct LugrePlant {
-    bristles: Lugre,
-    friction: FrictionParams,
-    inv_inertia: f64,
-    torque_constant: f64,
+pub struct LugrePlant<T> {
+    bristles: Lugre<T>,
+    law: StaticLaw<T>,
+    inv_inertia: T,
+    torque_constant: T,
     /// `1/tau_c` of the current lag, 1/s; `None`: ideal current source.
-    inv_lag: Option<f64>,
+    inv_lag: Option<T>,
     /// Substep length `h`, s.
-    h: f64,
+    h: T,
     substeps: u32,
 }
 
-/// `[theta, omega, z, i]`.
-type State = [f64; 4];
-
-impl LugrePlant {
-    /// `bristles` of `friction` on a rotor of inertia `j` (validated by the caller).
+impl LugrePlant<f64> {
+    /// `bristles` on the static law `law`, a rotor of inertia `j` (validated by the caller).
     pub(super) fn new(
         bristles: Lugre,
-        friction: FrictionParams,
+        law: StaticLaw<f64>,
         j: f64,
         torque_constant: f64,
         lag: Option<f64>,
@@ -78,7 +84,7 @@ impl LugrePlant {
     ) -> Self {
         Self {
             bristles,
-            friction,
+            law,
             inv_inertia: 1.0 / j,
             torque_constant,
             inv_lag: lag.map(|tc| 1.0 / tc),
@@ -86,41 +92,56 @@ impl LugrePlant {
             substeps,
         }
     }
+}
 
-    /// One control period from `x` with `i_ref` (A) and `tau_ext` (N*m) held.
+impl<T: Real> LugrePlant<T> {
+    /// One control period from `x = [theta, omega, z, i]` with `i_ref` (A)
+    /// and `tau_ext` (N*m) held; the friction and current at its start.
     /// With an ideal source `x[3]` is set to `i_ref`.
-    pub(super) fn step(&self, x: &mut State, i_ref: f64, tau_ext: f64) -> MotorStep {
+    #[inline(always)]
+    pub fn step(&self, x: &mut [T; 4], i_ref: T, tau_ext: T) -> MotorStep<T> {
         if self.inv_lag.is_none() {
             x[3] = i_ref;
         }
         let [_, omega, z, current] = *x;
         let first = MotorStep {
-            friction: self.bristles.torque(&self.friction, omega, z),
+            friction: self.bristles.torque_in(&self.law, omega, z),
             current,
         };
         for _ in 0..self.substeps {
             let [_, predicted, ..] = self.frozen_step(x, i_ref, tau_ext, x[1]);
-            *x = self.frozen_step(x, i_ref, tau_ext, 0.5 * (x[1] + predicted));
+            *x = self.frozen_step(x, i_ref, tau_ext, T::splat(0.5) * (x[1] + predicted));
         }
         first
     }
 
+    /// Substeps per control period.
+    pub fn substeps(&self) -> u32 {
+        self.substeps
+    }
+
+    /// Whether the current lags its reference (else the source is ideal).
+    pub fn has_lag(&self) -> bool {
+        self.inv_lag.is_some()
+    }
+
     /// The SDIRK substep with `a` and `B_d` frozen at speed `at`.
-    #[inline]
-    fn frozen_step(&self, x: &State, i_ref: f64, tau_ext: f64, at: f64) -> State {
+    #[inline(always)]
+    fn frozen_step(&self, x: &[T; 4], i_ref: T, tau_ext: T, at: T) -> [T; 4] {
+        let one = T::ONE;
         let [theta, omega, z, current] = *x;
-        let a = self.bristles.relaxation_rate(&self.friction, at);
+        let a = self.bristles.relaxation_rate_in(&self.law, at);
         let sigma1 = self.bristles.bristle_damping;
-        let p = (sigma1 + self.friction.direction(at).viscous) * self.inv_inertia;
+        let p = (sigma1 + self.law.direction(at).viscous) * self.inv_inertia;
         let q = (self.bristles.bristle_stiffness - sigma1 * a) * self.inv_inertia;
-        let gh = GAMMA * self.h;
-        let (d_omega, d_z, coupling) = (1.0 + gh * p, 1.0 + gh * a, gh * q);
-        let inv_det = 1.0 / (d_omega * d_z + gh * coupling);
+        let gh = T::splat(GAMMA) * self.h;
+        let (d_omega, d_z, coupling) = (one + gh * p, one + gh * a, gh * q);
+        let inv_det = one.div(d_omega * d_z + gh * coupling);
         // the stage's current, then (I - gh*M) [w, z] = [w_rhs + gh*(Kt*i + tau)/J, z_rhs]
-        let solve = |w_rhs: f64, z_rhs: f64, i_rhs: f64| {
+        let solve = |w_rhs: T, z_rhs: T, i_rhs: T| {
             let i = match self.inv_lag {
                 None => i_ref,
-                Some(k) => (i_rhs + gh * k * i_ref) / (1.0 + gh * k),
+                Some(k) => (i_rhs + gh * k * i_ref).div(one + gh * k),
             };
             let w_rhs = w_rhs + gh * (self.torque_constant * i + tau_ext) * self.inv_inertia;
             (
@@ -131,14 +152,39 @@ impl LugrePlant {
         };
         let (w1, z1, i1) = solve(omega, z, current);
         // x[n] + (1 - gamma)*h*k1 with k1 = (Y1 - x[n])/(gamma*h)
-        let c = (1.0 - GAMMA) / GAMMA;
+        let c = T::splat((1.0 - GAMMA) / GAMMA);
         let (theta_r, w_r, z_r, i_r) = (
-            theta + (1.0 - GAMMA) * self.h * w1,
+            theta + T::splat(1.0 - GAMMA) * self.h * w1,
             omega + c * (w1 - omega),
             z + c * (z1 - z),
             current + c * (i1 - current),
         );
         let (w2, z2, i2) = solve(w_r, z_r, i_r);
         [theta_r + gh * w2, w2, z2, i2]
+    }
+}
+
+impl<const N: usize> LugrePlant<Lanes<N>> {
+    /// The plants of `N` motors side by side, lane `l` that of `each[l]`;
+    /// `None` unless they share the structure of the step (ideal source or
+    /// current lag, the number of substeps).
+    pub fn lanes(each: &[&LugrePlant<f64>; N]) -> Option<Self> {
+        let first = each.first()?;
+        let lag = first.inv_lag.is_some();
+        if each
+            .iter()
+            .any(|p| p.substeps != first.substeps || p.inv_lag.is_some() != lag)
+        {
+            return None;
+        }
+        Some(Self {
+            bristles: Lugre::lanes(&each.map(|p| &p.bristles)),
+            law: StaticLaw::lanes(&each.map(|p| &p.law)),
+            inv_inertia: Lanes::gather(each, |p| p.inv_inertia),
+            torque_constant: Lanes::gather(each, |p| p.torque_constant),
+            inv_lag: lag.then(|| Lanes::gather(each, |p| p.inv_lag.unwrap_or(0.0))),
+            h: Lanes::gather(each, |p| p.h),
+            substeps: first.substeps,
+        })
     }
 }

@@ -41,7 +41,7 @@ pub mod period;
 pub mod substeps;
 
 use linear::{Linear, N};
-use lugre::LugrePlant;
+pub use lugre::LugrePlant;
 pub use period::{IdealPeriod, Period, Slide};
 pub use substeps::StaticPlant;
 use substeps::{Armature, VoltageLimit};
@@ -97,7 +97,7 @@ pub struct MotorParams {
 enum Plant {
     Static(StaticPlant<f64>, Option<IdealPeriod<f64>>),
     /// LuGre friction, ideal current source or current lag.
-    Lugre(LugrePlant),
+    Lugre(LugrePlant<f64>),
 }
 
 /// The plant built for a control period: exact matrices, substep count, friction.
@@ -196,7 +196,7 @@ impl MotorConfig {
                 }
             };
             limits::check(&params, h)?;
-            let plant = LugrePlant::new(bristles, params.friction, j, kt, lag, h, substeps);
+            let plant = LugrePlant::new(bristles, params.friction.law(), j, kt, lag, h, substeps);
             return Ok(Self {
                 params,
                 plant: Plant::Lugre(plant),
@@ -374,6 +374,16 @@ impl MotorConfig {
         match &self.plant {
             Plant::Static(plant, _) => Some(plant),
             Plant::Lugre(_) => None,
+        }
+    }
+
+    /// The LuGre plant [`MotorConfig::step`] runs with LuGre friction
+    /// (`None` with the static law), for lane-parallel kernels to run in
+    /// lanes ([`LugrePlant::lanes`]).
+    pub fn lugre_plant(&self) -> Option<&LugrePlant<f64>> {
+        match &self.plant {
+            Plant::Static(..) => None,
+            Plant::Lugre(plant) => Some(plant),
         }
     }
 
