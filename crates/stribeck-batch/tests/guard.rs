@@ -172,8 +172,8 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
     assert_eq!(stop, Err(Stop::Diverged { step: first }));
     // Motors 0..40 are stable but for 23 and 37; with an ideal current
     // plant with static friction the group of 23 takes the lane kernel, with
-    // LuGre friction the scalar group loop, and both name motor 23 and its
-    // exact step.
+    // LuGre friction and the LuGre observer (an extended controller) the
+    // scalar group loop, and both name motor 23 and its exact step.
     let mut kp = vec![0.01; 40];
     kp[23] = 1e3;
     kp[37] = 1e3;
@@ -276,7 +276,9 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
 }
 
 /// Table I in a velocity loop without a current limit, with `overrides`, and
-/// LuGre friction (the scalar group loop) or the static law (the kernel).
+/// LuGre friction compensated by the LuGre observer (an extended
+/// controller: the scalar group loop) or the static law under `dob_rtob`
+/// (the kernel).
 fn table1_velocity<'a>(
     overrides: &'a Overrides<'a>,
     lugre: bool,
@@ -289,9 +291,15 @@ fn table1_velocity<'a>(
                 bristle_damping: 0.05,
             });
         }
+        let compensation = if lugre {
+            Compensation::Lugre
+        } else {
+            Compensation::DobRtob
+        };
         let mut controller = ControllerParams {
             current_limit: f64::INFINITY,
-            ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
+            friction_model: motor.friction,
+            ..presets::table1_controller(ControlMode::Velocity, compensation)
         };
         overrides.apply(m, &mut motor, &mut controller);
         Ok(ClosedLoopConfig {

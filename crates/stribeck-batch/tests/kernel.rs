@@ -15,8 +15,10 @@
 //! an encoder, the speed its difference or not, low-pass filtered or not, a
 //! computation delay or none; the plant an ideal current source (Coulomb +
 //! viscous, or with a Stribeck bump of any exponent), a current lag or a
-//! voltage-driven armature with or without a supply limit, with 1, 3 or 10
-//! substeps. The friction models are Coulomb + viscous or (in none, some or
+//! voltage-driven armature with or without a supply limit, or LuGre
+//! friction (each motor its own bristles, `sigma0` in [10, 500] N*m/rad,
+//! `sigma1` in [0, 0.1] N*m*s/rad) with an ideal source or a lag, with 1, 3
+//! or 10 substeps. The friction models are Coulomb + viscous or (in none, some or
 //! all motors of a seed) have a Stribeck bump of their own velocity and
 //! exponent. Some seeds add motors the kernel does not take in their group
 //! (another plant, another sensor structure, another loop) to check that
@@ -84,6 +86,9 @@ enum Plant {
     Lag,
     Voltage,
     VoltageLimited,
+    /// LuGre friction (its own bristles per motor), ideal source or lag.
+    Lugre,
+    LugreLag,
 }
 
 fn structure(rng: &mut Rng) -> Structure {
@@ -122,6 +127,8 @@ fn structure(rng: &mut Rng) -> Structure {
             Plant::Lag,
             Plant::Voltage,
             Plant::VoltageLimited,
+            Plant::Lugre,
+            Plant::LugreLag,
         ]),
         substeps: rng.pick(&[1, 3, 10, 10]),
     }
@@ -148,7 +155,9 @@ fn motor(
     odd: bool,
     bump: bool,
 ) -> (MotorParams, ControllerParams, SensorParams) {
-    let tc = if rng.chance(0.1) {
+    let lugre = matches!(s.plant, Plant::Lugre | Plant::LugreLag);
+    // (LuGre friction needs Tc > 0: g(omega) divides its relaxation rate)
+    let tc = if rng.chance(0.1) && !lugre {
         0.0
     } else {
         rng.uniform(0.5e-3, 8e-3)
@@ -206,6 +215,7 @@ fn motor(
                 friction.positive.breakaway = friction.positive.coulomb * 1.5 + 1e-4
             }
             0 if plant == Plant::Lag => plant = Plant::Voltage,
+            // (a LuGre plant's odd one: the static law with a lag)
             0 => plant = Plant::Lag,
             1 => sensor.computation_delay = !s.delay,
             // a group of mixed sensors is not the kernel's
@@ -224,9 +234,15 @@ fn motor(
         current_loop_bandwidth: 4000.0,
         supply_voltage,
     };
+    if matches!(plant, Plant::Lugre | Plant::LugreLag) {
+        friction.lugre = Some(Lugre {
+            bristle_stiffness: rng.uniform(10.0, 500.0),
+            bristle_damping: rng.uniform(0.0, 0.1),
+        });
+    }
     let electrical = match plant {
-        Plant::Ideal | Plant::Stribeck => Electrical::IdealCurrent,
-        Plant::Lag => Electrical::CurrentLag {
+        Plant::Ideal | Plant::Stribeck | Plant::Lugre => Electrical::IdealCurrent,
+        Plant::Lag | Plant::LugreLag => Electrical::CurrentLag {
             time_constant: rng.uniform(5e-5, 1e-3),
         },
         Plant::Voltage => voltage(f64::INFINITY),
@@ -364,7 +380,7 @@ fn bits(m: &stribeck_batch::Metrics) -> Vec<u64> {
     m.values().iter().map(|v| v.to_bits()).collect()
 }
 
-fn check(seed: u64) -> (usize, usize, usize) {
+fn check(seed: u64) -> (usize, usize, usize, usize) {
     let mut rng = Rng(seed);
     let s = structure(&mut rng);
     let motors = 1 + rng.next() as usize % 20;
@@ -466,6 +482,11 @@ fn check(seed: u64) -> (usize, usize, usize) {
         .iter()
         .filter(|g| bumped(g) && kernel::takes(g))
         .count();
+    let lugre = |g: &&[ClosedLoopConfig<f64>]| g.iter().any(|c| c.motor.lugre_plant().is_some());
+    let fast_lugre = groups
+        .iter()
+        .filter(|g| lugre(g) && kernel::takes(g))
+        .count();
     for threads in [1, 2] {
         let job = Job {
             motors,
@@ -508,22 +529,24 @@ fn check(seed: u64) -> (usize, usize, usize) {
             );
         }
     }
-    (fast, fast_bumped, groups.len())
+    (fast, fast_bumped, fast_lugre, groups.len())
 }
 
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
-    let (mut fast, mut fast_bumped, mut all) = (0, 0, 0);
+    let (mut fast, mut fast_bumped, mut fast_lugre, mut all) = (0, 0, 0, 0);
     // fewer in a debug build (CI's `cargo test`), more with --release
     let seeds = if cfg!(debug_assertions) { 48 } else { 240 };
     for seed in 0..seeds {
-        let (f, b, g) = check(seed);
+        let (f, b, l, g) = check(seed);
         fast += f;
         fast_bumped += b;
+        fast_lugre += l;
         all += g;
     }
     eprintln!(
-        "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the model"
+        "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the \
+         model, {fast_lugre} with LuGre plants"
     );
     // most groups must have gone through the kernel, or this tests nothing;
     // models with a Stribeck bump among them
@@ -535,6 +558,10 @@ fn kernel_is_bit_identical_to_the_core_on_random_motors() {
         assert!(
             fast_bumped * 3 >= fast,
             "{fast_bumped} of {fast} groups in the kernel had a Stribeck model"
+        );
+        assert!(
+            fast_lugre * 10 >= fast,
+            "{fast_lugre} of {fast} groups in the kernel had LuGre plants"
         );
     }
 }
@@ -604,21 +631,36 @@ fn the_benchmark_scenario_takes_the_kernel() {
     assert!(!kernel::takes(&encoder));
 }
 
+/// LuGre plants under `dob_rtob` take the kernel (the first group); under
+/// the LuGre observer (an extended controller) the scalar group loop (the
+/// last three motors); both bit for bit, the bristle state recorded.
 #[test]
-fn lugre_plants_take_the_scalar_path_bit_for_bit() {
-    let controller = presets::lugre_table1_controller(ControlMode::Velocity, Compensation::DobRtob);
+fn lugre_plants_take_the_kernel_and_lugre_observers_the_scalar_path_bit_for_bit() {
     let params: Vec<_> = (0..kernel::GROUP_SIZE + 3)
         .map(|m| {
-            let motor = MotorParams {
+            let mut motor = MotorParams {
                 inertia: presets::INERTIA * (0.8 + 0.03 * m as f64),
                 ..presets::lugre_table1_motor()
             };
+            if let Some(bristles) = &mut motor.friction.lugre {
+                bristles.bristle_stiffness *= 1.0 + 0.1 * m as f64;
+            }
+            let compensation = if m < kernel::GROUP_SIZE {
+                Compensation::DobRtob
+            } else {
+                Compensation::Lugre
+            };
+            let controller = presets::lugre_table1_controller(ControlMode::Velocity, compensation);
             (motor, controller, SensorParams::default())
         })
         .collect();
     let configs: Vec<_> = params.iter().map(|p| build(p, 10).unwrap()).collect();
-    assert!(configs.iter().all(|c| c.motor.ideal_period().is_none()));
-    assert!(!kernel::takes(&configs[..kernel::GROUP_SIZE]));
+    assert!(configs.iter().all(|c| c.motor.lugre_plant().is_some()));
+    assert_eq!(
+        kernel::takes(&configs[..kernel::GROUP_SIZE]),
+        kernel::available()
+    );
+    assert!(!kernel::takes(&configs[kernel::GROUP_SIZE..]));
     let steps = 3000;
     let mut rng = Rng(7);
     let tau = torque(&mut rng, steps);

@@ -4,7 +4,7 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
-use stribeck_core::motor::StaticPlant;
+use stribeck_core::motor::{LugrePlant, StaticPlant};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
@@ -63,22 +63,29 @@ impl Kernel<'_, '_, '_> {
 
 fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F) -> Output {
     use ControlMode::{None as Torque, Position, Velocity};
-    use PlantShape::{Period, Substeps};
+    use PlantShape::{Lugre, Period, Substeps};
     // a group whose models have no Stribeck bump runs an instance without
-    // it, and a group whose plant takes substeps an instance of its own (in
+    // it, and a group whose plant takes substeps (static law or LuGre) an
+    // instance of its own (in
     // the same loop the substeps' code spills the whole-period step's
     // registers: 49.9 instructions per motor-step of the common case where
     // 43.0 without it); the substeps' groups always take the model's bump
     match (a.2.mode, a.2.plant, a.2.stribeck) {
         (Torque, Period, false) => by_sensor::<false, false, false, false, F>(simd, a, rows, feed),
         (Torque, Period, true) => by_sensor::<false, false, true, false, F>(simd, a, rows, feed),
-        (Torque, Substeps, _) => by_sensor::<false, false, true, true, F>(simd, a, rows, feed),
+        (Torque, Substeps | Lugre, _) => {
+            by_sensor::<false, false, true, true, F>(simd, a, rows, feed)
+        }
         (Velocity, Period, false) => by_sensor::<true, false, false, false, F>(simd, a, rows, feed),
         (Velocity, Period, true) => by_sensor::<true, false, true, false, F>(simd, a, rows, feed),
-        (Velocity, Substeps, _) => by_sensor::<true, false, true, true, F>(simd, a, rows, feed),
+        (Velocity, Substeps | Lugre, _) => {
+            by_sensor::<true, false, true, true, F>(simd, a, rows, feed)
+        }
         (Position, Period, false) => by_sensor::<true, true, false, false, F>(simd, a, rows, feed),
         (Position, Period, true) => by_sensor::<true, true, true, false, F>(simd, a, rows, feed),
-        (Position, Substeps, _) => by_sensor::<true, true, true, true, F>(simd, a, rows, feed),
+        (Position, Substeps | Lugre, _) => {
+            by_sensor::<true, true, true, true, F>(simd, a, rows, feed)
+        }
     }
 }
 
@@ -220,9 +227,14 @@ fn steps<
         .max()
         .unwrap_or(1);
     let chunk = crate::guard::chunk(substeps, configs.len());
-    let sources: Vec<Source> = fields.iter().map(|f| Source::of(*f, shape.mode)).collect();
+    let lugre = shape.plant == PlantShape::Lugre;
+    let sources: Vec<Source> = fields
+        .iter()
+        .map(|f| Source::of(*f, shape.mode, lugre))
+        .collect();
     let rows = Rows::new(fields, rows, configs.len(), steps);
-    let mut recorder = ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field));
+    let mut recorder =
+        ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field, lugre));
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -399,11 +411,25 @@ fn step<
             let need = if p.all_done { 0 } else { (!p.done).bits() };
             ([p.theta, p.omega, p.friction, i], need)
         }
-        LanePlant::Substeps(p) if SUBSTEPS => (substeps(simd, p, s, [theta, omega], i, tau), 0),
-        // the plan gives substeps to the SUBSTEPS instances only (here the
-        // substeps' code would cost the whole-period step its registers):
-        // should it come here, every lane takes the core's own step
-        LanePlant::Substeps(_) => ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1),
+        LanePlant::Substeps(p) if SUBSTEPS => (
+            substeps(simd, Integrated::Static(p), s, [theta, omega], i, tau),
+            0,
+        ),
+        LanePlant::Lugre(p) if SUBSTEPS => {
+            if RECORD {
+                out.set(Out::Z, s.z);
+            }
+            (
+                substeps(simd, Integrated::Lugre(p), s, [theta, omega], i, tau),
+                0,
+            )
+        }
+        // the plan gives substeps and LuGre to the SUBSTEPS instances only
+        // (here their code would cost the whole-period step its registers):
+        // should one come here, every lane takes the core's own step
+        LanePlant::Substeps(_) | LanePlant::Lugre(_) => {
+            ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1)
+        }
     };
     let [theta_next, omega_next, friction, current] = plant;
     s.theta = theta_next.0;
@@ -435,43 +461,77 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
     }
 }
 
-/// A quad's plant over one period by the core's substeps: `[theta, omega,
-/// friction, current]` (the friction and current of the first substep).
-/// One function, in an AVX2 context of its own, that the 24 instances with
-/// substeps call: inlined into each, its code (the friction law's `exp`,
-/// ten substeps' selects) took the release build past 9 minutes; the call
-/// costs a few instructions against the substeps' hundreds.
+/// A plant that [`substeps`] integrates.
+#[derive(Clone, Copy)]
+enum Integrated<'a> {
+    Static(&'a StaticPlant<L>),
+    Lugre(&'a LugrePlant<L>),
+}
+
+/// A quad's plant over one period by the core's substeps (static law or
+/// LuGre): `[theta, omega, friction, current]` (the friction and current of
+/// the first substep). One function, in an AVX2 context of its own, that
+/// the 24 instances with substeps call: inlined into each, its code (the
+/// friction law's `exp`, ten substeps' selects) took the release build past
+/// 9 minutes; the call costs a few instructions against the substeps'
+/// hundreds.
 #[inline(never)]
-fn substeps(simd: V3, p: &StaticPlant<L>, s: &mut State, x: [L; 2], i: L, tau: L) -> [L; 4] {
-    pulp::Simd::vectorize(simd, Substeps { p, s, x, i, tau })
+fn substeps(simd: V3, plant: Integrated<'_>, s: &mut State, x: [L; 2], i: L, tau: L) -> [L; 4] {
+    pulp::Simd::vectorize(
+        simd,
+        PlantPeriod {
+            plant,
+            s,
+            x,
+            i,
+            tau,
+        },
+    )
 }
 
 /// [`substeps`]' arguments, as `pulp` runs it.
-struct Substeps<'a> {
-    p: &'a StaticPlant<L>,
+struct PlantPeriod<'a> {
+    plant: Integrated<'a>,
     s: &'a mut State,
     x: [L; 2],
     i: L,
     tau: L,
 }
 
-impl pulp::WithSimd for Substeps<'_> {
+impl pulp::WithSimd for PlantPeriod<'_> {
     type Output = [L; 4];
 
     #[inline(always)]
     fn with_simd<S: pulp::Simd>(self, _: S) -> [L; 4] {
-        let Substeps { p, s, x, i, tau } = self;
+        let PlantPeriod {
+            plant,
+            s,
+            x,
+            i,
+            tau,
+        } = self;
         let [theta, omega] = x;
-        let mut x = [
-            theta,
-            omega,
-            Lanes(s.armature_current),
-            Lanes(s.current_integral),
-        ];
-        let first = p.step(&mut x, i, tau);
-        let [theta, omega, current, integral] = x;
-        (s.armature_current, s.current_integral) = (current.0, integral.0);
-        [theta, omega, first.friction, first.current]
+        match plant {
+            Integrated::Static(p) => {
+                let mut x = [
+                    theta,
+                    omega,
+                    Lanes(s.armature_current),
+                    Lanes(s.current_integral),
+                ];
+                let first = p.step(&mut x, i, tau);
+                let [theta, omega, current, integral] = x;
+                (s.armature_current, s.current_integral) = (current.0, integral.0);
+                [theta, omega, first.friction, first.current]
+            }
+            Integrated::Lugre(p) => {
+                let mut x = [theta, omega, Lanes(s.z), Lanes(s.armature_current)];
+                let first = p.step(&mut x, i, tau);
+                let [theta, omega, z, current] = x;
+                (s.z, s.armature_current) = (z.0, current.0);
+                [theta, omega, first.friction, first.current]
+            }
+        }
     }
 }
 
@@ -502,7 +562,7 @@ fn fall_back(
             omega: s.omega[j],
             current: s.armature_current[j],
             current_error_integral: s.current_integral[j],
-            ..MotorState::default()
+            z: s.z[j],
         };
         let input = feed.lane(l);
         let command = if config.sensor.computation_delay() {
@@ -516,6 +576,7 @@ fn fall_back(
         s.omega[j] = motor.omega;
         s.armature_current[j] = motor.current;
         s.current_integral[j] = motor.current_error_integral;
+        s.z[j] = motor.z;
         for (field, value) in [
             (Out::TauFric, plant.friction),
             (Out::Current, plant.current),

@@ -38,7 +38,11 @@
 //! armature with or without its supply limit) it is the substeps themselves,
 //! [`StaticPlant::step`] (gathered from each lane's
 //! [`MotorConfig::static_plant`]; the lanes of a quad share the electrical
-//! model and the number of substeps), with no fallback. The metrics'
+//! model and the number of substeps), with no fallback. With LuGre friction
+//! (ideal source or current lag) it is the core's implicit LuGre step,
+//! [`LugrePlant::step`] ([`MotorConfig::lugre_plant`]), the bristle state
+//! `z` kept per lane and recorded as `Sample.z` is (the state at the start
+//! of the period), with no fallback either. The metrics'
 //! per-sample terms are the core's too
 //! (`crate::metrics::Running`, the scalar [`crate::Accumulator::record`]'s).
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
@@ -66,18 +70,19 @@
 //! A lane whose whole-period step is neither (a zero crossing to find, a
 //! breakaway, a NaN) takes that one step through [`MotorConfig::step`]
 //! itself, the exact scalar code, and rejoins the lanes. A group any of
-//! whose configs is outside the fast case (LuGre friction in the plant, a
-//! low-speed extension of the controller, scaled units, or configs of one
-//! group that differ in mode, compensation, filter, sensor structure or the
-//! plant's kind, or of one quad in the electrical model or the substeps)
-//! runs the scalar group loop (`Lane::run_group` of the scalar core)
-//! instead.
+//! whose configs is outside the fast case (a low-speed extension of the
+//! controller: the demand rule, the LuGre observer, adaptation, the
+//! reference rule under `dob_rtob`; scaled units; or configs of one group
+//! that differ in mode, compensation, filter, sensor structure or the
+//! plant's kind (whole period, substeps, LuGre), or of one quad in the
+//! electrical model or the substeps) runs the scalar group loop
+//! (`Lane::run_group` of the scalar core) instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::lanes::all_of;
-use stribeck_core::motor::{IdealPeriod, StaticPlant};
+use stribeck_core::motor::{IdealPeriod, LugrePlant, StaticPlant};
 use stribeck_core::sensor::SensorState;
 use stribeck_core::{
     ClosedLoopConfig, Compensation, ControlMode, DobConfig, Lanes, PidConfig, PidState, RtobConfig,
@@ -135,6 +140,9 @@ enum PlantShape {
     Period,
     /// Any other plant with the static friction law: the core's substeps.
     Substeps,
+    /// LuGre friction (ideal source or current lag): the core's LuGre
+    /// plant, its bristle state `z` kept per lane.
+    Lugre,
 }
 
 /// A quad's plant, in lanes: the core's own step.
@@ -144,6 +152,7 @@ enum PlantShape {
 enum LanePlant {
     Period(IdealPeriod<L>),
     Substeps(StaticPlant<L>),
+    Lugre(LugrePlant<L>),
 }
 
 impl Shape {
@@ -188,8 +197,6 @@ fn plan(
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
-        // the static friction law (not LuGre)
-        c.motor.static_plant()?;
         let period = c.motor.ideal_plant();
         let previous_input = k.dob().uses_previous_input;
         let fast = !k.is_extended()
@@ -202,9 +209,10 @@ fn plan(
             friction_from_reference: k.friction_from_reference(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
-            plant: match period {
-                Some(_) => PlantShape::Period,
-                None => PlantShape::Substeps,
+            plant: match (period, c.motor.lugre_plant()) {
+                (Some(_), _) => PlantShape::Period,
+                (None, Some(_)) => PlantShape::Lugre,
+                (None, None) => PlantShape::Substeps,
             },
             symmetric: period.map_or(true, IdealPeriod::is_symmetric),
             stribeck: k.friction_model().has_stribeck,
@@ -255,6 +263,9 @@ fn coefficients<'c>(
         PlantShape::Substeps => LanePlant::Substeps(StaticPlant::lanes(&all_of(&each, |c| {
             c.motor.static_plant()
         })?)?),
+        PlantShape::Lugre => LanePlant::Lugre(LugrePlant::lanes(&all_of(&each, |c| {
+            c.motor.lugre_plant()
+        })?)?),
     };
     Some(Coefficients {
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
@@ -281,6 +292,8 @@ struct State {
     /// current lag or a voltage-driven motor).
     armature_current: RegisterValues,
     current_integral: RegisterValues,
+    /// The LuGre bristle state `z`, rad (LuGre plants only).
+    z: RegisterValues,
     /// With a computation delay: the command applied over this period (the
     /// one before `current`), and the one to apply over the next.
     applied: RegisterValues,
@@ -310,11 +323,13 @@ enum Out {
     Compensation,
     /// The position loop's speed command.
     SpeedCommand,
+    /// The LuGre bristle state at the start of the period.
+    Z,
 }
 
 /// A step's outputs, for the recording: one register of lanes per [`Out`].
 #[derive(Clone, Copy, Debug, Default)]
-struct Signals([RegisterValues; 14]);
+struct Signals([RegisterValues; 15]);
 
 impl Signals {
     #[inline(always)]
@@ -342,8 +357,9 @@ enum Source {
 }
 
 impl Source {
-    /// Where `field` is found in a group whose loop is `mode`.
-    fn of(field: Field, mode: ControlMode) -> Self {
+    /// Where `field` is found in a group whose loop is `mode` (and whose
+    /// plant has LuGre friction: `lugre`).
+    fn of(field: Field, mode: ControlMode, lugre: bool) -> Self {
         match field {
             Field::Theta => Source::Out(Out::Theta),
             Field::ThetaMeas => Source::Out(Out::ThetaMeas),
@@ -363,6 +379,7 @@ impl Source {
             Field::TauExt => Source::TauExt,
             Field::OmegaRef if mode == ControlMode::Position => Source::Out(Out::SpeedCommand),
             Field::OmegaRef => Source::OmegaRef,
+            Field::Z if lugre => Source::Out(Out::Z),
             Field::CoulombHat
             | Field::CoulombHatNegative
             | Field::ViscousHat
@@ -373,15 +390,15 @@ impl Source {
 }
 
 /// The per-lane values of a [`Source::Constant`] signal: a kernel lane
-/// adapts nothing (its friction estimate is the model's own terms) and its
-/// plant has no LuGre state.
-fn constant(configs: &[ClosedLoopConfig<f64>], field: Field) -> Option<Vec<f64>> {
+/// adapts nothing (its friction estimate is the model's own terms) and,
+/// unless `lugre`, its plant has no bristle state (`z = 0`).
+fn constant(configs: &[ClosedLoopConfig<f64>], field: Field, lugre: bool) -> Option<Vec<f64>> {
     let estimate = |c: &ClosedLoopConfig<f64>| {
         let sample = stribeck_core::Sample::default()
             .with_friction_estimate(&c.controller.friction_estimate(&Default::default()));
         sample.get(field)
     };
-    (Source::of(field, ControlMode::None) == Source::Constant)
+    (Source::of(field, ControlMode::None, lugre) == Source::Constant)
         .then(|| configs.iter().map(estimate).collect())
 }
 
