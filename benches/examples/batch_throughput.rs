@@ -7,7 +7,9 @@
 //!
 //! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps,
 //! 1 thread, metrics only); `stribeck` 1 gives the controller's friction
-//! model a Stribeck bump ([`common::BatchScenario::with_stribeck_model`]). With `signals` > 0 the first `signals` of
+//! model a Stribeck bump ([`common::BatchScenario::with_stribeck_model`]),
+//! 2 the plant LuGre friction ([`common::BatchScenario::with_lugre_plant`]).
+//! With `signals` > 0 the first `signals` of
 //! `Field::ALL` are also recorded, into fresh zeroed `motors x steps` arrays
 //! (their pages are first touched by the loop, as numpy.empty's are).
 
@@ -28,10 +30,10 @@ fn main() -> ExitCode {
     let threads = args.get(2).copied().unwrap_or(1);
     let signals = args.get(3).copied().unwrap_or(0).min(Field::COUNT);
     let scenario = common::BatchScenario::new(motors, steps);
-    let scenario = if args.get(4) == Some(&1) {
-        scenario.with_stribeck_model()
-    } else {
-        scenario
+    let scenario = match args.get(4) {
+        Some(1) => scenario.with_stribeck_model(),
+        Some(2) => scenario.with_lugre_plant(),
+        _ => scenario,
     };
     let overrides = scenario.overrides();
     let mut out: Vec<Vec<f64>> = (0..signals).map(|_| vec![0.0; motors * steps]).collect();

@@ -282,6 +282,15 @@ impl BatchScenario {
         self
     }
 
+    /// The same with LuGre friction in the plant
+    /// ([`presets::lugre_table1_friction`]: the Stribeck law of Table I's
+    /// LuGre preset with `sigma0 = 65 N*m/rad`, `sigma1 = 0.077 N*m*s/rad`);
+    /// the controller (and its model) unchanged.
+    pub fn with_lugre_plant(mut self) -> Self {
+        self.motor.friction = presets::lugre_table1_friction();
+        self
+    }
+
     /// The job on `threads` threads.
     pub fn job(&self, threads: usize) -> Job<'_> {
         Job {
