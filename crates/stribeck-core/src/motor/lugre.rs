@@ -137,20 +137,16 @@ impl<T: Real> LugrePlant<T> {
         let gh = T::splat(GAMMA) * self.h;
         let (d_omega, d_z, coupling) = (one + gh * p, one + gh * a, gh * q);
         let inv_det = one.div(d_omega * d_z + gh * coupling);
-        // the stage's current, then (I - gh*M) [w, z] = [w_rhs + gh*(Kt*i + tau)/J, z_rhs]
-        let solve = |w_rhs: T, z_rhs: T, i_rhs: T| {
-            let i = match self.inv_lag {
-                None => i_ref,
-                Some(k) => (i_rhs + gh * k * i_ref).div(one + gh * k),
-            };
-            let w_rhs = w_rhs + gh * (self.torque_constant * i + tau_ext) * self.inv_inertia;
-            (
-                (w_rhs * d_z - coupling * z_rhs) * inv_det,
-                (d_omega * z_rhs + gh * w_rhs) * inv_det,
-                i,
-            )
+        let stage = Stage {
+            gh,
+            d_omega,
+            d_z,
+            coupling,
+            inv_det,
+            i_ref,
+            tau_ext,
         };
-        let (w1, z1, i1) = solve(omega, z, current);
+        let (w1, z1, i1) = self.solve(&stage, omega, z, current);
         // x[n] + (1 - gamma)*h*k1 with k1 = (Y1 - x[n])/(gamma*h)
         let c = T::splat((1.0 - GAMMA) / GAMMA);
         let (theta_r, w_r, z_r, i_r) = (
@@ -159,9 +155,41 @@ impl<T: Real> LugrePlant<T> {
             z + c * (z1 - z),
             current + c * (i1 - current),
         );
-        let (w2, z2, i2) = solve(w_r, z_r, i_r);
+        let (w2, z2, i2) = self.solve(&stage, w_r, z_r, i_r);
         [theta_r + gh * w2, w2, z2, i2]
     }
+
+    /// A stage's solve: the current, then
+    /// `(I - gh*M) [w, z] = [w_rhs + gh*(Kt*i + tau)/J, z_rhs]`.
+    /// (A function, always inlined, where a closure was left a call outside
+    /// the kernel's AVX2 context.)
+    #[inline(always)]
+    fn solve(&self, s: &Stage<T>, w_rhs: T, z_rhs: T, i_rhs: T) -> (T, T, T) {
+        let gh = s.gh;
+        let i = match self.inv_lag {
+            None => s.i_ref,
+            Some(k) => (i_rhs + gh * k * s.i_ref).div(T::ONE + gh * k),
+        };
+        let w_rhs = w_rhs + gh * (self.torque_constant * i + s.tau_ext) * self.inv_inertia;
+        (
+            (w_rhs * s.d_z - s.coupling * z_rhs) * s.inv_det,
+            (s.d_omega * z_rhs + gh * w_rhs) * s.inv_det,
+            i,
+        )
+    }
+}
+
+/// What both stages of a frozen substep solve with: `I - gh*M` (its
+/// diagonal `d_omega`, `d_z`, the coupling `gh*q`, `1/det`) and the inputs.
+#[derive(Clone, Copy)]
+struct Stage<T> {
+    gh: T,
+    d_omega: T,
+    d_z: T,
+    coupling: T,
+    inv_det: T,
+    i_ref: T,
+    tau_ext: T,
 }
 
 impl<const N: usize> LugrePlant<Lanes<N>> {
