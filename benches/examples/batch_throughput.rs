@@ -8,7 +8,9 @@
 //! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps,
 //! 1 thread, metrics only); `stribeck` 1 gives the controller's friction
 //! model a Stribeck bump ([`common::BatchScenario::with_stribeck_model`]),
-//! 2 the plant LuGre friction ([`common::BatchScenario::with_lugre_plant`]).
+//! 2 the plant LuGre friction ([`common::BatchScenario::with_lugre_plant`]),
+//! 3 the plant and the model a Stribeck bump
+//! ([`common::BatchScenario::with_stribeck_plant`]).
 //! With `signals` > 0 the first `signals` of
 //! `Field::ALL` are also recorded, into fresh zeroed `motors x steps` arrays
 //! (their pages are first touched by the loop, as numpy.empty's are).
@@ -33,6 +35,7 @@ fn main() -> ExitCode {
     let scenario = match args.get(4) {
         Some(1) => scenario.with_stribeck_model(),
         Some(2) => scenario.with_lugre_plant(),
+        Some(3) => scenario.with_stribeck_plant(),
         _ => scenario,
     };
     let overrides = scenario.overrides();

@@ -282,6 +282,19 @@ impl BatchScenario {
         self
     }
 
+    /// The same with a Stribeck bump in the plant and the controller's model
+    /// (breakaway 1.5 times Coulomb both ways), as `benches/batch_modes.py`'s
+    /// Stribeck row: the plant then takes its substeps.
+    pub fn with_stribeck_plant(mut self) -> Self {
+        for d in [
+            &mut self.motor.friction.positive,
+            &mut self.motor.friction.negative,
+        ] {
+            d.breakaway = 1.5 * d.coulomb;
+        }
+        self.with_stribeck_model()
+    }
+
     /// The same with LuGre friction in the plant
     /// ([`presets::lugre_table1_friction`]: the Stribeck law of Table I's
     /// LuGre preset with `sigma0 = 65 N*m/rad`, `sigma1 = 0.077 N*m*s/rad`);

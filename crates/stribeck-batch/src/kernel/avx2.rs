@@ -4,14 +4,13 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
-use stribeck_core::motor::{LugrePlant, StaticPlant};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
-    constant, Coefficients, LanePlant, Out, PlantShape, Shape, Signals, Source, State, GROUP_SIZE,
-    L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, RegisterValues, Shape, Signals,
+    Source, State, G, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
@@ -23,6 +22,7 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) reference: Reference,
     pub(super) shape: &'a Shape,
     pub(super) c: &'a [Coefficients<'a>; REGISTERS_PER_GROUP],
+    pub(super) plant: Option<&'a GroupPlant>,
     pub(super) configs: &'a [ClosedLoopConfig<f64>],
     pub(super) fields: &'a [Field],
     pub(super) rows: &'a mut [&'r mut [f64]],
@@ -45,12 +45,13 @@ impl Kernel<'_, '_, '_> {
             reference,
             shape,
             c,
+            plant,
             configs,
             fields,
             rows,
             cancel,
         } = self;
-        let a = (job, reference, shape, c, configs, fields, cancel);
+        let a = (job, reference, shape, c, configs, fields, cancel, plant);
         // shared inputs (the common case) are broadcast as they always were; the
         // per-lane feed is a separate instance, so it costs them nothing
         if job.per_motor.is_empty() {
@@ -192,6 +193,7 @@ type Args<'a, 'j> = (
     &'a [ClosedLoopConfig<f64>],
     &'a [Field],
     &'a Cancel,
+    Option<&'a GroupPlant>,
 );
 
 /// Every control period of the group, the quads one after the other in
@@ -208,7 +210,7 @@ fn steps<
     F: Feed,
 >(
     simd: V3,
-    (job, reference, shape, c, configs, fields, cancel): Args<'_, '_>,
+    (job, reference, shape, c, configs, fields, cancel, plant): Args<'_, '_>,
     rows: &mut [&mut [f64]],
     mut feed: F,
 ) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
@@ -269,8 +271,13 @@ fn steps<
                 };
                 let inputs = (&feed, q);
                 need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
-                    simd, shape, c, st, ac, sg, inputs, track,
+                    shape, c, st, ac, sg, inputs, track,
                 ) << (q * MOTORS_PER_REGISTER);
+            }
+            if SUBSTEPS {
+                if let Some(plant) = plant {
+                    group_plant(simd, plant, &mut state, &mut signals, RECORD);
+                }
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &feed, need);
@@ -313,7 +320,6 @@ fn step<
     const SUBSTEPS: bool,
     F: Feed,
 >(
-    simd: V3,
     shape: &Shape,
     c: &Coefficients<'_>,
     s: &mut State,
@@ -411,25 +417,15 @@ fn step<
             let need = if p.all_done { 0 } else { (!p.done).bits() };
             ([p.theta, p.omega, p.friction, i], need)
         }
-        LanePlant::Substeps(p) if SUBSTEPS => (
-            substeps(simd, Integrated::Static(p), s, [theta, omega], i, tau),
-            0,
-        ),
-        LanePlant::Lugre(p) if SUBSTEPS => {
-            if RECORD {
-                out.set(Out::Z, s.z);
-            }
-            (
-                substeps(simd, Integrated::Lugre(p), s, [theta, omega], i, tau),
-                0,
-            )
+        // the group's plant, after every quad's controller (see `group_plant`)
+        LanePlant::Group if SUBSTEPS => {
+            (s.drive, s.load) = (i.0, tau.0);
+            ([theta, omega, L::ZERO, i], 0)
         }
-        // the plan gives substeps and LuGre to the SUBSTEPS instances only
-        // (here their code would cost the whole-period step its registers):
-        // should one come here, every lane takes the core's own step
-        LanePlant::Substeps(_) | LanePlant::Lugre(_) => {
-            ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1)
-        }
+        // the plan gives the group's plant to the SUBSTEPS instances only
+        // (here its code would cost the whole-period step its registers):
+        // should it come here, every lane takes the core's own step
+        LanePlant::Group => ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1),
     };
     let [theta_next, omega_next, friction, current] = plant;
     s.theta = theta_next.0;
@@ -461,75 +457,141 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
     }
 }
 
-/// A plant that [`substeps`] integrates.
-#[derive(Clone, Copy)]
-enum Integrated<'a> {
-    Static(&'a StaticPlant<L>),
-    Lugre(&'a LugrePlant<L>),
-}
-
-/// A quad's plant over one period by the core's substeps (static law or
-/// LuGre): `[theta, omega, friction, current]` (the friction and current of
-/// the first substep). One function, in an AVX2 context of its own, that
-/// the 24 instances with substeps call: inlined into each, its code (the
-/// friction law's `exp`, ten substeps' selects) took the release build past
-/// 9 minutes; the call costs a few instructions against the substeps'
+/// The group's plant over one period by the core's substeps (static law or
+/// LuGre), every lane at once, driven by each quad's `drive` and `load`:
+/// updates the quads' plant states and (with `record`) their friction,
+/// current and bristle state. One function, in an AVX2 context of its own,
+/// that the 24 instances with substeps call: inlined into each, its code
+/// (the friction law's `exp`, ten substeps' selects) took the release build
+/// past 9 minutes; the call costs a few instructions against the substeps'
 /// hundreds.
 #[inline(never)]
-fn substeps(simd: V3, plant: Integrated<'_>, s: &mut State, x: [L; 2], i: L, tau: L) -> [L; 4] {
+fn group_plant(
+    simd: V3,
+    plant: &GroupPlant,
+    state: &mut [State; REGISTERS_PER_GROUP],
+    signals: &mut [Signals; REGISTERS_PER_GROUP],
+    record: bool,
+) {
     pulp::Simd::vectorize(
         simd,
-        PlantPeriod {
+        GroupPeriod {
             plant,
-            s,
-            x,
-            i,
-            tau,
+            state,
+            signals,
+            record,
         },
-    )
+    );
 }
 
-/// [`substeps`]' arguments, as `pulp` runs it.
-struct PlantPeriod<'a> {
-    plant: Integrated<'a>,
-    s: &'a mut State,
-    x: [L; 2],
-    i: L,
-    tau: L,
+/// [`group_plant`]'s arguments, as `pulp` runs it.
+struct GroupPeriod<'a> {
+    plant: &'a GroupPlant,
+    state: &'a mut [State; REGISTERS_PER_GROUP],
+    signals: &'a mut [Signals; REGISTERS_PER_GROUP],
+    record: bool,
 }
 
-impl pulp::WithSimd for PlantPeriod<'_> {
-    type Output = [L; 4];
+/// The quads' `part`s side by side.
+#[inline(always)]
+fn join(part: [&RegisterValues; REGISTERS_PER_GROUP]) -> G {
+    let mut all = [0.0; GROUP_SIZE];
+    for (to, from) in all.chunks_exact_mut(MOTORS_PER_REGISTER).zip(part) {
+        to.copy_from_slice(from);
+    }
+    Lanes(all)
+}
+
+/// `all` back into the quads' `part`s.
+#[inline(always)]
+fn split(all: G, part: [&mut RegisterValues; REGISTERS_PER_GROUP]) {
+    for (from, to) in all.0.chunks_exact(MOTORS_PER_REGISTER).zip(part) {
+        to.copy_from_slice(from);
+    }
+}
+
+impl pulp::WithSimd for GroupPeriod<'_> {
+    type Output = ();
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> [L; 4] {
-        let PlantPeriod {
+    fn with_simd<S: pulp::Simd>(self, _: S) {
+        let GroupPeriod {
             plant,
-            s,
-            x,
-            i,
-            tau,
+            state,
+            signals,
+            record,
         } = self;
-        let [theta, omega] = x;
-        match plant {
-            Integrated::Static(p) => {
-                let mut x = [
-                    theta,
-                    omega,
-                    Lanes(s.armature_current),
-                    Lanes(s.current_integral),
-                ];
-                let first = p.step(&mut x, i, tau);
-                let [theta, omega, current, integral] = x;
-                (s.armature_current, s.current_integral) = (current.0, integral.0);
-                [theta, omega, first.friction, first.current]
+        let p = match plant {
+            GroupPlant::Static(quads) => {
+                for ((p, s), out) in quads.iter().zip(state.iter_mut()).zip(signals.iter_mut()) {
+                    let mut x = [
+                        Lanes(s.theta),
+                        Lanes(s.omega),
+                        Lanes(s.armature_current),
+                        Lanes(s.current_integral),
+                    ];
+                    let first = p.step(&mut x, Lanes(s.drive), Lanes(s.load));
+                    let [theta, omega, current, integral] = x;
+                    (s.theta, s.omega) = (theta.0, omega.0);
+                    (s.armature_current, s.current_integral) = (current.0, integral.0);
+                    if record {
+                        out.set(Out::TauFric, first.friction.0);
+                        out.set(Out::Current, first.current.0);
+                    }
+                }
+                return;
             }
-            Integrated::Lugre(p) => {
-                let mut x = [theta, omega, Lanes(s.z), Lanes(s.armature_current)];
-                let first = p.step(&mut x, i, tau);
-                let [theta, omega, z, current] = x;
-                (s.z, s.armature_current) = (z.0, current.0);
-                [theta, omega, first.friction, first.current]
+            GroupPlant::Lugre(p) => p,
+        };
+        let [a, b, c, d] = state;
+        if record {
+            for (s, out) in [&*a, &*b, &*c, &*d].into_iter().zip(signals.iter_mut()) {
+                out.set(Out::Z, s.z);
+            }
+        }
+        let mut x = [
+            join([&a.theta, &b.theta, &c.theta, &d.theta]),
+            join([&a.omega, &b.omega, &c.omega, &d.omega]),
+            join([&a.z, &b.z, &c.z, &d.z]),
+            join([
+                &a.armature_current,
+                &b.armature_current,
+                &c.armature_current,
+                &d.armature_current,
+            ]),
+        ];
+        let drive = join([&a.drive, &b.drive, &c.drive, &d.drive]);
+        let load = join([&a.load, &b.load, &c.load, &d.load]);
+        let first = p.step(&mut x, drive, load);
+        let [theta, omega, z, current] = x;
+        split(z, [&mut a.z, &mut b.z, &mut c.z, &mut d.z]);
+        split(
+            theta,
+            [&mut a.theta, &mut b.theta, &mut c.theta, &mut d.theta],
+        );
+        split(
+            omega,
+            [&mut a.omega, &mut b.omega, &mut c.omega, &mut d.omega],
+        );
+        split(
+            current,
+            [
+                &mut a.armature_current,
+                &mut b.armature_current,
+                &mut c.armature_current,
+                &mut d.armature_current,
+            ],
+        );
+        if record {
+            let [sa, sb, sc, sd] = signals;
+            for (out, field) in [
+                (Out::TauFric, first.friction),
+                (Out::Current, first.current),
+            ] {
+                split(
+                    field,
+                    [sa.slot(out), sb.slot(out), sc.slot(out), sd.slot(out)],
+                );
             }
         }
     }

@@ -145,15 +145,32 @@ enum PlantShape {
     Lugre,
 }
 
-/// A quad's plant, in lanes: the core's own step.
+/// A quad's plant, in lanes: the core's own whole-period step, or a part
+/// of the group's [`GroupPlant`].
 #[derive(Clone, Copy, Debug)]
 // One per quad, never moved in the loop: the size difference is harmless.
 #[allow(clippy::large_enum_variant)]
 enum LanePlant {
     Period(IdealPeriod<L>),
-    Substeps(StaticPlant<L>),
-    Lugre(LugrePlant<L>),
+    Group,
 }
+
+/// The group's plant where it takes substeps: the static law quad by quad
+/// (the lanes of a quad share the electrical model and the substeps), LuGre
+/// over all [`GROUP_SIZE`] lanes at once. A LuGre substep is a chain of
+/// divisions, each waiting on the last: four quads side by side are four
+/// chains the core runs together (1.5 times faster than one quad at a
+/// time), where the static law's substeps, with more to keep in registers,
+/// ran slower in sixteen lanes than in four.
+#[derive(Clone, Debug)]
+#[allow(clippy::large_enum_variant)]
+enum GroupPlant {
+    Static([StaticPlant<L>; REGISTERS_PER_GROUP]),
+    Lugre(LugrePlant<G>),
+}
+
+/// A group's lanes as the core's lane number.
+type G = Lanes<GROUP_SIZE>;
 
 impl Shape {
     /// Whether the sensor passes the plant through (no encoder, the true
@@ -193,7 +210,11 @@ struct Coefficients<'c> {
 /// the last config.
 fn plan(
     configs: &[ClosedLoopConfig<f64>],
-) -> Option<(Shape, [Coefficients<'_>; REGISTERS_PER_GROUP])> {
+) -> Option<(
+    Shape,
+    [Coefficients<'_>; REGISTERS_PER_GROUP],
+    Option<GroupPlant>,
+)> {
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
@@ -240,7 +261,24 @@ fn plan(
     };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
-    Some((shape, [a?, b?, c?, d?]))
+    let each: [&ClosedLoopConfig<f64>; GROUP_SIZE] = core::array::from_fn(lane);
+    let group = match shape.plant {
+        PlantShape::Period => None,
+        PlantShape::Substeps => {
+            let quad = |q: usize| -> Option<StaticPlant<L>> {
+                let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
+                    core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
+                StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
+            };
+            let [a, b, c, d] = [0, 1, 2, 3].map(quad);
+            Some(GroupPlant::Static([a?, b?, c?, d?]))
+        }
+        PlantShape::Lugre => Some(GroupPlant::Lugre(LugrePlant::lanes(&all_of(
+            &each,
+            |c| c.motor.lugre_plant(),
+        )?)?)),
+    };
+    Some((shape, [a?, b?, c?, d?], group))
 }
 
 /// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of
@@ -260,12 +298,7 @@ fn coefficients<'c>(
         PlantShape::Period => LanePlant::Period(IdealPeriod::lanes(&all_of(&each, |c| {
             c.motor.ideal_plant()
         })?)),
-        PlantShape::Substeps => LanePlant::Substeps(StaticPlant::lanes(&all_of(&each, |c| {
-            c.motor.static_plant()
-        })?)?),
-        PlantShape::Lugre => LanePlant::Lugre(LugrePlant::lanes(&all_of(&each, |c| {
-            c.motor.lugre_plant()
-        })?)?),
+        PlantShape::Substeps | PlantShape::Lugre => LanePlant::Group,
     };
     Some(Coefficients {
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
@@ -294,6 +327,10 @@ struct State {
     current_integral: RegisterValues,
     /// The LuGre bristle state `z`, rad (LuGre plants only).
     z: RegisterValues,
+    /// The current and the load torque the group's plant is driven with
+    /// over this period (a [`GroupPlant`] only).
+    drive: RegisterValues,
+    load: RegisterValues,
     /// With a computation delay: the command applied over this period (the
     /// one before `current`), and the one to apply over the next.
     applied: RegisterValues,
@@ -335,6 +372,11 @@ impl Signals {
     #[inline(always)]
     fn set(&mut self, out: Out, values: RegisterValues) {
         self.0[out as usize] = values;
+    }
+
+    #[inline(always)]
+    fn slot(&mut self, out: Out) -> &mut RegisterValues {
+        &mut self.0[out as usize]
     }
 
     #[inline(always)]
@@ -436,12 +478,13 @@ pub(crate) fn run_group(
     #[cfg(target_arch = "x86_64")]
     {
         let simd = pulp::x86::V3::try_new()?;
-        let (shape, coefficients) = plan(configs)?;
+        let (shape, coefficients, group) = plan(configs)?;
         let kernel = avx2::Kernel {
             job,
             reference,
             shape: &shape,
             c: &coefficients,
+            plant: group.as_ref(),
             configs,
             fields,
             rows,
