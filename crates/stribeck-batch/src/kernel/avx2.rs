@@ -4,13 +4,14 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
+use stribeck_core::motor::{LugrePlant, StaticPlant};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::{
     constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, RegisterValues, Shape, Signals,
-    Source, State, G, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    Source, State, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
@@ -458,9 +459,10 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
 }
 
 /// The group's plant over one period by the core's substeps (static law or
-/// LuGre), every lane at once, driven by each quad's `drive` and `load`:
-/// updates the quads' plant states and (with `record`) their friction,
-/// current and bristle state. One function, in an AVX2 context of its own,
+/// LuGre; [`GroupPlant`] says how many quads side by side), driven by each
+/// quad's `drive` and `load`, after every quad's controller: updates the
+/// quads' plant states and (with `record`) their friction, current and
+/// bristle state. One function, in an AVX2 context of its own,
 /// that the 24 instances with substeps call: inlined into each, its code
 /// (the friction law's `exp`, ten substeps' selects) took the release build
 /// past 9 minutes; the call costs a few instructions against the substeps'
@@ -492,24 +494,6 @@ struct GroupPeriod<'a> {
     record: bool,
 }
 
-/// The quads' `part`s side by side.
-#[inline(always)]
-fn join(part: [&RegisterValues; REGISTERS_PER_GROUP]) -> G {
-    let mut all = [0.0; GROUP_SIZE];
-    for (to, from) in all.chunks_exact_mut(MOTORS_PER_REGISTER).zip(part) {
-        to.copy_from_slice(from);
-    }
-    Lanes(all)
-}
-
-/// `all` back into the quads' `part`s.
-#[inline(always)]
-fn split(all: G, part: [&mut RegisterValues; REGISTERS_PER_GROUP]) {
-    for (from, to) in all.0.chunks_exact(MOTORS_PER_REGISTER).zip(part) {
-        to.copy_from_slice(from);
-    }
-}
-
 impl pulp::WithSimd for GroupPeriod<'_> {
     type Output = ();
 
@@ -521,79 +505,130 @@ impl pulp::WithSimd for GroupPeriod<'_> {
             signals,
             record,
         } = self;
-        let p = match plant {
-            GroupPlant::Static(quads) => {
-                for ((p, s), out) in quads.iter().zip(state.iter_mut()).zip(signals.iter_mut()) {
-                    let mut x = [
-                        Lanes(s.theta),
-                        Lanes(s.omega),
-                        Lanes(s.armature_current),
-                        Lanes(s.current_integral),
-                    ];
-                    let first = p.step(&mut x, Lanes(s.drive), Lanes(s.load));
-                    let [theta, omega, current, integral] = x;
-                    (s.theta, s.omega) = (theta.0, omega.0);
-                    (s.armature_current, s.current_integral) = (current.0, integral.0);
-                    if record {
-                        out.set(Out::TauFric, first.friction.0);
-                        out.set(Out::Current, first.current.0);
-                    }
+        match plant {
+            GroupPlant::Static(pairs) => {
+                let quads = state.chunks_exact_mut(2).zip(signals.chunks_exact_mut(2));
+                for (plant, (state, signals)) in pairs.iter().zip(quads) {
+                    static_period(plant, state, signals, record);
                 }
-                return;
             }
-            GroupPlant::Lugre(p) => p,
-        };
-        let [a, b, c, d] = state;
-        if record {
-            for (s, out) in [&*a, &*b, &*c, &*d].into_iter().zip(signals.iter_mut()) {
-                out.set(Out::Z, s.z);
-            }
+            GroupPlant::Lugre(plant) => lugre_period(plant, state, signals, record),
         }
-        let mut x = [
-            join([&a.theta, &b.theta, &c.theta, &d.theta]),
-            join([&a.omega, &b.omega, &c.omega, &d.omega]),
-            join([&a.z, &b.z, &c.z, &d.z]),
-            join([
-                &a.armature_current,
-                &b.armature_current,
-                &c.armature_current,
-                &d.armature_current,
-            ]),
-        ];
-        let drive = join([&a.drive, &b.drive, &c.drive, &d.drive]);
-        let load = join([&a.load, &b.load, &c.load, &d.load]);
-        let first = p.step(&mut x, drive, load);
-        let [theta, omega, z, current] = x;
-        split(z, [&mut a.z, &mut b.z, &mut c.z, &mut d.z]);
-        split(
-            theta,
-            [&mut a.theta, &mut b.theta, &mut c.theta, &mut d.theta],
-        );
-        split(
-            omega,
-            [&mut a.omega, &mut b.omega, &mut c.omega, &mut d.omega],
-        );
-        split(
-            current,
-            [
-                &mut a.armature_current,
-                &mut b.armature_current,
-                &mut c.armature_current,
-                &mut d.armature_current,
-            ],
-        );
-        if record {
-            let [sa, sb, sc, sd] = signals;
-            for (out, field) in [
-                (Out::TauFric, first.friction),
-                (Out::Current, first.current),
-            ] {
-                split(
-                    field,
-                    [sa.slot(out), sb.slot(out), sc.slot(out), sd.slot(out)],
-                );
-            }
+    }
+}
+
+/// The static-law plant of `quads` over one period (`N` lanes: all of theirs).
+#[inline(always)]
+fn static_period<const N: usize>(
+    plant: &StaticPlant<Lanes<N>>,
+    quads: &mut [State],
+    signals: &mut [Signals],
+    record: bool,
+) {
+    use Part::{Current, Drive, Integral, Load, Omega, Theta};
+    let mut x = [
+        gather(quads, Theta),
+        gather(quads, Omega),
+        gather(quads, Current),
+        gather(quads, Integral),
+    ];
+    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
+    for (v, p) in x.into_iter().zip([Theta, Omega, Current, Integral]) {
+        scatter(v, quads, p);
+    }
+    if record {
+        scatter_out(first.friction, signals, Out::TauFric);
+        scatter_out(first.current, signals, Out::Current);
+    }
+}
+
+/// The LuGre plant of `quads` over one period (`N` lanes: all of theirs);
+/// records the bristle state the period starts from.
+#[inline(always)]
+fn lugre_period<const N: usize>(
+    plant: &LugrePlant<Lanes<N>>,
+    quads: &mut [State],
+    signals: &mut [Signals],
+    record: bool,
+) {
+    use Part::{Current, Drive, Load, Omega, Theta, Z};
+    if record {
+        for (s, out) in quads.iter_mut().zip(signals.iter_mut()) {
+            out.set(Out::Z, *s.part(Z));
         }
+    }
+    let mut x = [
+        gather(quads, Theta),
+        gather(quads, Omega),
+        gather(quads, Z),
+        gather(quads, Current),
+    ];
+    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
+    for (v, p) in x.into_iter().zip([Theta, Omega, Z, Current]) {
+        scatter(v, quads, p);
+    }
+    if record {
+        scatter_out(first.friction, signals, Out::TauFric);
+        scatter_out(first.current, signals, Out::Current);
+    }
+}
+
+/// A plant state or input of [`State`], for [`gather`] and [`scatter`].
+#[derive(Clone, Copy)]
+enum Part {
+    Theta,
+    Omega,
+    Current,
+    Integral,
+    Z,
+    Drive,
+    Load,
+}
+
+impl State {
+    #[inline(always)]
+    fn part(&mut self, p: Part) -> &mut RegisterValues {
+        match p {
+            Part::Theta => &mut self.theta,
+            Part::Omega => &mut self.omega,
+            Part::Current => &mut self.armature_current,
+            Part::Integral => &mut self.current_integral,
+            Part::Z => &mut self.z,
+            Part::Drive => &mut self.drive,
+            Part::Load => &mut self.load,
+        }
+    }
+}
+
+/// `quads`' part `p` side by side.
+#[inline(always)]
+fn gather<const N: usize>(quads: &mut [State], p: Part) -> Lanes<N> {
+    let mut all = [0.0; N];
+    for (to, s) in all
+        .chunks_exact_mut(MOTORS_PER_REGISTER)
+        .zip(quads.iter_mut())
+    {
+        to.copy_from_slice(s.part(p));
+    }
+    Lanes(all)
+}
+
+/// `v` back into `quads`' part `p`.
+#[inline(always)]
+fn scatter<const N: usize>(v: Lanes<N>, quads: &mut [State], p: Part) {
+    for (from, s) in v.0.chunks_exact(MOTORS_PER_REGISTER).zip(quads.iter_mut()) {
+        s.part(p).copy_from_slice(from);
+    }
+}
+
+/// `v` into the quads' recorded output `out`.
+#[inline(always)]
+fn scatter_out<const N: usize>(v: Lanes<N>, signals: &mut [Signals], out: Out) {
+    for (from, s) in
+        v.0.chunks_exact(MOTORS_PER_REGISTER)
+            .zip(signals.iter_mut())
+    {
+        s.slot(out).copy_from_slice(from);
     }
 }
 

@@ -155,22 +155,22 @@ enum LanePlant {
     Group,
 }
 
-/// The group's plant where it takes substeps: the static law quad by quad
-/// (the lanes of a quad share the electrical model and the substeps), LuGre
-/// over all [`GROUP_SIZE`] lanes at once. A LuGre substep is a chain of
-/// divisions, each waiting on the last: four quads side by side are four
-/// chains the core runs together (1.5 times faster than one quad at a
-/// time), where the static law's substeps, with more to keep in registers,
-/// ran slower in sixteen lanes than in four.
+/// The group's plant where it takes substeps: the static law two quads at
+/// a time, LuGre all four at once. A substep is a chain of operations, each
+/// waiting on the last (a division and an `exp`; LuGre's implicit solve):
+/// quads side by side are chains the core runs together. One quad at a
+/// time, the Stribeck law ran 1.45 times slower than in pairs (and slower
+/// again in sixteen lanes, with more to keep in registers), LuGre twice as
+/// slow as in sixteen lanes (1.2 times in pairs).
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum GroupPlant {
-    Static([StaticPlant<L>; REGISTERS_PER_GROUP]),
-    Lugre(LugrePlant<G>),
+    Static([StaticPlant<Pair>; REGISTERS_PER_GROUP / 2]),
+    Lugre(LugrePlant<Lanes<GROUP_SIZE>>),
 }
 
-/// A group's lanes as the core's lane number.
-type G = Lanes<GROUP_SIZE>;
+/// Two quads' lanes as the core's lane number.
+type Pair = Lanes<{ 2 * MOTORS_PER_REGISTER }>;
 
 impl Shape {
     /// Whether the sensor passes the plant through (no encoder, the true
@@ -261,22 +261,23 @@ fn plan(
     };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
     let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
-    let each: [&ClosedLoopConfig<f64>; GROUP_SIZE] = core::array::from_fn(lane);
     let group = match shape.plant {
         PlantShape::Period => None,
         PlantShape::Substeps => {
-            let quad = |q: usize| -> Option<StaticPlant<L>> {
-                let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
-                    core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
+            // the plant of quads 2p and 2p + 1
+            let plant = |p: usize| {
+                let each: [&ClosedLoopConfig<f64>; 2 * MOTORS_PER_REGISTER] =
+                    core::array::from_fn(|j| lane(2 * MOTORS_PER_REGISTER * p + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
-            let [a, b, c, d] = [0, 1, 2, 3].map(quad);
-            Some(GroupPlant::Static([a?, b?, c?, d?]))
+            let [a, b] = [0, 1].map(plant);
+            Some(GroupPlant::Static([a?, b?]))
         }
-        PlantShape::Lugre => Some(GroupPlant::Lugre(LugrePlant::lanes(&all_of(
-            &each,
-            |c| c.motor.lugre_plant(),
-        )?)?)),
+        PlantShape::Lugre => {
+            let each: [&ClosedLoopConfig<f64>; GROUP_SIZE] = core::array::from_fn(lane);
+            let plant = LugrePlant::lanes(&all_of(&each, |c| c.motor.lugre_plant())?)?;
+            Some(GroupPlant::Lugre(plant))
+        }
     };
     Some((shape, [a?, b?, c?, d?], group))
 }
