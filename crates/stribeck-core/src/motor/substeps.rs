@@ -104,6 +104,13 @@ impl<T: Real> StaticPlant<T> {
         self.substeps
     }
 
+    /// Whether the armature is voltage-driven with a supply limit: each
+    /// substep then takes the free or the saturated model, lane by lane
+    /// (both where the lanes disagree).
+    pub fn has_supply_limit(&self) -> bool {
+        matches!(self.armature, Armature::Voltage(_, Some(_)))
+    }
+
     /// The discretisation of the direction `forward` (lane by lane).
     #[inline(always)]
     fn toward<const D: usize>(&self, forward: T::Mask, linear: &Linear<D, T>) -> Discrete<D, T> {
