@@ -512,7 +512,7 @@ impl pulp::WithSimd for GroupPeriod<'_> {
                     static_period(plant, state, signals, record);
                 }
             }
-            GroupPlant::Limited(each) => {
+            GroupPlant::Voltage(each) => {
                 let quads = state.chunks_exact_mut(1).zip(signals.chunks_exact_mut(1));
                 for (plant, (state, signals)) in each.iter().zip(quads) {
                     static_period(plant, state, signals, record);

@@ -156,20 +156,20 @@ enum LanePlant {
 }
 
 /// The group's plant where it takes substeps: the static law two quads at
-/// a time (one with a supply limit), LuGre all four at once. A substep is a
+/// a time (a voltage-driven one quad by quad), LuGre all four at once. A substep is a
 /// chain of operations, each waiting on the last (a division and an `exp`;
 /// LuGre's implicit solve): quads side by side are chains the core runs
 /// together. One quad at a time, the Stribeck law ran 1.45 times slower
 /// than in pairs (and slower again in sixteen lanes, with more to keep in
 /// registers), LuGre twice as slow as in sixteen lanes (1.2 times in
-/// pairs). A supply limit is the exception: where the lanes of a substep
-/// disagree on saturating, both models are computed, and in pairs they
-/// disagreed often enough to double the time.
+/// pairs). A voltage-driven armature is the exception: its step's 4x4
+/// matrices take more registers than two quads side by side leave, and in
+/// pairs it ran 1.5 times slower.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 enum GroupPlant {
     Static([StaticPlant<Pair>; REGISTERS_PER_GROUP / 2]),
-    Limited([StaticPlant<L>; REGISTERS_PER_GROUP]),
+    Voltage([StaticPlant<L>; REGISTERS_PER_GROUP]),
     Lugre(LugrePlant<Lanes<GROUP_SIZE>>),
 }
 
@@ -267,14 +267,14 @@ fn plan(
     let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
     let group = match shape.plant {
         PlantShape::Period => None,
-        PlantShape::Substeps if limited(configs) => {
+        PlantShape::Substeps if voltage_driven(configs) => {
             let plant = |q: usize| {
                 let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
                     core::array::from_fn(|j| lane(MOTORS_PER_REGISTER * q + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
             let [a, b, c, d] = [0, 1, 2, 3].map(plant);
-            Some(GroupPlant::Limited([a?, b?, c?, d?]))
+            Some(GroupPlant::Voltage([a?, b?, c?, d?]))
         }
         PlantShape::Substeps => {
             // the plant of quads 2p and 2p + 1
@@ -295,12 +295,12 @@ fn plan(
     Some((shape, [a?, b?, c?, d?], group))
 }
 
-/// Whether some config's plant has a supply limit.
-fn limited(configs: &[ClosedLoopConfig<f64>]) -> bool {
+/// Whether some config's plant is voltage-driven.
+fn voltage_driven(configs: &[ClosedLoopConfig<f64>]) -> bool {
     configs.iter().any(|c| {
         c.motor
             .static_plant()
-            .is_some_and(StaticPlant::has_supply_limit)
+            .is_some_and(StaticPlant::is_voltage_driven)
     })
 }
 

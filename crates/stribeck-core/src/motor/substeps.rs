@@ -104,11 +104,10 @@ impl<T: Real> StaticPlant<T> {
         self.substeps
     }
 
-    /// Whether the armature is voltage-driven with a supply limit: each
-    /// substep then takes the free or the saturated model, lane by lane
-    /// (both where the lanes disagree).
-    pub fn has_supply_limit(&self) -> bool {
-        matches!(self.armature, Armature::Voltage(_, Some(_)))
+    /// Whether the armature is voltage-driven (four states: `theta`,
+    /// `omega`, `i` and the current loop's integral).
+    pub fn is_voltage_driven(&self) -> bool {
+        matches!(self.armature, Armature::Voltage(..))
     }
 
     /// The discretisation of the direction `forward` (lane by lane).
