@@ -214,14 +214,16 @@ def test_bad_input_is_named(table1, monkeypatch):
     velocity=st.sampled_from(["ideal", "difference"]),
     speed_filter=st.sampled_from([None, None, 800.0]),
     delay=st.booleans(),
+    plant=st.sampled_from(["coulomb", "coulomb", "stribeck", "lag", "lugre"]),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, method, own_rtob,
                                                        asymmetric, noise, limit, encoder, velocity,
-                                                       speed_filter, delay, seed):
-    """The lane-parallel kernel (ideal current source, Coulomb + viscous; any sensor, a computation
-    delay or none) against stribeck.simulate, every trace bit for bit: stick, breakaway,
-    reversals, saturation, noise, an encoder's counts and the speed from their difference."""
+                                                       speed_filter, delay, plant, seed):
+    """The lane-parallel kernel against stribeck.simulate, every trace bit for bit: stick, breakaway,
+    reversals, saturation, noise, an encoder's counts and the speed from their difference, a
+    computation delay; the plant an ideal current source with Coulomb + viscous friction (the
+    whole-period step), a Stribeck bump or a current lag (the substeps) or LuGre friction."""
     table1 = stribeck.paper_table1()
     rng = np.random.default_rng(seed)
     friction = replace(table1.friction, coulomb_negative=table1.friction.coulomb * 1.3,
@@ -234,6 +236,11 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
                        seed=int(seed % 1000), counts_per_revolution=encoder, velocity=velocity,
                        velocity_filter_cutoff=speed_filter, computation_delay=delay),
     )
+    if plant == "lag":
+        cfg = replace(cfg, motor=replace(cfg.motor, electrical="lag"))
+    elif plant == "lugre":
+        cfg = replace(cfg, friction=replace(cfg.friction, model="lugre", bristle_stiffness=50.0,
+                                            bristle_damping=0.05))
     duration, motors = 0.25, 11
     steps = int(round(duration / cfg.ts))
     tau = np.zeros(steps)
@@ -251,6 +258,8 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
         "friction.viscous": rng.uniform(0.0, 4e-5, motors),
         "observer.cutoff": rng.uniform(80.0, 900.0, motors),
     }
+    if plant == "stribeck":  # above every motor's Coulomb level, both directions
+        params["friction.static"] = table1.friction.coulomb * rng.uniform(2.0, 3.0, motors)
     result = stribeck.simulate_batch(cfg, duration, params=params, threads=2, **inputs)
     # the kernel did run (else this would compare the scalar loop with itself)
     assert result.lane_parallel_motors == (motors if KERNEL else 0)
@@ -260,8 +269,8 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
 def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel: the whole-period step),
     the second with one in every other motor (the two plants' steps in one group: scalar loop), the last
-    partial one without; a Stribeck config (kernel: the substeps) runs every motor in the kernel, f32 and
-    a LuGre plant none."""
+    partial one without; a Stribeck config (kernel: the substeps) and a LuGre plant (kernel: the LuGre
+    substeps) run every motor in the kernel, f32 and the LuGre observer none."""
     size = stribeck._native.GROUP_SIZE
     motors = 2 * size + 3
     static = np.full(motors, table1.friction.coulomb)
@@ -274,4 +283,6 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     assert stribeck.simulate_batch(bump, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
     lugre = replace(table1, friction=replace(table1.friction, model="lugre", bristle_stiffness=50.0,
                                              bristle_damping=0.05))
-    assert stribeck.simulate_batch(lugre, 0.01, motors=motors).lane_parallel_motors == 0
+    assert stribeck.simulate_batch(lugre, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
+    observer = replace(lugre, compensation="lugre")
+    assert stribeck.simulate_batch(observer, 0.01, motors=motors).lane_parallel_motors == 0
