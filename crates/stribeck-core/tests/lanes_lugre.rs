@@ -16,7 +16,8 @@ use stribeck_core::motor::LugrePlant;
 use stribeck_core::presets::{table1_motor, TS};
 use stribeck_core::{DirectionFriction, Electrical, Lanes, MotorConfig, MotorState};
 
-const LANES: usize = 4;
+mod common;
+use common::{drive, LANES};
 
 /// Lane `l`'s LuGre plant: Table I scaled per lane, with `electrical`.
 fn motors(electrical: Electrical, substeps: u32) -> [MotorConfig; LANES] {
@@ -68,20 +69,7 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, substeps: u32) -> Seen {
     let mut states = [MotorState::default(); LANES];
     let mut seen = Seen::default();
     for k in 0..6000 {
-        // a sine of current through the breakaway torque both ways, below it
-        // for a while (the bristles hold the rotor), an external torque that
-        // sometimes holds it, exact zeros
-        let t = k as f64 * TS;
-        let i: [f64; LANES] = core::array::from_fn(|l| {
-            let amplitude = match k % 2000 {
-                0..20 => 1.5,
-                20..1000 => 0.025,
-                _ => 0.06,
-            };
-            amplitude * (t * (60.0 + 10.0 * l as f64)).sin() * if k % 997 == 0 { 0.0 } else { 1.0 }
-        });
-        let tau: [f64; LANES] =
-            core::array::from_fn(|l| if (k / 700 + l) % 3 == 0 { -0.002 } else { 0.0 });
+        let (i, tau) = drive(k);
         let mut x =
             [0, 1, 2, 3].map(|r| Lanes(states.map(|s| [s.theta, s.omega, s.z, s.current][r])));
         let out = plant.step(&mut x, Lanes(i), Lanes(tau));

@@ -19,7 +19,8 @@ use stribeck_core::motor::StaticPlant;
 use stribeck_core::presets::{table1_motor, TS};
 use stribeck_core::{DirectionFriction, Electrical, Lanes, MotorConfig, MotorState};
 
-const LANES: usize = 4;
+mod common;
+use common::{drive, LANES};
 
 #[derive(Clone, Copy, Debug)]
 enum Law {
@@ -109,20 +110,7 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, law: Law, substeps: u32) 
     let mut states = [MotorState::default(); LANES];
     let mut seen = Seen::default();
     for k in 0..6000 {
-        // a sine of current through the breakaway torque both ways, below it
-        // (the rotor stops and sticks) and far beyond it (to saturate the supply), an external torque that
-        // sometimes holds the rotor, exact zeros
-        let t = k as f64 * TS;
-        let i: [f64; LANES] = core::array::from_fn(|l| {
-            let amplitude = match k % 2000 {
-                0..20 => 1.5,
-                20..1000 => 0.025,
-                _ => 0.06,
-            };
-            amplitude * (t * (60.0 + 10.0 * l as f64)).sin() * if k % 997 == 0 { 0.0 } else { 1.0 }
-        });
-        let tau: [f64; LANES] =
-            core::array::from_fn(|l| if (k / 700 + l) % 3 == 0 { -0.002 } else { 0.0 });
+        let (i, tau) = drive(k);
         let mut x = [0, 1, 2, 3].map(|r| {
             Lanes(states.map(|s| [s.theta, s.omega, s.current, s.current_error_integral][r]))
         });
