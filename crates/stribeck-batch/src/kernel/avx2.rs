@@ -4,14 +4,14 @@
 
 use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
-use stribeck_core::motor::{LugrePlant, StaticPlant};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
+use super::plant::group_plant;
 use super::{
-    constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, RegisterValues, Shape, Signals,
-    Source, State, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, Shape, Signals, Source, State,
+    GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
@@ -455,186 +455,6 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
         c.model.torque(omega)
     } else {
         c.model.coulomb_viscous.torque(omega)
-    }
-}
-
-/// The group's plant over one period by the core's substeps (static law or
-/// LuGre; [`GroupPlant`] says how many quads side by side), driven by each
-/// quad's `drive` and `load`, after every quad's controller: updates the
-/// quads' plant states and (with `record`) their friction, current and
-/// bristle state. One function, in an AVX2 context of its own,
-/// that the 24 instances with substeps call: inlined into each, its code
-/// (the friction law's `exp`, ten substeps' selects) took the release build
-/// past 9 minutes; the call costs a few instructions against the substeps'
-/// hundreds.
-#[inline(never)]
-fn group_plant(
-    simd: V3,
-    plant: &GroupPlant,
-    state: &mut [State; REGISTERS_PER_GROUP],
-    signals: &mut [Signals; REGISTERS_PER_GROUP],
-    record: bool,
-) {
-    pulp::Simd::vectorize(
-        simd,
-        GroupPeriod {
-            plant,
-            state,
-            signals,
-            record,
-        },
-    );
-}
-
-/// [`group_plant`]'s arguments, as `pulp` runs it.
-struct GroupPeriod<'a> {
-    plant: &'a GroupPlant,
-    state: &'a mut [State; REGISTERS_PER_GROUP],
-    signals: &'a mut [Signals; REGISTERS_PER_GROUP],
-    record: bool,
-}
-
-impl pulp::WithSimd for GroupPeriod<'_> {
-    type Output = ();
-
-    #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) {
-        let GroupPeriod {
-            plant,
-            state,
-            signals,
-            record,
-        } = self;
-        match plant {
-            GroupPlant::Static(pairs) => {
-                let quads = state.chunks_exact_mut(2).zip(signals.chunks_exact_mut(2));
-                for (plant, (state, signals)) in pairs.iter().zip(quads) {
-                    static_period(plant, state, signals, record);
-                }
-            }
-            GroupPlant::Voltage(each) => {
-                let quads = state.chunks_exact_mut(1).zip(signals.chunks_exact_mut(1));
-                for (plant, (state, signals)) in each.iter().zip(quads) {
-                    static_period(plant, state, signals, record);
-                }
-            }
-            GroupPlant::Lugre(plant) => lugre_period(plant, state, signals, record),
-        }
-    }
-}
-
-/// The static-law plant of `quads` over one period (`N` lanes: all of theirs).
-#[inline(always)]
-fn static_period<const N: usize>(
-    plant: &StaticPlant<Lanes<N>>,
-    quads: &mut [State],
-    signals: &mut [Signals],
-    record: bool,
-) {
-    use Part::{Current, Drive, Integral, Load, Omega, Theta};
-    let mut x = [
-        gather(quads, Theta),
-        gather(quads, Omega),
-        gather(quads, Current),
-        gather(quads, Integral),
-    ];
-    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
-    for (v, p) in x.into_iter().zip([Theta, Omega, Current, Integral]) {
-        scatter(v, quads, p);
-    }
-    if record {
-        scatter_out(first.friction, signals, Out::TauFric);
-        scatter_out(first.current, signals, Out::Current);
-    }
-}
-
-/// The LuGre plant of `quads` over one period (`N` lanes: all of theirs);
-/// records the bristle state the period starts from.
-#[inline(always)]
-fn lugre_period<const N: usize>(
-    plant: &LugrePlant<Lanes<N>>,
-    quads: &mut [State],
-    signals: &mut [Signals],
-    record: bool,
-) {
-    use Part::{Current, Drive, Load, Omega, Theta, Z};
-    if record {
-        for (s, out) in quads.iter_mut().zip(signals.iter_mut()) {
-            out.set(Out::Z, *s.part(Z));
-        }
-    }
-    let mut x = [
-        gather(quads, Theta),
-        gather(quads, Omega),
-        gather(quads, Z),
-        gather(quads, Current),
-    ];
-    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
-    for (v, p) in x.into_iter().zip([Theta, Omega, Z, Current]) {
-        scatter(v, quads, p);
-    }
-    if record {
-        scatter_out(first.friction, signals, Out::TauFric);
-        scatter_out(first.current, signals, Out::Current);
-    }
-}
-
-/// A plant state or input of [`State`], for [`gather`] and [`scatter`].
-#[derive(Clone, Copy)]
-enum Part {
-    Theta,
-    Omega,
-    Current,
-    Integral,
-    Z,
-    Drive,
-    Load,
-}
-
-impl State {
-    #[inline(always)]
-    fn part(&mut self, p: Part) -> &mut RegisterValues {
-        match p {
-            Part::Theta => &mut self.theta,
-            Part::Omega => &mut self.omega,
-            Part::Current => &mut self.armature_current,
-            Part::Integral => &mut self.current_integral,
-            Part::Z => &mut self.z,
-            Part::Drive => &mut self.drive,
-            Part::Load => &mut self.load,
-        }
-    }
-}
-
-/// `quads`' part `p` side by side.
-#[inline(always)]
-fn gather<const N: usize>(quads: &mut [State], p: Part) -> Lanes<N> {
-    let mut all = [0.0; N];
-    for (to, s) in all
-        .chunks_exact_mut(MOTORS_PER_REGISTER)
-        .zip(quads.iter_mut())
-    {
-        to.copy_from_slice(s.part(p));
-    }
-    Lanes(all)
-}
-
-/// `v` back into `quads`' part `p`.
-#[inline(always)]
-fn scatter<const N: usize>(v: Lanes<N>, quads: &mut [State], p: Part) {
-    for (from, s) in v.0.chunks_exact(MOTORS_PER_REGISTER).zip(quads.iter_mut()) {
-        s.part(p).copy_from_slice(from);
-    }
-}
-
-/// `v` into the quads' recorded output `out`.
-#[inline(always)]
-fn scatter_out<const N: usize>(v: Lanes<N>, signals: &mut [Signals], out: Out) {
-    for (from, s) in
-        v.0.chunks_exact(MOTORS_PER_REGISTER)
-            .zip(signals.iter_mut())
-    {
-        s.slot(out).copy_from_slice(from);
     }
 }
 

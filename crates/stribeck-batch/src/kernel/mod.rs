@@ -80,6 +80,7 @@
 //! (`Lane::run_group` of the scalar core) instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
+use plant::GroupPlant;
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::lanes::all_of;
@@ -155,27 +156,6 @@ enum LanePlant {
     Period(IdealPeriod<L>),
     Group,
 }
-
-/// The group's plant where it takes substeps: the static law two quads at
-/// a time (a voltage-driven one quad by quad), LuGre all four at once. A substep is a
-/// chain of operations, each waiting on the last (a division and an `exp`;
-/// LuGre's implicit solve): quads side by side are chains the core runs
-/// together. One quad at a time, the Stribeck law ran 1.45 times slower
-/// than in pairs (and slower again in sixteen lanes, with more to keep in
-/// registers), LuGre twice as slow as in sixteen lanes (1.2 times in
-/// pairs). A voltage-driven armature is the exception: its step's 4x4
-/// matrices take more registers than two quads side by side leave, and in
-/// pairs it ran 1.5 times slower.
-#[derive(Clone, Debug)]
-#[allow(clippy::large_enum_variant)]
-enum GroupPlant {
-    Static([StaticPlant<Pair>; REGISTERS_PER_GROUP / 2]),
-    Voltage([StaticPlant<L>; REGISTERS_PER_GROUP]),
-    Lugre(LugrePlant<Lanes<GROUP_SIZE>>),
-}
-
-/// Two quads' lanes as the core's lane number.
-type Pair = Lanes<{ 2 * MOTORS_PER_REGISTER }>;
 
 impl Shape {
     /// Whether the sensor passes the plant through (no encoder, the true
@@ -535,3 +515,4 @@ pub(crate) fn run_group(
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod feed;
+mod plant;
