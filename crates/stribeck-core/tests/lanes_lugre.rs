@@ -17,7 +17,7 @@ use stribeck_core::presets::{table1_motor, TS};
 use stribeck_core::{DirectionFriction, Electrical, Lanes, MotorConfig, MotorState};
 
 mod common;
-use common::{drive, LANES};
+use common::{assert_lane_is_scalar, drive, LANES};
 
 /// Lane `l`'s LuGre plant: Table I scaled per lane, with `electrical`.
 fn motors(electrical: Electrical, substeps: u32) -> [MotorConfig; LANES] {
@@ -76,23 +76,13 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, substeps: u32) -> Seen {
         for (l, (m, s)) in motors.iter().zip(states.iter_mut()).enumerate() {
             let want = m.step(s, i[l], tau[l]);
             let tag = format!("{electrical:?} substeps {substeps}: step {k} lane {l}");
-            let got = [x[0].0[l], x[1].0[l], x[2].0[l], x[3].0[l]];
             let expected = [s.theta, s.omega, s.z, s.current];
-            for (name, (g, e)) in ["theta", "omega", "z", "current"]
-                .iter()
-                .zip(got.iter().zip(expected))
-            {
-                assert_eq!(g.to_bits(), e.to_bits(), "{tag}: {name} {g:e} vs {e:e}");
-            }
-            assert_eq!(
-                out.friction.0[l].to_bits(),
-                want.friction.to_bits(),
-                "{tag}: friction"
-            );
-            assert_eq!(
-                out.current.0[l].to_bits(),
-                want.current.to_bits(),
-                "{tag}: current"
+            assert_lane_is_scalar(
+                &tag,
+                l,
+                (&x, &out),
+                (expected, &want),
+                ["theta", "omega", "z", "current"],
             );
             if s.omega.abs() < 1e-3 {
                 seen.creeping += 1;

@@ -20,7 +20,7 @@ use stribeck_core::presets::{table1_motor, TS};
 use stribeck_core::{DirectionFriction, Electrical, Lanes, MotorConfig, MotorState};
 
 mod common;
-use common::{drive, LANES};
+use common::{assert_lane_is_scalar, drive, LANES};
 
 #[derive(Clone, Copy, Debug)]
 enum Law {
@@ -127,23 +127,13 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, law: Law, substeps: u32) 
                 m.step(s, i[l], tau[l])
             };
             let tag = format!("{electrical:?} {law:?} substeps {substeps}: step {k} lane {l}");
-            let got = [x[0].0[l], x[1].0[l], x[2].0[l], x[3].0[l]];
             let expected = [s.theta, s.omega, s.current, s.current_error_integral];
-            for (name, (g, e)) in ["theta", "omega", "current", "integral"]
-                .iter()
-                .zip(got.iter().zip(expected))
-            {
-                assert_eq!(g.to_bits(), e.to_bits(), "{tag}: {name} {g:e} vs {e:e}");
-            }
-            assert_eq!(
-                out.friction.0[l].to_bits(),
-                want.friction.to_bits(),
-                "{tag}: friction"
-            );
-            assert_eq!(
-                out.current.0[l].to_bits(),
-                want.current.to_bits(),
-                "{tag}: current"
+            assert_lane_is_scalar(
+                &tag,
+                l,
+                (&x, &out),
+                (expected, &want),
+                ["theta", "omega", "current", "integral"],
             );
             if s.omega > 0.0 {
                 seen.forward += 1;

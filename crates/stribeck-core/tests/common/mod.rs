@@ -1,7 +1,9 @@
 //! What the plant-in-lanes tests (`lanes_substeps.rs`, `lanes_lugre.rs`)
 //! drive their lanes with.
 
+use stribeck_core::motor::MotorStep;
 use stribeck_core::presets::TS;
+use stribeck_core::Lanes;
 
 /// Lanes of a quad.
 pub const LANES: usize = 4;
@@ -23,4 +25,27 @@ pub fn drive(k: usize) -> ([f64; LANES], [f64; LANES]) {
     });
     let tau = core::array::from_fn(|l| if (k / 700 + l) % 3 == 0 { -0.002 } else { 0.0 });
     (i, tau)
+}
+
+/// Lane `l` of the lanes' step (`states` after it, `got` its output) is,
+/// bit for bit, the scalar step's (`expected` after it, `want`); `names`
+/// names the four states, `tag` the step.
+pub fn assert_lane_is_scalar(
+    tag: &str,
+    l: usize,
+    (states, got): (&[Lanes<LANES>; 4], &MotorStep<Lanes<LANES>>),
+    (expected, want): ([f64; 4], &MotorStep),
+    names: [&str; 4],
+) {
+    for ((name, lanes), e) in names.iter().zip(states).zip(expected) {
+        let g = lanes.0[l];
+        assert_eq!(g.to_bits(), e.to_bits(), "{tag}: {name} {g:e} vs {e:e}");
+    }
+    let (friction, current) = (got.friction.0[l], got.current.0[l]);
+    assert_eq!(
+        friction.to_bits(),
+        want.friction.to_bits(),
+        "{tag}: friction"
+    );
+    assert_eq!(current.to_bits(), want.current.to_bits(), "{tag}: current");
 }
