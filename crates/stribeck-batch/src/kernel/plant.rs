@@ -12,15 +12,15 @@ use super::{
 };
 
 /// The group's plant where it takes substeps: the static law two quads at
-/// a time (a voltage-driven one quad by quad), LuGre all four at once. A substep is a
-/// chain of operations, each waiting on the last (a division and an `exp`;
-/// LuGre's implicit solve): quads side by side are chains the core runs
-/// together. One quad at a time, the Stribeck law ran 1.45 times slower
-/// than in pairs (and slower again in sixteen lanes, with more to keep in
-/// registers), LuGre twice as slow as in sixteen lanes (1.2 times in
-/// pairs). A voltage-driven armature is the exception: its step's 4x4
+/// a time (a voltage-driven one quad by quad), LuGre all four at once. A
+/// substep is a chain of operations, each waiting on the last (a division
+/// and an `exp`; LuGre's implicit solve): quads side by side are chains the
+/// core runs together. One quad at a time, the Stribeck law ran 1.45 times
+/// slower than in pairs (and slower again in sixteen lanes, with more to
+/// keep in registers), LuGre twice as slow as in sixteen lanes (1.2 times
+/// in pairs). A voltage-driven armature is the exception: its step's 4x4
 /// matrices take more registers than two quads side by side leave, and in
-/// pairs it ran 1.5 times slower.
+/// pairs it ran twice as slow as one quad at a time.
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 pub(super) enum GroupPlant {
