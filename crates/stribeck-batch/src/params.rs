@@ -179,13 +179,15 @@ fn lookup<F: Copy>(table: &[(&str, F)], name: &str) -> Option<F> {
 impl Param {
     /// The parameter of a dotted name (one of [`NAMES`]).
     pub fn parse(name: &str) -> Option<Self> {
-        let (group, field) = name.split_once('.').unwrap_or(("", name));
-        match group {
-            "" => match field {
+        // a top-level field has no group: ".current_limit" is no name
+        let Some((group, field)) = name.split_once('.') else {
+            return match name {
                 "current_limit" => Some(Self::CurrentLimit),
                 "speed_limit" => Some(Self::SpeedLimit),
                 _ => None,
-            },
+            };
+        };
+        match group {
             "motor" => {
                 use MotorField::*;
                 let table = [
@@ -428,6 +430,9 @@ mod tests {
             "sensor.seed",
             "",
             "ts",
+            // the fuzzer's find: a top-level name behind an empty group
+            ".current_limit",
+            ".speed_limit",
         ] {
             assert!(Param::parse(bad).is_none(), "{bad}");
         }
