@@ -37,8 +37,8 @@
 //! static friction law (a Stribeck bump, a current lag, a voltage-driven
 //! armature with or without its supply limit) it is the substeps themselves,
 //! [`StaticPlant::step`] (gathered from each lane's
-//! [`MotorConfig::static_plant`]; the lanes of a quad share the electrical
-//! model and the number of substeps), with no fallback. With LuGre friction
+//! [`MotorConfig::static_plant`]; the lanes that step together share the
+//! electrical model and the number of substeps), with no fallback. With LuGre friction
 //! (ideal source or current lag) it is the core's implicit LuGre step,
 //! [`LugrePlant::step`] ([`MotorConfig::lugre_plant`]), the bristle state
 //! `z` kept per lane and recorded as `Sample.z` is (the state at the start
@@ -75,8 +75,10 @@
 //! controller: the demand rule, the LuGre observer, adaptation, the
 //! reference rule under `dob_rtob`; scaled units; or configs of one group
 //! that differ in mode, compensation, filter, sensor structure or the
-//! plant's kind (whole period, substeps, LuGre), or of one quad in the
-//! electrical model or the substeps) runs the scalar group loop
+//! plant's kind (whole period, substeps, LuGre), or of the quads whose
+//! plant steps together in the electrical model or the substeps: two quads
+//! for the static law, one if voltage-driven, all four for LuGre) runs the
+//! scalar group loop
 //! (`Lane::run_group` of the scalar core) instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
