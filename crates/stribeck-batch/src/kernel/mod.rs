@@ -43,7 +43,7 @@
 //! [`LugrePlant::step`] ([`MotorConfig::lugre_plant`]), the bristle state
 //! `z` kept per lane and recorded as `Sample.z` is (the state at the start
 //! of the period), with no fallback either. These two run after every
-//! quad's controller, quads side by side ([`GroupPlant`]). The metrics'
+//! quad's controller, quads side by side (`plant::GroupPlant`). The metrics'
 //! per-sample terms are the core's too
 //! (`crate::metrics::Running`, the scalar [`crate::Accumulator::record`]'s).
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
