@@ -68,10 +68,11 @@ fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F
     use PlantShape::{Lugre, Period, Substeps};
     // a group whose models have no Stribeck bump runs an instance without
     // it, and a group whose plant takes substeps (static law or LuGre) an
-    // instance of its own (in
-    // the same loop the substeps' code spills the whole-period step's
-    // registers: 49.9 instructions per motor-step of the common case where
-    // 43.0 without it); the substeps' groups always take the model's bump
+    // instance of its own (with the substeps inlined in the same loop, the
+    // whole-period step lost its registers: 49.9 instructions per
+    // motor-step of the common case where 43.0 without them; they are now
+    // one call, `group_plant`, in the substeps' instances only); the
+    // substeps' groups always take the model's bump
     match (a.2.mode, a.2.plant, a.2.stribeck) {
         (Torque, Period, false) => by_sensor::<false, false, false, false, F>(simd, a, rows, feed),
         (Torque, Period, true) => by_sensor::<false, false, true, false, F>(simd, a, rows, feed),

@@ -4,7 +4,7 @@
 
 #[cfg(target_arch = "x86_64")]
 use pulp::x86::V3;
-use stribeck_core::motor::{LugrePlant, StaticPlant};
+use stribeck_core::motor::{LugrePlant, MotorStep, StaticPlant};
 use stribeck_core::Lanes;
 
 use super::{
@@ -86,68 +86,75 @@ impl pulp::WithSimd for GroupPeriod<'_> {
             GroupPlant::Static(pairs) => {
                 let quads = state.chunks_exact_mut(2).zip(signals.chunks_exact_mut(2));
                 for (plant, (state, signals)) in pairs.iter().zip(quads) {
-                    static_period(plant, state, signals, record);
+                    period(plant, state, signals, record);
                 }
             }
             GroupPlant::Voltage(each) => {
                 let quads = state.chunks_exact_mut(1).zip(signals.chunks_exact_mut(1));
                 for (plant, (state, signals)) in each.iter().zip(quads) {
-                    static_period(plant, state, signals, record);
+                    period(plant, state, signals, record);
                 }
             }
-            GroupPlant::Lugre(plant) => lugre_period(plant, state, signals, record),
+            GroupPlant::Lugre(plant) => {
+                // the bristle state the period starts from
+                if record {
+                    for (s, out) in state.iter().zip(signals.iter_mut()) {
+                        out.set(Out::Z, s.z);
+                    }
+                }
+                period(plant, state, signals, record);
+            }
         }
     }
 }
 
-/// The static-law plant of `quads` over one period (`N` lanes: all of theirs).
-#[inline(always)]
-fn static_period<const N: usize>(
-    plant: &StaticPlant<Lanes<N>>,
-    quads: &mut [State],
-    signals: &mut [Signals],
-    record: bool,
-) {
-    use Part::{Current, Drive, Integral, Load, Omega, Theta};
-    let mut x = [
-        gather(quads, Theta),
-        gather(quads, Omega),
-        gather(quads, Current),
-        gather(quads, Integral),
-    ];
-    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
-    for (v, p) in x.into_iter().zip([Theta, Omega, Current, Integral]) {
-        scatter(v, quads, p);
-    }
-    if record {
-        scatter_out(first.friction, signals, Out::TauFric);
-        scatter_out(first.current, signals, Out::Current);
+/// A plant [`period`] steps: the core's `step` and the parts of [`State`]
+/// it integrates, in its order. (A trait, not a closure: a closure is not
+/// always inlined, and then runs without the AVX2 features.)
+trait Integrated<const N: usize> {
+    const PARTS: [Part; 4];
+    fn step(&self, x: &mut [Lanes<N>; 4], i: Lanes<N>, tau: Lanes<N>) -> MotorStep<Lanes<N>>;
+}
+
+impl<const N: usize> Integrated<N> for StaticPlant<Lanes<N>> {
+    const PARTS: [Part; 4] = [Part::Theta, Part::Omega, Part::Current, Part::Integral];
+    #[inline(always)]
+    fn step(&self, x: &mut [Lanes<N>; 4], i: Lanes<N>, tau: Lanes<N>) -> MotorStep<Lanes<N>> {
+        StaticPlant::step(self, x, i, tau)
     }
 }
 
-/// The LuGre plant of `quads` over one period (`N` lanes: all of theirs);
-/// records the bristle state the period starts from.
+impl<const N: usize> Integrated<N> for LugrePlant<Lanes<N>> {
+    const PARTS: [Part; 4] = [Part::Theta, Part::Omega, Part::Z, Part::Current];
+    #[inline(always)]
+    fn step(&self, x: &mut [Lanes<N>; 4], i: Lanes<N>, tau: Lanes<N>) -> MotorStep<Lanes<N>> {
+        LugrePlant::step(self, x, i, tau)
+    }
+}
+
+/// `plant` over one period of `quads` (`N` lanes: all of theirs), driven by
+/// their `drive` and `load`; with `record`, the friction and current of
+/// its first substep.
 #[inline(always)]
-fn lugre_period<const N: usize>(
-    plant: &LugrePlant<Lanes<N>>,
+fn period<const N: usize, P: Integrated<N>>(
+    plant: &P,
     quads: &mut [State],
     signals: &mut [Signals],
     record: bool,
 ) {
-    use Part::{Current, Drive, Load, Omega, Theta, Z};
-    if record {
-        for (s, out) in quads.iter_mut().zip(signals.iter_mut()) {
-            out.set(Out::Z, *s.part(Z));
-        }
-    }
+    let [a, b, c, d] = P::PARTS;
     let mut x = [
-        gather(quads, Theta),
-        gather(quads, Omega),
-        gather(quads, Z),
-        gather(quads, Current),
+        gather(quads, a),
+        gather(quads, b),
+        gather(quads, c),
+        gather(quads, d),
     ];
-    let first = plant.step(&mut x, gather(quads, Drive), gather(quads, Load));
-    for (v, p) in x.into_iter().zip([Theta, Omega, Z, Current]) {
+    let first = plant.step(
+        &mut x,
+        gather(quads, Part::Drive),
+        gather(quads, Part::Load),
+    );
+    for (v, p) in x.into_iter().zip(P::PARTS) {
         scatter(v, quads, p);
     }
     if record {

@@ -115,16 +115,6 @@ impl<T: Real> LugrePlant<T> {
         first
     }
 
-    /// Substeps per control period.
-    pub fn substeps(&self) -> u32 {
-        self.substeps
-    }
-
-    /// Whether the current lags its reference (else the source is ideal).
-    pub fn has_lag(&self) -> bool {
-        self.inv_lag.is_some()
-    }
-
     /// The SDIRK substep with `a` and `B_d` frozen at speed `at`.
     #[inline(always)]
     fn frozen_step(&self, x: &[T; 4], i_ref: T, tau_ext: T, at: T) -> [T; 4] {
