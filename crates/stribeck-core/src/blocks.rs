@@ -9,7 +9,11 @@
 //!   registers are freest (a closure passed in would not always be inlined);
 //! - [`Compensation::torque`]: the compensation choice;
 //! - [`Command::step`]: torque mode or the velocity PID with clamping
-//!   anti-windup ([`crate::pid`]), after the compensation current.
+//!   anti-windup ([`crate::pid`]), after the compensation current;
+//! - [`LowSpeedCompensation`]: the low-speed extensions' friction (the rule
+//!   of [`LowSpeed`] and the LuGre observer) and compensation, which the
+//!   extended step ([`crate::ControllerConfig::step`] with a low-speed
+//!   extension) and the kernel's extended groups run.
 //!
 //! The friction model's torque is [`crate::friction::StribeckModel::torque`]
 //! or, without a Stribeck bump, [`crate::friction::CoulombViscous::torque`]
@@ -17,6 +21,9 @@
 //! under all three.
 
 use crate::dob::{DobConfig, DobState};
+use crate::friction::{ModelView, StribeckShape};
+use crate::low_speed::{demand_sign, demand_torque, DemandRule, LowSpeed};
+use crate::lugre_observer::{observe, Decay};
 use crate::pid::{PidConfig, PidOutput, PidState};
 use crate::rtob::RtobConfig;
 use crate::scalar::Number;
@@ -165,5 +172,99 @@ impl<T: Number> Command<'_, T> {
             }
         };
         (compensation, pid)
+    }
+}
+
+/// The friction and compensation of the low-speed extensions (see
+/// [`crate::low_speed`] and [`crate::lugre_observer`]), written once for
+/// scalars and lanes.
+#[derive(Clone, Copy, Debug)]
+pub struct LowSpeedCompensation<'a, T: Number, S, D> {
+    /// The model, with its magnitudes (adapted ones where adaptation is on).
+    pub model: ModelView<'a, T, S>,
+    /// The zero-speed rule.
+    pub rule: LowSpeed,
+    /// The rule of [`LowSpeed::Demand`] (`None` under the other rules).
+    pub demand: &'a Option<DemandRule<T>>,
+    /// The LuGre observer (`Compensation::Lugre` only).
+    pub lugre: &'a Option<D>,
+    /// The compensation.
+    pub compensation: Compensation,
+}
+
+impl<T: Number, S: StribeckShape<T>, D: Decay<T>> LowSpeedCompensation<'_, T, S, D> {
+    /// `[rule, removed]`: the rule's `F_hat` (at the reference speed, with
+    /// the demand's sign in the band, or the ramp), which `"model"` adds,
+    /// and the one the RTOB removes: the rule's under `"dob_rtob"` (so that
+    /// mode is `g/(s+g)` of it) or the ramp, else the model at the measured speed.
+    #[inline(always)]
+    pub fn friction(&self, omega: T, omega_ref: T, demand: T) -> [T; 2] {
+        let model = &self.model;
+        let rule = match (self.rule, self.demand) {
+            (LowSpeed::Reference, _) => model.torque(omega_ref),
+            (LowSpeed::Demand, Some(rule)) => demand_torque(model, &rule.gain, omega, demand),
+            _ => model.torque(omega),
+        };
+        let removed = if self.compensation == Compensation::DobRtob || self.rule == LowSpeed::Ramp {
+            rule
+        } else {
+            model.torque(omega)
+        };
+        [rule, removed]
+    }
+
+    /// The torque to compensate from the estimates `[tau_dis_hat,
+    /// tau_ext_hat]` and the rule's `F_hat`; under `"lugre"` the observer's
+    /// (its bristle torque `bristle` updated).
+    #[inline(always)]
+    pub fn torque(
+        &self,
+        bristle: &mut T,
+        [tau_dis_hat, tau_ext_hat]: [T; 2],
+        rule: T,
+        [omega, omega_ref, demand]: [T; 3],
+    ) -> T {
+        match (self.compensation, self.lugre) {
+            (Compensation::None, _) => T::ZERO,
+            (Compensation::Model, _) => rule,
+            (Compensation::Dob, _) => tau_dis_hat,
+            (Compensation::DobRtob, _) => tau_dis_hat + tau_ext_hat,
+            (Compensation::Lugre, Some(lugre)) => {
+                self.lugre_friction(lugre, bristle, omega, omega_ref, demand)
+            }
+            (Compensation::Lugre, None) => T::ZERO, // refused when built
+        }
+    }
+
+    /// The LuGre observer's `F_hat`, driven by the speed the rule names;
+    /// under [`LowSpeed::Demand`] the rule's breakaway term replaces it
+    /// inside the zero-speed band (a lane at a time: a select) and the
+    /// observer resumes from there.
+    #[inline(always)]
+    fn lugre_friction(&self, lugre: &D, bristle: &mut T, omega: T, omega_ref: T, demand: T) -> T {
+        let model = &self.model;
+        match (self.rule, self.demand) {
+            (LowSpeed::Demand, Some(rule)) => {
+                let ramp = model.ramp(omega);
+                let inside = ramp.abs().cmp_lt(T::ONE);
+                if T::all(!inside) {
+                    return observe(lugre, model, bristle, omega);
+                }
+                let sign = demand_sign(&rule.gain, ramp, demand);
+                let d = model.direction(sign);
+                let breakaway = T::settle(sign.mul_acc(model.magnitude(&d, omega)));
+                let held = T::settle(breakaway.acc() + d.viscous.mul_acc(omega));
+                if T::all(inside) {
+                    *bristle = breakaway;
+                    return held;
+                }
+                let mut moving = *bristle;
+                let observed = observe(lugre, model, &mut moving, omega);
+                *bristle = T::select(inside, breakaway, moving);
+                T::select(inside, held, observed)
+            }
+            (LowSpeed::Reference, _) => observe(lugre, model, bristle, omega_ref),
+            _ => observe(lugre, model, bristle, omega),
+        }
     }
 }

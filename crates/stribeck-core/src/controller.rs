@@ -30,10 +30,11 @@
 
 use crate::adaptation::{AdaptationConfig, AdaptationParams, AdaptationState, AdaptedFriction};
 pub use crate::blocks::Compensation;
+use crate::blocks::{LowSpeedCompensation, Observers};
 use crate::dob::{DobConfig, DobState, ObserverParams};
 use crate::error::{coefficient, limit, ConfigError};
 use crate::friction::{DirectionModel, FrictionModel, FrictionParams};
-use crate::low_speed::{DemandRule, LowSpeed};
+use crate::low_speed::{loop_demand, DemandRule, LowSpeed};
 use crate::lugre_observer::{LugreObserverConfig, LugreObserverState};
 use crate::pid::{PidConfig, PidNames, PidParams, PidState};
 use crate::rtob::RtobConfig;
@@ -480,76 +481,58 @@ impl<T: Scalar> ControllerConfig<T> {
         };
         let omega_ref = self.speed_command(state, input, self.mode);
         let previous = state.current;
-        let tau_dis_hat = self.dob.step(&mut state.dob, previous, omega);
-        let at = |speed: T| {
-            model.torque_with(DirectionModel::pick(&dirs, speed), model.ramp(speed), speed)
+        let observers = Observers {
+            dob: &self.dob,
+            rtob: &self.rtob,
+            shared_filter: self.rtob_shares_dob_filter,
+            previous_input: self.dob.uses_previous_input,
         };
-        let rule = match (self.low_speed, &self.demand) {
-            (LowSpeed::Reference, _) => at(omega_ref),
-            (LowSpeed::Demand, Some(demand)) => demand.torque(model, &dirs, omega, state.demand),
-            _ => at(omega),
-        };
-        let removed =
-            if self.compensation == Compensation::DobRtob || self.low_speed == LowSpeed::Ramp {
-                rule
-            } else {
-                at(omega)
-            };
-        let tau_ext_hat = if self.rtob_shares_dob_filter {
-            self.dob.smooth(&mut state.rtob, removed) - tau_dis_hat
-        } else {
-            self.rtob
-                .step_with_friction(&mut state.rtob, previous, omega, removed)
-        };
-        let torque = match (self.compensation, &self.lugre) {
-            (Compensation::None, _) => T::ZERO,
-            (Compensation::Model, _) => rule,
-            (Compensation::Dob, _) => tau_dis_hat,
-            (Compensation::DobRtob, _) => tau_dis_hat + tau_ext_hat,
-            (Compensation::Lugre, Some(lugre)) => {
-                self.lugre_friction(lugre, state, &dirs, omega, omega_ref)
-            }
-            (Compensation::Lugre, None) => T::ZERO, // refused when built
-        };
+        let tau_dis_hat = observers.disturbance(&mut state.dob, previous, omega);
+        let low_speed = self.low_speed_compensation(&dirs);
+        let [rule, removed] = low_speed.friction(omega, omega_ref, state.demand);
+        let tau_ext_hat =
+            observers.reaction(&mut state.rtob, previous, omega, removed, tau_dis_hat);
+        let estimates = [tau_dis_hat, tau_ext_hat];
+        let speeds = [omega, omega_ref, state.demand];
+        let bristle = &mut state.lugre.bristle_torque;
+        let torque = low_speed.torque(bristle, estimates, rule, speeds);
         if let Some(a) = &self.adaptation {
             a.update(&mut state.adaptation, &self.dob, model, omega, tau_dis_hat);
         }
-        let out = self.command(
-            state,
-            &self.shape(),
-            omega,
-            omega_ref,
-            torque,
-            [tau_dis_hat, tau_ext_hat],
-        );
-        state.demand = T::settle(out.p.acc() + out.i.acc() + out.d.acc());
+        let out = self.command(state, &self.shape(), omega, omega_ref, torque, estimates);
+        state.demand = loop_demand([out.p, out.i, out.d]);
         out
     }
 
-    /// The LuGre observer's `F_hat`, driven by the speed the low-speed rule
-    /// names; under [`LowSpeed::Demand`] the rule's breakaway term replaces
-    /// it inside the zero-speed band and the observer resumes from there.
-    #[inline]
-    fn lugre_friction(
-        &self,
-        lugre: &LugreObserverConfig<T>,
-        state: &mut ControllerState<T>,
-        dirs: &[DirectionModel<T>; 2],
-        omega: T,
-        omega_ref: T,
-    ) -> T {
-        let model = &self.friction;
-        match (self.low_speed, &self.demand) {
-            (LowSpeed::Demand, Some(demand)) if model.ramp(omega).abs_val() < T::ONE => {
-                let sign = demand.sign(model, omega, state.demand);
-                let d = DirectionModel::pick(dirs, sign);
-                let breakaway = T::settle(sign.mul_acc(model.magnitude(d, omega)));
-                lugre.hold(&mut state.lugre, breakaway);
-                T::settle(breakaway.acc() + d.viscous.mul_acc(omega))
-            }
-            (LowSpeed::Reference, _) => lugre.step(&mut state.lugre, model, dirs, omega_ref),
-            _ => lugre.step(&mut state.lugre, model, dirs, omega),
+    /// The low-speed extensions' block with the magnitudes `dirs`.
+    #[inline(always)]
+    fn low_speed_compensation<'a>(
+        &'a self,
+        dirs: &'a [DirectionModel<T>; 2],
+    ) -> LowSpeedCompensation<'a, T, FrictionModel<T>, LugreObserverConfig<T>> {
+        LowSpeedCompensation {
+            model: self.friction.view(dirs),
+            rule: self.low_speed,
+            demand: &self.demand,
+            lugre: &self.lugre,
+            compensation: self.compensation,
         }
+    }
+
+    /// The `"demand"` rule (`None` under the other rules), for
+    /// lane-parallel kernels.
+    pub fn demand_rule(&self) -> Option<&DemandRule<T>> {
+        self.demand.as_ref()
+    }
+
+    /// The LuGre observer (`compensation = "lugre"` only).
+    pub fn lugre_observer(&self) -> Option<&LugreObserverConfig<T>> {
+        self.lugre.as_ref()
+    }
+
+    /// Whether adaptation is on.
+    pub fn adapts(&self) -> bool {
+        self.adaptation.is_some()
     }
 
     /// The controller over a block of inputs; the shorter slice sets the length.

@@ -637,6 +637,67 @@ impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
     }
 }
 
+/// A friction model as the low-speed rules and the LuGre observer read it:
+/// its magnitudes per direction (the model's own, or adapted ones), its
+/// zero-speed ramp and its Stribeck shape, in any [`Number`]. For a scalar
+/// model see [`FrictionModel::view`]; for lanes, [`StribeckModel::view`].
+#[derive(Clone, Copy, Debug)]
+pub struct ModelView<'a, T: Number, S> {
+    /// `[positive, negative]`.
+    pub directions: [&'a DirectionModel<T>; 2],
+    /// See [`FrictionModel::ramp_gain`].
+    pub ramp_gain: &'a [T; 2],
+    /// Where the Stribeck shape is.
+    pub shape: &'a S,
+}
+
+impl<T: Number, S: StribeckShape<T>> ModelView<'_, T, S> {
+    /// The magnitudes of the direction of `x` (`>= 0` is positive).
+    #[inline(always)]
+    pub fn direction(&self, x: T) -> DirectionModel<T> {
+        let [positive, negative] = self.directions;
+        DirectionModel::of_sign(positive, negative, x)
+    }
+
+    /// The zero-speed ramp `sat(omega/omega_eps)` in [-1, 1].
+    #[inline(always)]
+    pub fn ramp(&self, omega: T) -> T {
+        ramp(self.ramp_gain, omega)
+    }
+
+    /// `g_hat(omega)` of direction `d`, N*m (>= 0).
+    #[inline(always)]
+    pub fn magnitude(&self, d: &DirectionModel<T>, omega: T) -> T {
+        stribeck_magnitude(d, self.shape, omega)
+    }
+
+    /// `sign * g_hat(omega) + B_d*omega`, N*m: the law with its sign
+    /// function replaced by `sign` (in [-1, 1]).
+    #[inline(always)]
+    pub fn torque_with(&self, d: &DirectionModel<T>, sign: T, omega: T) -> T {
+        signed_torque(sign, self.magnitude(d, omega), d.viscous, omega)
+    }
+
+    /// `F_hat(omega)` with these magnitudes, N*m.
+    #[inline(always)]
+    pub fn torque(&self, omega: T) -> T {
+        model_torque(self.directions, self.ramp_gain, omega, &Bumped(self.shape))
+    }
+}
+
+impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
+    /// The lanes' models as the low-speed rules read them (their own magnitudes).
+    #[inline(always)]
+    pub fn view(&self) -> ModelView<'_, Lanes<N>, LaneShapes<'a, N>> {
+        let cv = &self.coulomb_viscous;
+        ModelView {
+            directions: [&cv.positive, &cv.negative],
+            ramp_gain: &cv.ramp_gain,
+            shape: &self.shape,
+        }
+    }
+}
+
 /// The controller's friction model `F_hat(omega)`: add, multiply, compare only.
 ///
 /// ```text
@@ -783,6 +844,18 @@ impl<T: Scalar> FrictionModel<T> {
     pub fn torque(&self, omega: T) -> T {
         let directions = [&self.positive, &self.negative];
         model_torque(directions, &self.ramp_gain, omega, &Bumped(self))
+    }
+
+    /// The model with the magnitudes `directions` (its own, or adapted
+    /// ones) as the low-speed rules read it.
+    #[inline(always)]
+    pub fn view<'a>(&'a self, directions: &'a [DirectionModel<T>; 2]) -> ModelView<'a, T, Self> {
+        let [positive, negative] = directions;
+        ModelView {
+            directions: [positive, negative],
+            ramp_gain: &self.ramp_gain,
+            shape: self,
+        }
     }
 
     /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.

@@ -27,8 +27,8 @@
 //! `"demand"` needs a velocity loop (it is refused in torque mode).
 
 use crate::error::ConfigError;
-use crate::friction::{split_gain, DirectionModel, FrictionModel};
-use crate::scalar::Scalar;
+use crate::friction::{split_gain, DirectionModel, FrictionModel, ModelView, StribeckShape};
+use crate::scalar::{Number, Scalar};
 
 /// The zero-speed rule of the friction model (see the module docs).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -123,19 +123,50 @@ impl<T: Scalar> DemandRule<T> {
         omega: T,
         demand: T,
     ) -> T {
-        let sign = self.sign(model, omega, demand);
-        model.torque_with(DirectionModel::pick(dirs, sign), sign, omega)
+        demand_torque(&model.view(dirs), &self.gain, omega, demand)
     }
 
     /// The sign function of the rule: the demand's inside the band, the ramp's outside.
     #[inline(always)]
     pub fn sign(&self, model: &FrictionModel<T>, omega: T, demand: T) -> T {
-        let ramp = model.ramp(omega);
-        if ramp.abs_val() < T::ONE {
-            let [g0, g1] = self.gain;
-            T::clamp_acc((demand * g0).mul_acc(g1), T::ONE)
-        } else {
-            ramp
-        }
+        demand_sign(&self.gain, model.ramp(omega), demand)
     }
+}
+
+/// The `"demand"` rule's sign function from the ramp `sat(omega/omega_eps)`
+/// and the loop's `demand` (current units), `gain` its `1/u_eps` as two
+/// factors: `sat(demand/u_eps)` inside the zero-speed band (`|ramp| < 1`),
+/// the ramp outside. Written once for scalars and lanes.
+#[inline(always)]
+pub fn demand_sign<T: Number>(gain: &[T; 2], ramp: T, demand: T) -> T {
+    let inside = ramp.abs().cmp_lt(T::ONE);
+    if T::all(!inside) {
+        return ramp;
+    }
+    let [g0, g1] = *gain;
+    T::select(
+        inside,
+        T::clamp_acc((demand * g0).mul_acc(g1), T::ONE),
+        ramp,
+    )
+}
+
+/// The loop's demand `p + i + d` (current units, before the compensation
+/// and the limit), saturated once: the `"demand"` rule's input in the next period.
+#[inline(always)]
+pub fn loop_demand<T: Number>([p, i, d]: [T; 3]) -> T {
+    T::settle(p.acc() + i.acc() + d.acc())
+}
+
+/// `F_hat` under the `"demand"` rule ([`demand_sign`]) with the magnitudes
+/// `model` carries.
+#[inline(always)]
+pub fn demand_torque<T: Number, S: StribeckShape<T>>(
+    model: &ModelView<'_, T, S>,
+    gain: &[T; 2],
+    omega: T,
+    demand: T,
+) -> T {
+    let sign = demand_sign(gain, model.ramp(omega), demand);
+    model.torque_with(&model.direction(sign), sign, omega)
 }

@@ -35,9 +35,12 @@
 //! is what [`crate::LowSpeed::Demand`] is for.
 
 use crate::error::{coefficient, ConfigError};
-use crate::friction::{split_gain, DirectionModel, FrictionModel, FrictionParams};
-use crate::interpolant::Table;
-use crate::scalar::Scalar;
+use crate::friction::{
+    split_gain, DirectionModel, FrictionModel, FrictionParams, ModelView, StribeckShape,
+};
+use crate::interpolant::{LaneTables, Table};
+use crate::lanes::{LaneMask, Lanes};
+use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
 /// Points of each direction's decay table.
@@ -107,7 +110,7 @@ impl<T: Scalar> LugreObserverConfig<T> {
             for j in 0..=16 * DECAY_TABLE {
                 let v = 1.2 * v_end * j as f64 / (16 * DECAY_TABLE) as f64;
                 let vt = T::from_f64(v / scaling.omega);
-                let approx = 1.0 - table.complement(&decay, [r0, r1], vt).to_f64();
+                let approx = 1.0 - table.decay_complement(&decay, [r0, r1], vt).to_f64();
                 error = error.max(libm::fabs(approx - rho(v)));
             }
             Ok((decay, rate, error))
@@ -133,7 +136,7 @@ impl<T: Scalar> LugreObserverConfig<T> {
     }
 
     /// One period: the friction estimate `F_hat` (torque units) from the speed
-    /// `v` with the magnitudes `dirs` of the model `model`.
+    /// `v` with the magnitudes `dirs` of the model `model` ([`observe`]).
     #[inline]
     pub fn step(
         &self,
@@ -142,26 +145,13 @@ impl<T: Scalar> LugreObserverConfig<T> {
         dirs: &[DirectionModel<T>; 2],
         v: T,
     ) -> T {
-        let forward = v >= T::ZERO;
-        let d = DirectionModel::pick(dirs, v);
-        let magnitude = model.magnitude(d, v);
-        let steady = if forward { magnitude } else { -magnitude };
-        let side = usize::from(!forward);
-        let (Some(table), Some(rate)) = (self.decay.get(side), self.rate.get(side)) else {
-            return T::ZERO;
-        };
-        let complement = self.complement(table, *rate, v.abs_val());
-        let previous = state.bristle_torque;
-        let next = T::settle(previous.acc() + complement.mul_acc(steady - previous));
-        state.bristle_torque = next;
-        T::settle(next.acc() + self.damping.mul_acc(next - previous) + d.viscous.mul_acc(v))
+        observe(self, &model.view(dirs), &mut state.bristle_torque, v)
     }
 
     /// `1 - rho(speed) = min(1, K speed q(speed))` for `speed >= 0`.
     #[inline(always)]
-    fn complement(&self, table: &Table<T, DECAY_TABLE>, [r0, r1]: [T; 2], speed: T) -> T {
-        let scaled = T::settle((speed * r0).mul_acc(r1));
-        T::clamp_acc_to(scaled.mul_acc(table.at(speed)), T::ZERO, T::ONE)
+    fn decay_complement(&self, table: &Table<T, DECAY_TABLE>, [r0, r1]: [T; 2], speed: T) -> T {
+        complement(table.at(speed), r0, r1, speed)
     }
 
     /// Sets the bristle torque (`w = sigma0 z_hat`, torque units), e.g. to the
@@ -170,6 +160,113 @@ impl<T: Scalar> LugreObserverConfig<T> {
     pub fn hold(&self, state: &mut LugreObserverState<T>, bristle_torque: T) {
         state.bristle_torque = bristle_torque;
     }
+}
+
+/// `min(1, (speed r0) r1 q)`, saturated once: `1 - rho` from the tabulated
+/// `q(speed)` and the rate `K` as two factors, in any [`Number`].
+#[inline(always)]
+fn complement<T: Number>(q: T, r0: T, r1: T, speed: T) -> T {
+    let scaled = T::settle((speed * r0).mul_acc(r1));
+    T::clamp_acc_to(scaled.mul_acc(q), T::ZERO, T::ONE)
+}
+
+/// An observer's coefficients: a scalar config's own
+/// ([`LugreObserverConfig`]) or one set per lane ([`LugreObserverLanes`]).
+pub trait Decay<T: Number> {
+    /// `1 - rho(|v|)` of the direction `forward` (`v >= 0`) of `v`.
+    fn complement(&self, forward: T::Mask, v: T) -> T;
+    /// `sigma1/(sigma0 ts)`, dimensionless.
+    fn damping(&self) -> T;
+}
+
+impl<T: Scalar> Decay<T> for LugreObserverConfig<T> {
+    #[inline(always)]
+    fn complement(&self, forward: bool, v: T) -> T {
+        let side = usize::from(!forward);
+        match (self.decay.get(side), self.rate.get(side)) {
+            (Some(table), Some(rate)) => self.decay_complement(table, *rate, v.abs_val()),
+            _ => T::ZERO,
+        }
+    }
+
+    #[inline(always)]
+    fn damping(&self) -> T {
+        self.damping
+    }
+}
+
+/// The observers of `N` motors side by side, lane `l` that of `each[l]`:
+/// each lane reads its own decay tables.
+#[derive(Clone, Copy, Debug)]
+pub struct LugreObserverLanes<'a, const N: usize> {
+    decay: [LaneTables<'a, N, DECAY_TABLE>; 2],
+    rate: [[Lanes<N>; 2]; 2],
+    damping: Lanes<N>,
+}
+
+impl<'a, const N: usize> LugreObserverLanes<'a, N> {
+    /// Lane `l` is `each[l]`.
+    pub fn new(each: &[&'a LugreObserverConfig<f64>; N]) -> Self {
+        let [positive, negative] = [each.map(|c| &c.decay[0]), each.map(|c| &c.decay[1])];
+        Self {
+            decay: [LaneTables::new(positive), LaneTables::new(negative)],
+            rate: [
+                [
+                    Lanes::gather(each, |c| c.rate[0][0]),
+                    Lanes::gather(each, |c| c.rate[0][1]),
+                ],
+                [
+                    Lanes::gather(each, |c| c.rate[1][0]),
+                    Lanes::gather(each, |c| c.rate[1][1]),
+                ],
+            ],
+            damping: Lanes::gather(each, |c| c.damping),
+        }
+    }
+}
+
+impl<const N: usize> Decay<Lanes<N>> for LugreObserverLanes<'_, N> {
+    /// Both directions' tables are read and each lane takes its own side's
+    /// (the scalar reads only that one): the same bits.
+    #[inline(always)]
+    fn complement(&self, forward: LaneMask<N>, v: Lanes<N>) -> Lanes<N> {
+        let speed = v.abs();
+        let [positive, negative] = &self.decay;
+        let q = Lanes::select(forward, positive.at(speed), negative.at(speed));
+        let [[p0, p1], [n0, n1]] = self.rate;
+        let (r0, r1) = (
+            Lanes::select(forward, p0, n0),
+            Lanes::select(forward, p1, n1),
+        );
+        complement(q, r0, r1, speed)
+    }
+
+    #[inline(always)]
+    fn damping(&self) -> Lanes<N> {
+        self.damping
+    }
+}
+
+/// The observer's step, written once for scalars and lanes: `F_hat`
+/// (torque units) from the speed `v`, the model `model` (with the
+/// magnitudes it carries) and the bristle torque `bristle` (updated): its
+/// decay towards `g_hat(v) sgn(v)` and the damping term (see the module docs).
+#[inline(always)]
+pub fn observe<T: Number, D: Decay<T>, S: StribeckShape<T>>(
+    observer: &D,
+    model: &ModelView<'_, T, S>,
+    bristle: &mut T,
+    v: T,
+) -> T {
+    let forward = v.cmp_ge(T::ZERO);
+    let d = model.direction(v);
+    let magnitude = model.magnitude(&d, v);
+    let steady = T::select(forward, magnitude, -magnitude);
+    let complement = observer.complement(forward, v);
+    let previous = *bristle;
+    let next = T::settle(previous.acc() + complement.mul_acc(steady - previous));
+    *bristle = next;
+    T::settle(next.acc() + observer.damping().mul_acc(next - previous) + d.viscous.mul_acc(v))
 }
 
 #[cfg(test)]
