@@ -204,7 +204,8 @@ def test_bad_input_is_named(table1, monkeypatch):
 @settings(max_examples=25, deadline=None)
 @given(
     controller=st.sampled_from(["none", "velocity", "position"]),
-    compensation=st.sampled_from(["none", "model", "dob", "dob_rtob"]),
+    compensation=st.sampled_from(["none", "model", "dob", "dob_rtob", "lugre"]),
+    low_speed=st.sampled_from(["ramp", "ramp", "reference", "demand"]),
     method=st.sampled_from(["zoh", "bilinear", "backward_diff"]),
     own_rtob=st.booleans(),
     asymmetric=st.booleans(),
@@ -217,13 +218,15 @@ def test_bad_input_is_named(table1, monkeypatch):
     plant=st.sampled_from(["coulomb", "coulomb", "stribeck", "lag", "lugre"]),
     seed=st.integers(0, 2**32 - 1),
 )
-def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, method, own_rtob,
+def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, low_speed, method, own_rtob,
                                                        asymmetric, noise, limit, encoder, velocity,
                                                        speed_filter, delay, plant, seed):
     """The lane-parallel kernel against stribeck.simulate, every trace bit for bit: stick, breakaway,
     reversals, saturation, noise, an encoder's counts and the speed from their difference, a
     computation delay; the plant an ideal current source with Coulomb + viscous friction (the
-    whole-period step), a Stribeck bump or a current lag (the substeps) or LuGre friction."""
+    whole-period step), a Stribeck bump or a current lag (the substeps) or LuGre friction; every
+    compensation (the LuGre observer too) under every zero-speed rule (the low-speed extensions run in
+    the kernel as well)."""
     table1 = stribeck.paper_table1()
     rng = np.random.default_rng(seed)
     friction = replace(table1.friction, coulomb_negative=table1.friction.coulomb * 1.3,
@@ -236,6 +239,12 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
                        seed=int(seed % 1000), counts_per_revolution=encoder, velocity=velocity,
                        velocity_filter_cutoff=speed_filter, computation_delay=delay),
     )
+    if low_speed == "demand" and controller == "none":
+        low_speed = "ramp"  # "demand" follows the velocity loop's demand
+    cfg = replace(cfg, low_speed=low_speed, demand_band=None if seed % 3 else 0.02)
+    if compensation == "lugre":  # the observer's own bristles (a LuGre plant's are replaced below)
+        cfg = replace(cfg, friction_model=replace(friction, model="lugre", bristle_stiffness=80.0,
+                                                  bristle_damping=0.02))
     if plant == "lag":
         cfg = replace(cfg, motor=replace(cfg.motor, electrical="lag"))
     elif plant == "lugre":
@@ -270,7 +279,8 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel: the whole-period step),
     the second with one in every other motor (the two plants' steps in one group: scalar loop), the last
     partial one without; a Stribeck config (kernel: the substeps) and a LuGre plant (kernel: the LuGre
-    substeps) run every motor in the kernel, f32 and the LuGre observer none."""
+    substeps) and the LuGre observer with the "demand" rule run every motor in the kernel, f32 and
+    adaptation none."""
     size = stribeck._native.GROUP_SIZE
     motors = 2 * size + 3
     static = np.full(motors, table1.friction.coulomb)
@@ -284,5 +294,8 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     lugre = replace(table1, friction=replace(table1.friction, model="lugre", bristle_stiffness=50.0,
                                              bristle_damping=0.05))
     assert stribeck.simulate_batch(lugre, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
-    observer = replace(lugre, compensation="lugre")
-    assert stribeck.simulate_batch(observer, 0.01, motors=motors).lane_parallel_motors == 0
+    observer = replace(lugre, controller="velocity", compensation="lugre", low_speed="demand")
+    assert stribeck.simulate_batch(observer, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
+    adapting = replace(table1, controller="velocity", compensation="model",
+                       adaptation=stribeck.Adaptation(memory=0.05, speed=5.0))
+    assert stribeck.simulate_batch(adapting, 0.01, motors=motors).lane_parallel_motors == 0

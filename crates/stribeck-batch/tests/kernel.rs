@@ -9,7 +9,9 @@
 //! (zero crossings, sticking or not), current saturation (limits below the
 //! commanded current), plus seeded current and speed noise. Controllers:
 //! torque mode, the velocity loop and the position loop around it (its speed
-//! command limited or not), with every compensation, the RTOB on
+//! command limited or not), with every compensation (the LuGre observer
+//! too, each motor its own bristles) and every zero-speed rule (the ramp,
+//! the reference, the demand with its band given or not), the RTOB on
 //! the DOB's filter or its own, zoh, bilinear and backward-difference
 //! observers, asymmetric friction laws and models; the sensor exact or with
 //! an encoder, the speed its difference or not, low-pass filtered or not, a
@@ -22,7 +24,8 @@
 //! all motors of a seed) have a Stribeck bump of their own velocity and
 //! exponent. Some seeds add motors the kernel does not take in their group
 //! (another plant, another sensor structure, another loop) to check that
-//! mixed batches stay exact. Some give the torque, the speed or angle
+//! mixed batches stay exact (adaptation among them: the scalar core's).
+//! Some give the torque, the speed or angle
 //! reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
 #![allow(clippy::unwrap_used, clippy::indexing_slicing, clippy::panic)]
@@ -64,6 +67,7 @@ struct Structure {
     mode: ControlMode,
     compensation: Compensation,
     friction_from_reference: bool,
+    low_speed: LowSpeed,
     method: Method,
     shared_filter: bool,
     /// The sensor: an encoder, the speed as its difference, a low-pass, a
@@ -92,7 +96,7 @@ enum Plant {
 }
 
 fn structure(rng: &mut Rng) -> Structure {
-    Structure {
+    let s = Structure {
         mode: rng.pick(&[
             ControlMode::None,
             ControlMode::None,
@@ -105,9 +109,16 @@ fn structure(rng: &mut Rng) -> Structure {
             Compensation::Dob,
             Compensation::DobRtob,
             Compensation::DobRtob,
+            Compensation::Lugre,
         ]),
-        // (under dob_rtob a low-speed extension: the scalar core's)
+        // (under dob_rtob a low-speed extension, as "demand" and "lugre" are)
         friction_from_reference: rng.chance(0.15),
+        low_speed: rng.pick(&[
+            LowSpeed::Ramp,
+            LowSpeed::Ramp,
+            LowSpeed::Reference,
+            LowSpeed::Demand,
+        ]),
         method: rng.pick(&[
             Method::Zoh,
             Method::Zoh,
@@ -131,7 +142,15 @@ fn structure(rng: &mut Rng) -> Structure {
             Plant::LugreLag,
         ]),
         substeps: rng.pick(&[1, 3, 10, 10]),
-    }
+    };
+    // "demand" follows the velocity loop; friction_from_reference is "reference"
+    let low_speed = match s.low_speed {
+        LowSpeed::Demand if s.mode == ControlMode::None || s.friction_from_reference => {
+            LowSpeed::Ramp
+        }
+        rule => rule,
+    };
+    Structure { low_speed, ..s }
 }
 
 fn direction(rng: &mut Rng, coulomb: f64) -> DirectionFriction {
@@ -155,7 +174,8 @@ fn motor(
     odd: bool,
     bump: bool,
 ) -> (MotorParams, ControllerParams, SensorParams) {
-    let lugre = matches!(s.plant, Plant::Lugre | Plant::LugreLag);
+    let lugre =
+        matches!(s.plant, Plant::Lugre | Plant::LugreLag) || s.compensation == Compensation::Lugre;
     // (LuGre friction needs Tc > 0: g(omega) divides its relaxation rate)
     let tc = if rng.chance(0.1) && !lugre {
         0.0
@@ -207,8 +227,9 @@ fn motor(
         friction.stribeck_exponent = rng.pick(&[2.0, 2.0, 1.0, 0.7, 3.5]);
     }
     let mut mode = s.mode;
+    let mut adapts = false;
     if odd {
-        match rng.next() % 4 {
+        match rng.next() % 5 {
             // another plant: the whole-period step among substeps, or
             // substeps of another electrical model
             0 if plant == Plant::Ideal => {
@@ -220,6 +241,8 @@ fn motor(
             1 => sensor.computation_delay = !s.delay,
             // a group of mixed sensors is not the kernel's
             2 => sensor.counts_per_revolution = if s.encoder { 0 } else { 4096 },
+            // adaptation is the scalar core's
+            3 if tc > 0.0 => adapts = true,
             // a group of mixed loops is not the kernel's
             _ if mode == ControlMode::Position => mode = ControlMode::Velocity,
             _ => mode = ControlMode::Position,
@@ -275,7 +298,7 @@ fn motor(
         ..d
     };
     let (positive, negative) = (bumped(model.positive), bumped(model.negative));
-    let model = FrictionParams {
+    let mut model = FrictionParams {
         positive,
         negative,
         stribeck_velocity: if bump {
@@ -286,6 +309,13 @@ fn motor(
         stribeck_exponent: if bump { rng.uniform(0.5, 4.0) } else { 2.0 },
         ..model
     };
+    // the LuGre observer's bristles: the plant's, or its own
+    if s.compensation == Compensation::Lugre && (model.lugre.is_none() || rng.chance(0.5)) {
+        model.lugre = Some(Lugre {
+            bristle_stiffness: rng.uniform(10.0, 500.0),
+            bristle_damping: rng.uniform(0.0, 0.1),
+        });
+    }
     let cutoff = rng.uniform(50.0, 1500.0);
     let c = ControllerParams {
         mode,
@@ -330,9 +360,18 @@ fn motor(
         friction_model: model,
         zero_speed_band: rng.uniform(0.01, 0.5),
         friction_from_reference: s.friction_from_reference,
-        low_speed: LowSpeed::Ramp,
-        demand_band: None,
-        adaptation: None,
+        low_speed: s.low_speed,
+        // u_eps, A: the default (1 % of the breakaway current) or one of its own
+        demand_band: if rng.chance(0.5) {
+            None
+        } else {
+            Some(rng.uniform(1e-3, 0.05))
+        },
+        adaptation: adapts.then_some(AdaptationParams {
+            memory: 0.05,
+            band: 0.5,
+            speed: 5.0,
+        }),
         current_limit: if rng.chance(0.3) {
             f64::INFINITY
         } else {
@@ -380,7 +419,9 @@ fn bits(m: &stribeck_batch::Metrics) -> Vec<u64> {
     m.values().iter().map(|v| v.to_bits()).collect()
 }
 
-fn check(seed: u64) -> (usize, usize, usize, usize) {
+/// Groups: in the kernel, of those with a bumped model, LuGre plants and
+/// a low-speed extension, and all.
+fn check(seed: u64) -> [usize; 5] {
     let mut rng = Rng(seed);
     let s = structure(&mut rng);
     let motors = 1 + rng.next() as usize % 20;
@@ -487,6 +528,11 @@ fn check(seed: u64) -> (usize, usize, usize, usize) {
         .iter()
         .filter(|g| lugre(g) && kernel::takes(g))
         .count();
+    let extended = |g: &&[ClosedLoopConfig<f64>]| g.iter().any(|c| c.controller.is_extended());
+    let fast_extended = groups
+        .iter()
+        .filter(|g| extended(g) && kernel::takes(g))
+        .count();
     for threads in [1, 2] {
         let job = Job {
             motors,
@@ -529,24 +575,23 @@ fn check(seed: u64) -> (usize, usize, usize, usize) {
             );
         }
     }
-    (fast, fast_bumped, fast_lugre, groups.len())
+    [fast, fast_bumped, fast_lugre, fast_extended, groups.len()]
 }
 
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
-    let (mut fast, mut fast_bumped, mut fast_lugre, mut all) = (0, 0, 0, 0);
+    let mut counts = [0; 5];
     // fewer in a debug build (CI's `cargo test`), more with --release
     let seeds = if cfg!(debug_assertions) { 48 } else { 240 };
     for seed in 0..seeds {
-        let (f, b, l, g) = check(seed);
-        fast += f;
-        fast_bumped += b;
-        fast_lugre += l;
-        all += g;
+        for (total, n) in counts.iter_mut().zip(check(seed)) {
+            *total += n;
+        }
     }
+    let [fast, fast_bumped, fast_lugre, fast_extended, all] = counts;
     eprintln!(
         "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the \
-         model, {fast_lugre} with LuGre plants"
+         model, {fast_lugre} with LuGre plants, {fast_extended} with a low-speed extension"
     );
     // most groups must have gone through the kernel, or this tests nothing;
     // models with a Stribeck bump among them
@@ -562,6 +607,10 @@ fn kernel_is_bit_identical_to_the_core_on_random_motors() {
         assert!(
             fast_lugre * 10 >= fast,
             "{fast_lugre} of {fast} groups in the kernel had LuGre plants"
+        );
+        assert!(
+            fast_extended * 5 >= fast,
+            "{fast_extended} of {fast} groups in the kernel had a low-speed extension"
         );
     }
 }
@@ -631,11 +680,12 @@ fn the_benchmark_scenario_takes_the_kernel() {
     assert!(!kernel::takes(&encoder));
 }
 
-/// LuGre plants under `dob_rtob` take the kernel (the first group); under
-/// the LuGre observer (an extended controller) the scalar group loop (the
-/// last three motors); both bit for bit, the bristle state recorded.
+/// LuGre plants take the kernel under `dob_rtob` (the first group) and
+/// under the LuGre observer with the `"demand"` rule (the last three
+/// motors), both bit for bit, the bristle state recorded; with adaptation
+/// the group is the scalar core's.
 #[test]
-fn lugre_plants_take_the_kernel_and_lugre_observers_the_scalar_path_bit_for_bit() {
+fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
     let params: Vec<_> = (0..kernel::GROUP_SIZE + 3)
         .map(|m| {
             let mut motor = MotorParams {
@@ -650,7 +700,14 @@ fn lugre_plants_take_the_kernel_and_lugre_observers_the_scalar_path_bit_for_bit(
             } else {
                 Compensation::Lugre
             };
-            let controller = presets::lugre_table1_controller(ControlMode::Velocity, compensation);
+            let controller = ControllerParams {
+                low_speed: if m < kernel::GROUP_SIZE {
+                    LowSpeed::Ramp
+                } else {
+                    LowSpeed::Demand
+                },
+                ..presets::lugre_table1_controller(ControlMode::Velocity, compensation)
+            };
             (motor, controller, SensorParams::default())
         })
         .collect();
@@ -660,7 +717,21 @@ fn lugre_plants_take_the_kernel_and_lugre_observers_the_scalar_path_bit_for_bit(
         kernel::takes(&configs[..kernel::GROUP_SIZE]),
         kernel::available()
     );
-    assert!(!kernel::takes(&configs[kernel::GROUP_SIZE..]));
+    assert_eq!(
+        kernel::takes(&configs[kernel::GROUP_SIZE..]),
+        kernel::available()
+    );
+    let (motor, controller, sensor) = params[kernel::GROUP_SIZE];
+    let adapting = ControllerParams {
+        adaptation: Some(AdaptationParams {
+            memory: 0.05,
+            band: 0.5,
+            speed: 5.0,
+        }),
+        ..controller
+    };
+    let adapting = build(&(motor, adapting, sensor), 10).unwrap();
+    assert!(!kernel::takes(&[adapting]));
     let steps = 3000;
     let mut rng = Rng(7);
     let tau = torque(&mut rng, steps);

@@ -8,6 +8,7 @@ use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
+use super::low_speed::{extended_step, Memory};
 use super::plant::group_plant;
 use super::{
     constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, Shape, Signals, Source, State,
@@ -106,7 +107,9 @@ fn by_sensor<
     rows: &mut [&mut [f64]],
     feed: F,
 ) -> Output {
-    match (!a.2.sensor_is_exact(), !a.5.is_empty()) {
+    // (a low-speed extension takes the general sensor's instances: the
+    // exact sensor's, the common case, then have no branch to it)
+    match (!a.2.sensor_is_exact() || a.2.extended, !a.5.is_empty()) {
         (false, false) => pulp::Simd::vectorize(
             simd,
             Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, F> {
@@ -273,7 +276,7 @@ fn steps<
                 };
                 let inputs = (&feed, q);
                 need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
-                    shape, c, st, ac, sg, inputs, track,
+                    simd, shape, c, st, ac, sg, inputs, track,
                 ) << (q * MOTORS_PER_REGISTER);
             }
             if SUBSTEPS {
@@ -322,6 +325,7 @@ fn step<
     const SUBSTEPS: bool,
     F: Feed,
 >(
+    simd: V3,
     shape: &Shape,
     c: &Coefficients<'_>,
     s: &mut State,
@@ -340,42 +344,36 @@ fn step<
     };
     let measured = reading.omega;
     // the controller: the core's blocks, in lanes
-    let observers = Observers {
-        dob: &c.dob,
-        rtob: &c.rtob,
-        shared_filter: shape.rtob_shares_dob_filter,
-        previous_input: shape.previous_input,
-    };
-    let current = Lanes(s.current);
-    let dis = observers.disturbance(&mut s.dob, current, measured);
-    let friction = model::<STRIBECK>(c, measured);
-    let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
-    // the speed the velocity loop follows: omega_ref, plus the position
-    // loop's output (from the measured angle) in position mode
-    let speed_command = if POSITION {
-        let pid = c.position_pid.step(
-            &mut s.position_pid,
-            input.theta_ref(q),
-            reading.theta,
-            input.omega_ref(q),
-            c.speed_limit,
-        );
-        pid.total
+    let theta_ref = reading.theta;
+    let (dis, ext, speed_command, (comp, pid)) = if SENSED && shape.extended {
+        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_ref);
+        let reference = if VELOCITY { speed_command } else { L::ZERO };
+        let speeds = [measured, speed_command, reference];
+        let memory = Memory::of(s);
+        let command = command::<VELOCITY>(c);
+        let ((estimates, step), memory) = extended_step(simd, shape, c, command, memory, speeds);
+        memory.store(s);
+        (estimates[0], estimates[1], speed_command, step)
     } else {
-        input.omega_ref(q)
+        let observers = Observers {
+            dob: &c.dob,
+            rtob: &c.rtob,
+            shared_filter: shape.rtob_shares_dob_filter,
+            previous_input: shape.previous_input,
+        };
+        let current = Lanes(s.current);
+        let dis = observers.disturbance(&mut s.dob, current, measured);
+        let friction = model::<STRIBECK>(c, measured);
+        let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
+        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_ref);
+        let from_reference = shape.friction_from_reference;
+        let at_reference = || model::<STRIBECK>(c, speed_command);
+        let torque =
+            (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
+        let reference = if VELOCITY { speed_command } else { L::ZERO };
+        let step = command::<VELOCITY>(c).step(&mut s.pid, measured, reference, torque);
+        (dis, ext, speed_command, step)
     };
-    let from_reference = shape.friction_from_reference;
-    let at_reference = || model::<STRIBECK>(c, speed_command);
-    let torque = (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
-    let command = Command {
-        pid: &c.velocity_pid,
-        inv_torque_constant: c.inv_kt,
-        current_limit: c.limit,
-        velocity: VELOCITY,
-        derivative: c.velocity_pid.has_derivative(),
-    };
-    let reference = if VELOCITY { speed_command } else { L::ZERO };
-    let (comp, pid) = command.step(&mut s.pid, measured, reference, torque);
     if RECORD {
         out.set(Out::P, pid.p.0);
         out.set(Out::I, pid.i.0);
@@ -446,6 +444,41 @@ fn step<
         out.set(Out::Compensation, comp.0);
     }
     need
+}
+
+/// How quad `c` forms its command (torque mode unless `VELOCITY`).
+#[inline(always)]
+fn command<'a, const VELOCITY: bool>(c: &'a Coefficients<'_>) -> Command<'a, L> {
+    Command {
+        pid: &c.velocity_pid,
+        inv_torque_constant: c.inv_kt,
+        current_limit: c.limit,
+        velocity: VELOCITY,
+        derivative: c.velocity_pid.has_derivative(),
+    }
+}
+
+/// The speed the velocity loop follows: `omega_ref`, plus the position
+/// loop's output (from the measured angle `theta`) in position mode.
+#[inline(always)]
+fn speed_command<const POSITION: bool, F: Feed>(
+    c: &Coefficients<'_>,
+    s: &mut State,
+    (input, q): (&F, usize),
+    theta: L,
+) -> L {
+    if POSITION {
+        let pid = c.position_pid.step(
+            &mut s.position_pid,
+            input.theta_ref(q),
+            theta,
+            input.omega_ref(q),
+            c.speed_limit,
+        );
+        pid.total
+    } else {
+        input.omega_ref(q)
+    }
 }
 
 /// The controller's `F_hat(omega)`, with the Stribeck bump only in a group

@@ -27,7 +27,15 @@
 //! `CoulombViscous::torque`, which never looks a table up; instantiated for
 //! [`Lanes`] of four motors, with configs gathered from the lanes' own
 //! (`DobConfig::lanes`, ...). Each lane's operations are the `f64` step's,
-//! in the same order, so the results are its to the bit.
+//! in the same order, so the results are its to the bit. A group whose
+//! controllers run a low-speed extension (the `"demand"` rule, the LuGre
+//! observer, the `"reference"` rule under `dob_rtob`) runs the core's
+//! extended step in lanes instead: [`LowSpeedCompensation`] (the rule's
+//! `F_hat`, the one the RTOB removes, the LuGre observer with each lane's
+//! own decay tables, [`LugreObserverLanes`]), the controller's bristle
+//! torque and the loop's demand kept per lane, one AVX2 call out of line
+//! (`low_speed::extended_step`) that only the general sensor's instances
+//! make, so the exact sensor's (the common case) keep their registers.
 //!
 //! So is the plant. For an ideal current source with Coulomb + viscous
 //! friction it is [`IdealPeriod::step`] (gathered from each lane's
@@ -71,10 +79,9 @@
 //! A lane whose whole-period step is neither (a zero crossing to find, a
 //! breakaway, a NaN) takes that one step through [`MotorConfig::step`]
 //! itself, the exact scalar code, and rejoins the lanes. A group any of
-//! whose configs is outside the fast case (a low-speed extension of the
-//! controller: the demand rule, the LuGre observer, adaptation, the
-//! reference rule under `dob_rtob`; scaled units; or configs of one group
-//! that differ in mode, compensation, filter, sensor structure or the
+//! whose configs is outside the fast case (adaptation of the friction
+//! model; scaled units; or configs of one group
+//! that differ in mode, compensation, zero-speed rule, filter, sensor structure or the
 //! plant's kind (whole period, substeps, LuGre), or of the quads whose
 //! plant steps together in the electrical model or the substeps: two quads
 //! for the static law, one if voltage-driven, all four for LuGre) runs the
@@ -86,6 +93,8 @@ use plant::GroupPlant;
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::lanes::all_of;
+use stribeck_core::low_speed::{DemandRule, LowSpeed};
+use stribeck_core::lugre_observer::LugreObserverLanes;
 use stribeck_core::motor::{IdealPeriod, LugrePlant, StaticPlant};
 use stribeck_core::sensor::SensorState;
 use stribeck_core::{
@@ -94,7 +103,7 @@ use stribeck_core::{
 };
 
 #[cfg(doc)]
-use stribeck_core::MotorConfig;
+use stribeck_core::{blocks::LowSpeedCompensation, MotorConfig};
 
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
 use crate::{Cancel, Field, GroupStop, Job};
@@ -123,6 +132,13 @@ struct Shape {
     sensor: (bool, VelocitySource, bool, bool),
     compensation: Compensation,
     friction_from_reference: bool,
+    /// The zero-speed rule of the controllers' model.
+    low_speed: LowSpeed,
+    /// The controllers run a low-speed extension (`is_extended`: the
+    /// demand rule, the LuGre observer, the reference rule under
+    /// `dob_rtob`): their observers and compensation are the core's
+    /// extended step's (`low_speed::extended_torque`).
+    extended: bool,
     rtob_shares_dob_filter: bool,
     previous_input: bool,
     /// How the plant is stepped.
@@ -188,6 +204,9 @@ struct Coefficients<'c> {
     speed_limit: L,
     inv_kt: L,
     limit: L,
+    // the low-speed extensions (each present in every lane or in none)
+    demand: Option<DemandRule<L>>,
+    lugre: Option<LugreObserverLanes<'c, MOTORS_PER_REGISTER>>,
     // the plant (the core's)
     plant: LanePlant,
 }
@@ -207,7 +226,7 @@ fn plan(
         let k = &c.controller;
         let period = c.motor.ideal_plant();
         let previous_input = k.dob().uses_previous_input;
-        let fast = !k.is_extended()
+        let fast = !k.adapts()
             && *k.scaling() == Scaling::SI
             && k.rtob().observer.uses_previous_input == previous_input;
         fast.then_some(Shape {
@@ -215,6 +234,8 @@ fn plan(
             sensor: c.sensor.structure(),
             compensation: k.compensation(),
             friction_from_reference: k.friction_from_reference(),
+            low_speed: k.low_speed(),
+            extended: k.is_extended(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             plant: match (period, c.motor.lugre_plant()) {
@@ -306,7 +327,16 @@ fn coefficients<'c>(
         })?)),
         PlantShape::Substeps | PlantShape::Lugre => LanePlant::Group,
     };
+    let demand = lanes_of(&controllers, |k| k.demand_rule())?.map(|rules| DemandRule {
+        gain: [
+            Lanes::gather(&rules, |r| r.gain[0]),
+            Lanes::gather(&rules, |r| r.gain[1]),
+        ],
+    });
+    let lugre = lanes_of(&controllers, |k| k.lugre_observer())?;
     Some(Coefficients {
+        demand,
+        lugre: lugre.as_ref().map(LugreObserverLanes::new),
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
         rtob: RtobConfig::lanes(&controllers.map(|k| k.rtob())),
@@ -318,6 +348,20 @@ fn coefficients<'c>(
         limit: Lanes(v(&|c| c.controller.current_limit())),
         plant,
     })
+}
+
+/// `Some(part of each lane)` if every lane has `part`, `Some(None)` if
+/// none has, `None` (the group falls back) if some have it.
+#[allow(clippy::option_option)] // three cases, each with its own meaning
+fn lanes_of<'c, C, R: ?Sized>(
+    each: &[&'c C; MOTORS_PER_REGISTER],
+    part: impl Fn(&'c C) -> Option<&'c R>,
+) -> Option<Option<[&'c R; MOTORS_PER_REGISTER]>> {
+    match all_of(each, |c| part(c)) {
+        Some(all) => Some(Some(all)),
+        None if each.iter().all(|c| part(c).is_none()) => Some(None),
+        None => None,
+    }
 }
 
 /// The loop's memory for the lanes.
@@ -333,6 +377,11 @@ struct State {
     current_integral: RegisterValues,
     /// The LuGre bristle state `z`, rad (LuGre plants only).
     z: RegisterValues,
+    /// The controller's LuGre observer's bristle torque (its
+    /// `LugreObserverState`), N*m, and the loop's demand `p + i + d` of
+    /// the last period, A (the `"demand"` rule's input).
+    bristle: RegisterValues,
+    demand: RegisterValues,
     /// The current and the load torque the group's plant is driven with
     /// over this period (a [`GroupPlant`] only).
     drive: RegisterValues,
@@ -517,4 +566,6 @@ pub(crate) fn run_group(
 mod avx2;
 #[cfg(target_arch = "x86_64")]
 mod feed;
+#[cfg(target_arch = "x86_64")]
+mod low_speed;
 mod plant;

@@ -1,0 +1,138 @@
+//! The controller's observers and compensation of a quad whose controllers
+//! run a low-speed extension (the `"demand"` rule, the LuGre observer, the
+//! `"reference"` rule under `"dob_rtob"`): the core's
+//! [`LowSpeedCompensation`], in lanes, in an AVX2 context of its own.
+
+use pulp::x86::V3;
+use stribeck_core::blocks::{Command, LowSpeedCompensation, Observers};
+use stribeck_core::dob::DobState;
+use stribeck_core::low_speed::loop_demand;
+use stribeck_core::pid::{PidOutput, PidState};
+use stribeck_core::Lanes;
+
+use super::{Coefficients, RegisterValues, Shape, State, L};
+
+/// What the step of an extended quad returns: `[tau_dis_hat,
+/// tau_ext_hat]`, and the compensation current with the command.
+pub(super) type ExtendedStep = ([L; 2], (L, PidOutput<L>));
+
+/// The controller's memory that [`extended_step`] updates: a copy in and
+/// out, so that the loop's state never escapes to the call (were it passed
+/// by reference, the common case would keep all of it in memory).
+#[derive(Clone, Copy, Debug)]
+pub(super) struct Memory {
+    pub(super) dob: DobState<L>,
+    pub(super) rtob: DobState<L>,
+    pub(super) pid: PidState<L>,
+    /// `i[k-1]`, the last command after saturation.
+    pub(super) current: RegisterValues,
+    pub(super) bristle: RegisterValues,
+    pub(super) demand: RegisterValues,
+}
+
+impl Memory {
+    /// The parts of `s`.
+    #[inline(always)]
+    pub(super) fn of(s: &State) -> Self {
+        Self {
+            dob: s.dob,
+            rtob: s.rtob,
+            pid: s.pid,
+            current: s.current,
+            bristle: s.bristle,
+            demand: s.demand,
+        }
+    }
+
+    /// Back into `s` (all but `current`, which the step sets itself).
+    #[inline(always)]
+    pub(super) fn store(&self, s: &mut State) {
+        s.dob = self.dob;
+        s.rtob = self.rtob;
+        s.pid = self.pid;
+        s.bristle = self.bristle;
+        s.demand = self.demand;
+    }
+}
+
+/// The controller of quad `c` after its speed command, as the core's
+/// extended step runs it (`ControllerConfig::step` with a low-speed
+/// extension): the DOB, the rule's `F_hat` and the one the RTOB removes,
+/// the RTOB, the compensation (under `"lugre"` the observer's, its bristle
+/// torque updated in `s`), then `command` and the loop's demand for the
+/// next period. `[omega, omega_ref, reference]` are the measured speed,
+/// the speed command and the velocity loop's reference (zero in torque
+/// mode). One call out of line (and cold), that the instances of the
+/// step share: inlined, its code (the decay tables' lookups, the band's
+/// selects) took registers from the common case's loop, 47.3 instructions
+/// per motor-step where 41.9 without it.
+#[inline(never)]
+#[cold]
+pub(super) fn extended_step(
+    simd: V3,
+    shape: &Shape,
+    c: &Coefficients<'_>,
+    command: Command<'_, L>,
+    memory: Memory,
+    speeds: [L; 3],
+) -> (ExtendedStep, Memory) {
+    pulp::Simd::vectorize(
+        simd,
+        Extended {
+            shape,
+            c,
+            command,
+            s: memory,
+            speeds,
+        },
+    )
+}
+
+/// [`extended_step`]'s arguments, as `pulp` runs it.
+struct Extended<'a, 'c> {
+    shape: &'a Shape,
+    c: &'a Coefficients<'c>,
+    command: Command<'a, L>,
+    s: Memory,
+    speeds: [L; 3],
+}
+
+impl pulp::WithSimd for Extended<'_, '_> {
+    type Output = (ExtendedStep, Memory);
+
+    #[inline(always)]
+    fn with_simd<S: pulp::Simd>(self, _: S) -> (ExtendedStep, Memory) {
+        let Extended {
+            shape,
+            c,
+            command,
+            mut s,
+            speeds: [omega, omega_ref, reference],
+        } = self;
+        let observers = Observers {
+            dob: &c.dob,
+            rtob: &c.rtob,
+            shared_filter: shape.rtob_shares_dob_filter,
+            previous_input: shape.previous_input,
+        };
+        let low_speed = LowSpeedCompensation {
+            model: c.model.view(),
+            rule: shape.low_speed,
+            demand: &c.demand,
+            lugre: &c.lugre,
+            compensation: shape.compensation,
+        };
+        let current = Lanes(s.current);
+        let demand = Lanes(s.demand);
+        let dis = observers.disturbance(&mut s.dob, current, omega);
+        let [rule, removed] = low_speed.friction(omega, omega_ref, demand);
+        let ext = observers.reaction(&mut s.rtob, current, omega, removed, dis);
+        let mut bristle = Lanes(s.bristle);
+        let speeds = [omega, omega_ref, demand];
+        let torque = low_speed.torque(&mut bristle, [dis, ext], rule, speeds);
+        s.bristle = bristle.0;
+        let (comp, pid) = command.step(&mut s.pid, omega, reference, torque);
+        s.demand = loop_demand([pid.p, pid.i, pid.d]).0;
+        (([dis, ext], (comp, pid)), s)
+    }
+}
