@@ -171,20 +171,20 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
     let stop = guard::run(&unstable, steps, &inputs, &Cancel::new(), |_, _| {});
     assert_eq!(stop, Err(Stop::Diverged { step: first }));
     // Motors 0..40 are stable but for 23 and 37; with an ideal current
-    // plant with static friction the group of 23 takes the lane kernel, with
-    // LuGre friction and the LuGre observer (an extended controller) the
-    // scalar group loop, and both name motor 23 and its exact step.
+    // plant with static friction, or LuGre friction and the LuGre observer,
+    // the group of 23 takes the lane kernel, with adaptation the scalar
+    // group loop, and each names motor 23 and its exact step.
     let mut kp = vec![0.01; 40];
     kp[23] = 1e3;
     kp[37] = 1e3;
     let mut overrides = Overrides::new();
     overrides.push("velocity_pid.kp", &kp, 40).unwrap();
-    for lugre in [false, true] {
-        let build = table1_velocity(&overrides, lugre);
+    for variant in Variant::ALL {
+        let build = table1_velocity(&overrides, variant);
         let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
         assert_eq!(
             stribeck_batch::kernel::takes(&group),
-            !lugre && kernel::available()
+            variant != Variant::Adapting && kernel::available()
         );
         let first = oracle(&build(23).unwrap(), &inputs, steps).unwrap();
         for threads in [1, 2] {
@@ -195,7 +195,7 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
                 &Cancel::new(),
             ) {
                 Err(BatchError::Diverged { motor, step }) => {
-                    assert_eq!((motor, step), (23, first), "lugre {lugre}")
+                    assert_eq!((motor, step), (23, first), "{variant:?}")
                 }
                 other => panic!("{other:?}"),
             }
@@ -214,7 +214,7 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
         ..Inputs::default()
     };
     let (motors, steps) = (40, 3000);
-    for lugre in [false, true] {
+    for variant in Variant::ALL {
         let mut kp = vec![0.01; motors];
         kp[23] = 1e3;
         kp[37] = 1e3;
@@ -226,8 +226,8 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
         stable_overrides
             .push("velocity_pid.kp", &all_stable, motors)
             .unwrap();
-        let stable = table1_velocity(&stable_overrides, lugre);
-        let mixed = table1_velocity(&mixed_overrides, lugre);
+        let stable = table1_velocity(&stable_overrides, variant);
+        let mixed = table1_velocity(&mixed_overrides, variant);
         let first = oracle(&mixed(23).unwrap(), &inputs, steps).unwrap();
         let fields = vec![stribeck_batch::Field::Omega];
         let run = |build: &(dyn Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync),
@@ -275,30 +275,48 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
     }
 }
 
-/// Table I in a velocity loop without a current limit, with `overrides`, and
-/// LuGre friction compensated by the LuGre observer (an extended
-/// controller: the scalar group loop) or the static law under `dob_rtob`
-/// (the kernel).
+/// The plants and controllers the guard is checked on.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Variant {
+    /// Ideal current source, static friction, `dob_rtob` (the lane kernel).
+    Static,
+    /// LuGre friction and the LuGre observer (the lane kernel too).
+    LugreObserver,
+    /// `model` compensation with online adaptation (the scalar group loop).
+    Adapting,
+}
+
+impl Variant {
+    const ALL: [Self; 3] = [Self::Static, Self::LugreObserver, Self::Adapting];
+}
+
+/// Table I in a velocity loop without a current limit, with `overrides`,
+/// as `variant` has it.
 fn table1_velocity<'a>(
     overrides: &'a Overrides<'a>,
-    lugre: bool,
+    variant: Variant,
 ) -> impl Fn(usize) -> Result<ClosedLoopConfig<f64>, ConfigError> + Sync + 'a {
     move |m| {
         let mut motor = presets::table1_motor();
-        if lugre {
+        if variant == Variant::LugreObserver {
             motor.friction.lugre = Some(Lugre {
                 bristle_stiffness: 50.0,
                 bristle_damping: 0.05,
             });
         }
-        let compensation = if lugre {
-            Compensation::Lugre
-        } else {
-            Compensation::DobRtob
+        let compensation = match variant {
+            Variant::Static => Compensation::DobRtob,
+            Variant::LugreObserver => Compensation::Lugre,
+            Variant::Adapting => Compensation::Model,
         };
         let mut controller = ControllerParams {
             current_limit: f64::INFINITY,
             friction_model: motor.friction,
+            adaptation: (variant == Variant::Adapting).then_some(AdaptationParams {
+                memory: 0.05,
+                band: 0.5,
+                speed: 5.0,
+            }),
             ..presets::table1_controller(ControlMode::Velocity, compensation)
         };
         overrides.apply(m, &mut motor, &mut controller);

@@ -344,9 +344,9 @@ fn step<
     };
     let measured = reading.omega;
     // the controller: the core's blocks, in lanes
-    let theta_ref = reading.theta;
+    let theta_measured = reading.theta;
     let (dis, ext, speed_command, (comp, pid)) = if SENSED && shape.extended {
-        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_ref);
+        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_measured);
         let reference = if VELOCITY { speed_command } else { L::ZERO };
         let speeds = [measured, speed_command, reference];
         let memory = Memory::of(s);
@@ -365,7 +365,7 @@ fn step<
         let dis = observers.disturbance(&mut s.dob, current, measured);
         let friction = model::<STRIBECK>(c, measured);
         let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
-        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_ref);
+        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_measured);
         let from_reference = shape.friction_from_reference;
         let at_reference = || model::<STRIBECK>(c, speed_command);
         let torque =

@@ -17,8 +17,9 @@ use super::{Coefficients, RegisterValues, Shape, State, L};
 pub(super) type ExtendedStep = ([L; 2], (L, PidOutput<L>));
 
 /// The controller's memory that [`extended_step`] updates: a copy in and
-/// out, so that the loop's state never escapes to the call (were it passed
-/// by reference, the common case would keep all of it in memory).
+/// out, so that the loop's state does not escape to the call in the
+/// instances that make it (the general sensor's, which groups without an
+/// extension run too).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Memory {
     pub(super) dob: DobState<L>,
@@ -62,10 +63,10 @@ impl Memory {
 /// torque updated in `s`), then `command` and the loop's demand for the
 /// next period. `[omega, omega_ref, reference]` are the measured speed,
 /// the speed command and the velocity loop's reference (zero in torque
-/// mode). One call out of line (and cold), that the instances of the
-/// step share: inlined, its code (the decay tables' lookups, the band's
-/// selects) took registers from the common case's loop, 47.3 instructions
-/// per motor-step where 41.9 without it.
+/// mode). One call out of line (and cold), made by the general sensor's
+/// instances only: with the call (and its branch) in every instance, the
+/// common case (exact sensor) ran 45.5 to 47.3 instructions per
+/// motor-step where 41.9 without it.
 #[inline(never)]
 #[cold]
 pub(super) fn extended_step(
