@@ -581,8 +581,9 @@ fn check(seed: u64) -> [usize; 5] {
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
     let mut counts = [0; 5];
-    // fewer in a debug build (CI's `cargo test`), more with --release
-    let seeds = if cfg!(debug_assertions) { 48 } else { 240 };
+    // fewer in a debug build (CI's `cargo test`: about 4 s a seed there,
+    // with the lanes' code unoptimised), ten times as many with --release
+    let seeds = if cfg!(debug_assertions) { 24 } else { 240 };
     for seed in 0..seeds {
         for (total, n) in counts.iter_mut().zip(check(seed)) {
             *total += n;

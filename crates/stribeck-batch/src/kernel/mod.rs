@@ -80,8 +80,8 @@
 //! breakaway, a NaN) takes that one step through [`MotorConfig::step`]
 //! itself, the exact scalar code, and rejoins the lanes. A group any of
 //! whose configs is outside the fast case (adaptation of the friction
-//! model; scaled units; or configs of one group
-//! that differ in mode, compensation, zero-speed rule, filter, sensor structure or the
+//! model; scaled units; or configs of one group that differ in mode,
+//! compensation, zero-speed rule, filter, sensor structure or the
 //! plant's kind (whole period, substeps, LuGre), or of the quads whose
 //! plant steps together in the electrical model or the substeps: two quads
 //! for the static law, one if voltage-driven, all four for LuGre) runs the
@@ -137,7 +137,7 @@ struct Shape {
     /// The controllers run a low-speed extension (`is_extended`: the
     /// demand rule, the LuGre observer, the reference rule under
     /// `dob_rtob`): their observers and compensation are the core's
-    /// extended step's (`low_speed::extended_torque`).
+    /// extended step's (`low_speed::extended_step`).
     extended: bool,
     rtob_shares_dob_filter: bool,
     previous_input: bool,
