@@ -820,25 +820,6 @@ impl<T: Scalar> FrictionModel<T> {
         self.shape.at(x)
     }
 
-    /// The zero-speed ramp `sat(omega/omega_eps)` in [-1, 1].
-    #[inline(always)]
-    pub fn ramp(&self, omega: T) -> T {
-        ramp(&self.ramp_gain, omega)
-    }
-
-    /// `g_hat(omega) = Tc + (Ts - Tc)*phi(|omega|)` of direction `d`, N*m (>= 0).
-    #[inline(always)]
-    pub fn magnitude(&self, d: &DirectionModel<T>, omega: T) -> T {
-        stribeck_magnitude(d, self, omega)
-    }
-
-    /// `sign * g_hat(omega) + B*omega` with the magnitudes `d`, N*m: the law
-    /// with its sign function replaced by `sign` (in [-1, 1]).
-    #[inline(always)]
-    pub fn torque_with(&self, d: &DirectionModel<T>, sign: T, omega: T) -> T {
-        signed_torque(sign, self.magnitude(d, omega), d.viscous, omega)
-    }
-
     /// `F_hat(omega)`, N*m, with the same sign as `omega`.
     #[inline(always)]
     pub fn torque(&self, omega: T) -> T {

@@ -27,7 +27,7 @@
 //! `"demand"` needs a velocity loop (it is refused in torque mode).
 
 use crate::error::ConfigError;
-use crate::friction::{split_gain, DirectionModel, FrictionModel, ModelView, StribeckShape};
+use crate::friction::{split_gain, ModelView, StribeckShape};
 use crate::scalar::{Number, Scalar};
 
 /// The zero-speed rule of the friction model (see the module docs).
@@ -69,7 +69,7 @@ impl LowSpeed {
 /// The `"demand"` rule built for a controller: `1/u_eps` in the controller's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DemandRule<T> {
-    /// `1/u_eps` per current unit as two factors (see [`FrictionModel::ramp_gain`]).
+    /// `1/u_eps` per current unit as two factors (see [`crate::friction::FrictionModel::ramp_gain`]).
     pub gain: [T; 2],
 }
 
@@ -110,26 +110,6 @@ impl<T: Scalar> DemandRule<T> {
                  max value^2 / 2, i.e. current_limit / 8192 in fixed point",
             ))?;
         Ok(Self { gain })
-    }
-
-    /// `F_hat` under the rule with the magnitudes `dirs` (`[positive,
-    /// negative]`): the sign taken from `demand` (current units) inside the
-    /// zero-speed band, the ramp outside.
-    #[inline]
-    pub fn torque(
-        &self,
-        model: &FrictionModel<T>,
-        dirs: &[DirectionModel<T>; 2],
-        omega: T,
-        demand: T,
-    ) -> T {
-        demand_torque(&model.view(dirs), &self.gain, omega, demand)
-    }
-
-    /// The sign function of the rule: the demand's inside the band, the ramp's outside.
-    #[inline(always)]
-    pub fn sign(&self, model: &FrictionModel<T>, omega: T, demand: T) -> T {
-        demand_sign(&self.gain, model.ramp(omega), demand)
     }
 }
 

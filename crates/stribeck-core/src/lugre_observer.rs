@@ -153,13 +153,6 @@ impl<T: Scalar> LugreObserverConfig<T> {
     fn decay_complement(&self, table: &Table<T, DECAY_TABLE>, [r0, r1]: [T; 2], speed: T) -> T {
         complement(table.at(speed), r0, r1, speed)
     }
-
-    /// Sets the bristle torque (`w = sigma0 z_hat`, torque units), e.g. to the
-    /// friction a low-speed rule chose while the rotor was in the band.
-    #[inline(always)]
-    pub fn hold(&self, state: &mut LugreObserverState<T>, bristle_torque: T) {
-        state.bristle_torque = bristle_torque;
-    }
 }
 
 /// `min(1, (speed r0) r1 q)`, saturated once: `1 - rho` from the tabulated
@@ -301,7 +294,9 @@ mod tests {
         assert!(obs.decay_error() < 2e-3, "{}", obs.decay_error());
         for &v in &[0.002, 0.05, -0.3, 2.0] {
             let mut st = LugreObserverState::default();
-            let g = model.magnitude(DirectionModel::pick(&dirs, v), v);
+            let g = model
+                .view(&dirs)
+                .magnitude(DirectionModel::pick(&dirs, v), v);
             let steady = if v > 0.0 { g } else { -g };
             // exp(-sigma0 ts |v| / g) with the exact exponential
             let rho = libm::exp(-65.0 * ts * libm::fabs(v) / g);
