@@ -10,7 +10,7 @@
 //! can neither overflow nor panic. Conversions from `f64` (config time only)
 //! round to nearest with ties away from zero and saturate; `NaN` converts to 0.
 //!
-//! Sums of products ([`Scalar::Acc`] = [`FixedAcc`]) are formed in `i64` with
+//! Sums of products ([`Number::Acc`] = [`FixedAcc`]) are formed in `i64` with
 //! the format's `F` fraction bits: each product is rounded by the rule above
 //! but not saturated, additions are exact, and the sum saturates once when it
 //! is settled back into `i32`. So `settle(a.mul_acc(x) + b.mul_acc(y))` is
@@ -18,7 +18,7 @@
 //! `sat(sat(round(a*x)) + sat(round(b*y)))`: the same bits unless a partial
 //! result leaves the range, and closer to the exact sum when one does.
 //!
-//! Integrators ([`Scalar::Integral`] = [`FixedIntegral`]) keep `2F` fraction
+//! Integrators ([`Number::Integral`] = [`FixedIntegral`]) keep `2F` fraction
 //! bits in an `i64`, and their gains ([`FixedGain`]) up to `2F`: an
 //! increment `Ki*ts*e` far below one LSB of `Fixed<F>` (a slow loop at a fast
 //! rate, Table I's PI at 1 rad/s of error) adds up instead of rounding to
@@ -283,7 +283,7 @@ impl<const F: u32> fmt::Debug for Fixed<F> {
 
 /// A coefficient `c` with `|c| < 1` as `whole + fraction * 2^-32`
 /// (`whole` in -1..=1, `|fraction * 2^-32| <= 1/2`), for
-/// [`Scalar::filter_pair`].
+/// [`Number::filter_pair`].
 ///
 /// `round(c*x)` by the module's rule is `whole*x + round(fraction*x*2^-32)`,
 /// exactly: `c*2^F = whole*2^F + f` with `f = fraction*2^(F-32)` an integer,

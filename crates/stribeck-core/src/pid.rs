@@ -14,8 +14,8 @@
 //! The derivative is the backward difference of `Kd*s/(tau_d*s + 1)` acting
 //! on `-y`, so a setpoint step causes no derivative kick; on the first step
 //! after a reset `y[k-1] = y[k]`. `Ki*ts*z/(z-1)` is the integrator (backward
-//! Euler). The integrator runs in [`Scalar::Integral`] with its gain in
-//! [`Scalar::IntegralGain`]: in fixed point both hold more fraction bits than
+//! Euler). The integrator runs in [`Number::Integral`] with its gain in
+//! [`Number::IntegralGain`]: in fixed point both hold more fraction bits than
 //! the signals, so an increment `Ki*ts*e[k]` below one LSB is not lost.
 //! Not checked in the step: finiteness of its inputs (the controller
 //! saturates them first).

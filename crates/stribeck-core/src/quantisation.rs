@@ -8,7 +8,7 @@
 //! zero or moves by more than [`MAX_RELATIVE_ERROR`], named by the parameter
 //! it comes from; the Python binding turns each into a `RuntimeWarning`.
 //! The integrator gain `Ki*ts` is held with extra fraction bits
-//! ([`Scalar::IntegralGain`]), so it is rarely listed.
+//! ([`Number::IntegralGain`](crate::Number::IntegralGain)), so it is rarely listed.
 
 use crate::controller::{
     ControlMode, ControllerConfig, ControllerParams, POSITION_NAMES, VELOCITY_NAMES,

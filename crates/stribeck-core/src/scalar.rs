@@ -6,10 +6,10 @@
 //! built, never in a step). There is deliberately no division, `exp`, `sqrt` or
 //! `tanh`: a step that compiles against this trait is fixed-point friendly.
 //!
-//! Sums of products go through an accumulator, [`Scalar::Acc`]: each product
-//! is formed with [`Scalar::mul_acc`], terms are added in the accumulator, and
-//! the sum is saturated once with [`Scalar::settle`] (or clamped into a range
-//! with [`Scalar::clamp_acc`]). For floats the accumulator is the float itself
+//! Sums of products go through an accumulator, [`Number::Acc`]: each product
+//! is formed with [`Number::mul_acc`], terms are added in the accumulator, and
+//! the sum is saturated once with [`Number::settle`] (or clamped into a range
+//! with [`Number::clamp_acc`]). For floats the accumulator is the float itself
 //! and these are the plain operations in the same order, so a float step is
 //! unchanged by them. For fixed point the accumulator is an `i64`: products
 //! are rounded to the format but not saturated, and a sum saturates once

@@ -1,7 +1,7 @@
 //! The plant's physical range: how fast its modes may be, relative to a substep.
 //!
 //! The linear part is discretised exactly over a substep `h = ts/substeps`
-//! (a matrix exponential, see [`super::linear`]). That is accurate for any
+//! (a matrix exponential, see `motor/linear.rs`). That is accurate for any
 //! stiffness a real drive has, but not for arbitrary ones: with a mode more
 //! than about 1e8 times faster than a substep the exponential loses digits
 //! (a voltage-driven armature with `R*h/L = 1e10` is already several

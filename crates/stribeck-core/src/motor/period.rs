@@ -10,8 +10,8 @@
 //!   towards its equilibrium and the substeps have no zero crossing to find
 //!   if the sign at the end of the period is the sign at its start. Then the
 //!   period is one exact step (equal to the substeps to rounding):
-//!   `next[r] = (gamma[r][0]*i + gamma[r][1]*(tau - Tc_d)) + phi[r][0]*theta
-//!   + phi[r][1]*omega`, left to right;
+//!   `next[r] = (gamma[r][0]*i + gamma[r][1]*(tau - Tc_d)) + phi[r][0]*theta +
+//!   phi[r][1]*omega`, left to right;
 //! - stuck: at `omega == 0` the rotor stays where it is while the net torque
 //!   `|Kt*i + tau|` does not exceed the breakaway torque of its direction
 //!   (`Kt*i + tau >= 0`: positive), which is positive (without friction
