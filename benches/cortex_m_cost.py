@@ -179,6 +179,12 @@ class Target:
                 self.count += 1
 
             hook = uc.hook_add(UC_HOOK_CODE, tick)
+            # unicorn instruments code for a hook when it translates it: the
+            # blocks translated before the hook (the soft-float and 64-bit
+            # multiply helpers that building the config ran) would not be
+            # counted. (They were not, until this flush: M0 f32 with
+            # adaptation counted 1629 instead of 4174 instructions a step.)
+            uc.ctl_flush_tb()
         try:
             uc.emu_start(self.sym[name] | 1, RETURN)
         finally:
