@@ -40,7 +40,7 @@
 
 use crate::dob::{DobConfig, DobState};
 use crate::error::{coefficient, positive, ConfigError, COEFFICIENT_RANGE};
-use crate::friction::{split_gain, DirectionModel, FrictionModel, FrictionParams};
+use crate::friction::{split_gain, split_product, DirectionModel, FrictionModel, FrictionParams};
 use crate::scalar::Scalar;
 use crate::scaling::Scaling;
 
@@ -235,8 +235,7 @@ impl<T: Scalar> AdaptationConfig<T> {
     ) {
         let forward = omega >= T::ZERO;
         let speed = omega.abs_val();
-        let [g0, g1] = self.x_gain;
-        let x = T::settle(((speed - self.band) * g0).mul_acc(g1));
+        let x = T::settle(split_product(speed - self.band, &self.x_gain));
         let one_minus_x = T::ONE - x;
         let (r1, r2) = if forward {
             (one_minus_x, x)
@@ -248,9 +247,8 @@ impl<T: Scalar> AdaptationConfig<T> {
         } else {
             &model.negative
         };
-        let [p0, p1] = self.per_reference;
         let known = if model.has_stribeck {
-            let excess = T::settle((d.stribeck_excess * p0).mul_acc(p1));
+            let excess = T::settle(split_product(d.stribeck_excess, &self.per_reference));
             let k = T::settle(excess.mul_acc(model.shape(speed)));
             if forward {
                 k
@@ -274,7 +272,7 @@ impl<T: Scalar> AdaptationConfig<T> {
         if !sliding || state.settled <= self.settle_periods {
             return;
         }
-        let target = T::settle((tau_dis_hat * p0).mul_acc(p1)) - kappa;
+        let target = T::settle(split_product(tau_dis_hat, &self.per_reference)) - kappa;
         let side = usize::from(!forward);
         let (Some(r), Some(b), Some(th)) = (
             state.information.get_mut(side),

@@ -107,23 +107,29 @@ pub struct ControllerParams {
 }
 
 /// The controller built for a control period; one config can drive many states.
+// `repr(C)`, the lean step's coefficients first: on a Cortex-M4F a float
+// load reaches 1020 bytes from its base, and the friction model's tables
+// (2 kB) would otherwise come first and put the rest out of reach of the
+// config's own address (one base register and two addresses to build).
+#[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct ControllerConfig<T: Scalar> {
+    pub(crate) velocity_pid: PidConfig<T>,
+    pub(crate) dob: DobConfig<T>,
+    pub(crate) inv_torque_constant: T,
+    pub(crate) current_limit: T,
+    /// The identified friction law `F_hat`: what the RTOB removes and the
+    /// `model` feedforward adds (its own coefficients before its table).
+    pub(crate) friction: FrictionModel<T>,
     pub(crate) mode: ControlMode,
     pub(crate) compensation: Compensation,
-    pub(crate) velocity_pid: PidConfig<T>,
     pub(crate) position_pid: PidConfig<T>,
-    pub(crate) dob: DobConfig<T>,
     pub(crate) rtob: RtobConfig<T>,
-    /// The identified friction law `F_hat`: what the RTOB removes and the
-    /// `model` feedforward adds.
-    pub(crate) friction: FrictionModel<T>,
     /// `reaction_cutoff` is `None`.
     pub(crate) rtob_shares_dob_filter: bool,
     /// `compensation == DobRtob`, tested on its own before the other
     /// compensations' jump table (the paper's case, one compare).
     pub(crate) compensates_all_but_external: bool,
-    pub(crate) inv_torque_constant: T,
     pub(crate) friction_from_reference: bool,
     low_speed: LowSpeed,
     demand: Option<DemandRule<T>>,
@@ -136,7 +142,6 @@ pub struct ControllerConfig<T: Scalar> {
     pub(crate) path: StepPath,
     /// The model's own `Tc` and `B`, SI (reported while nothing adapts).
     model_friction: AdaptedFriction,
-    pub(crate) current_limit: T,
     pub(crate) speed_limit: T,
     scaling: Scaling,
     /// Controller units per rad/s and per rad (the inputs' conversion; the

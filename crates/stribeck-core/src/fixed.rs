@@ -224,6 +224,14 @@ impl<const F: u32> Sub for FixedAcc<F> {
     }
 }
 
+impl<const F: u32> Neg for FixedAcc<F> {
+    type Output = Self;
+    #[inline(always)]
+    fn neg(self) -> Self {
+        Self(self.0.wrapping_neg())
+    }
+}
+
 // Arm's DSP extension (Cortex-M4/M7) saturates an i32 sum in one instruction
 // (QADD/QSUB), which `saturating_add` compiles to; elsewhere the add and a
 // branch to the cold limit are cheaper than a select. Same results.
@@ -325,6 +333,9 @@ impl<const F: u32> Number for Fixed<F> {
     type Mask = bool;
     const ZERO: Self = Self(0);
     const ONE: Self = Self(1 << F);
+    const ABSENT: Self = Self(0);
+    const SPLITS_GAINS: bool = true;
+    const SCALAR: bool = true;
 
     #[inline(always)]
     fn clamp_to(self, lo: Self, hi: Self) -> Self {
@@ -457,6 +468,14 @@ impl<const F: u32> Scalar for Fixed<F> {
     #[inline(always)]
     fn is_ordinary(self) -> bool {
         true
+    }
+
+    fn next_up(self) -> Self {
+        Self(self.0.saturating_add(1))
+    }
+
+    fn next_down(self) -> Self {
+        Self(self.0.saturating_sub(1))
     }
 
     #[inline(always)]

@@ -441,13 +441,145 @@ impl<T: Number> DirectionModel<T> {
     }
 }
 
-/// The zero-speed ramp `sat((omega * g0) * g1)` in [-1, 1] (see
-/// [`FrictionModel::ramp_gain`]); saturating fixed point keeps the sign when
-/// the product overflows.
+/// `(x * gain[0]) * gain[1]` for a gain from [`split_gain`], as an
+/// accumulator term: a float's `gain[1]` is 1 and is not multiplied
+/// (`y * 1.0` is `y` to the bit).
 #[inline(always)]
-pub fn ramp<T: Number>(gain: &[T; 2], omega: T) -> T {
+pub fn split_product<T: Number>(x: T, gain: &[T; 2]) -> T::Acc {
     let [g0, g1] = *gain;
-    T::clamp_acc((omega * g0).mul_acc(g1), T::ONE)
+    if T::SPLITS_GAINS {
+        (x * g0).mul_acc(g1)
+    } else {
+        x.mul_acc(g0)
+    }
+}
+
+/// The zero-speed ramp `sat(omega/omega_eps)`, computed as
+/// `sat((omega * gain[0]) * gain[1])` in [-1, 1]: saturating fixed point
+/// keeps the sign when the product overflows.
+///
+/// Outside the band the ramp is +-1, which is where a motor spends most of
+/// its time, so the speeds where it saturates are found when it is built
+/// (`ends`, from the product's own bits: the product is monotone in
+/// `omega`) and there a scalar step skips the product: on a Cortex-M4 this
+/// saves two Q7.24 products with their saturation and the float ramp's
+/// clamp. (Lanes compute the product: in the batch kernel the two tests
+/// cost more than they save.)
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Ramp<T> {
+    /// `1/omega_eps` per speed unit, as two factors (each within the number
+    /// type's range, so fixed point can have a narrow band; a float's second
+    /// factor is 1).
+    pub gain: [T; 2],
+    /// `[top, bottom]`: the ramp is +1 exactly where `omega > top` and -1
+    /// exactly where `omega < bottom` (beyond the type's range where it
+    /// never saturates).
+    pub ends: [T; 2],
+}
+
+impl<T: Number> Ramp<T> {
+    /// `sat((omega * gain[0]) * gain[1])` without the shortcut.
+    #[inline(always)]
+    fn product(&self, omega: T) -> T {
+        T::clamp_acc(split_product(omega, &self.gain), T::ONE)
+    }
+
+    /// `ramp(omega) * g` as an accumulator term, without the product where
+    /// the ramp is +-1 (`1 * g` and `-1 * g` are `g` and `-g` to the bit,
+    /// in fixed point too, whose accumulator holds `-g` exactly).
+    #[inline(always)]
+    pub fn times(&self, omega: T, g: T) -> T::Acc {
+        let [top, bottom] = self.ends;
+        if T::SCALAR && T::all(omega.cmp_gt(top)) {
+            return g.acc();
+        }
+        if T::SCALAR && T::all(omega.cmp_lt(bottom)) {
+            return -g.acc();
+        }
+        self.product(omega).mul_acc(g)
+    }
+
+    /// The ramp at `omega`, in [-1, 1].
+    #[inline(always)]
+    pub fn at(&self, omega: T) -> T {
+        let [top, bottom] = self.ends;
+        if T::SCALAR && T::all(omega.cmp_gt(top)) {
+            return T::ONE;
+        }
+        if T::SCALAR && T::all(omega.cmp_lt(bottom)) {
+            return -T::ONE;
+        }
+        self.product(omega)
+    }
+}
+
+/// Steps a search may take from its first guess before it gives up (the
+/// guess is within a few units in the last place).
+const RAMP_SEARCH: usize = 64;
+
+impl<T: Scalar> Ramp<T> {
+    /// The ramp of `gain` (two factors from [`split_gain`], both > 0).
+    pub fn new(gain: [T; 2]) -> Self {
+        let mut ramp = Self {
+            gain,
+            ends: [T::ONE; 2],
+        };
+        let total = gain[0].to_f64() * gain[1].to_f64();
+        ramp.ends = [
+            ramp.end(1.0 / total, T::ONE, Scalar::next_up),
+            ramp.end(-1.0 / total, -T::ONE, Scalar::next_down),
+        ];
+        ramp
+    }
+
+    /// The last speed before the product reaches `full` (+-1) when `omega`
+    /// moves by `outward` (`next_up` or `next_down`), from a guess; beyond
+    /// the range (never skipped) where the search fails.
+    fn end(&self, guess: f64, full: T, outward: fn(T) -> T) -> T {
+        let never = T::from_f64(guess.signum() * 2.0 * T::MAX);
+        let inward = if full > T::ZERO {
+            Scalar::next_down
+        } else {
+            Scalar::next_up
+        };
+        let mut x = T::from_f64(guess);
+        for _ in 0..RAMP_SEARCH {
+            if self.product(x) != full {
+                break;
+            }
+            x = inward(x);
+        }
+        for _ in 0..RAMP_SEARCH {
+            if self.product(x) == full {
+                return never;
+            }
+            let next = outward(x);
+            if next == x {
+                return never;
+            }
+            if self.product(next) == full {
+                return x;
+            }
+            x = next;
+        }
+        never
+    }
+}
+
+impl<const N: usize> Ramp<Lanes<N>> {
+    /// The ramps of `N` motors side by side, lane `l` that of `each[l]`.
+    pub fn lanes(each: &[&Ramp<f64>; N]) -> Self {
+        Self {
+            gain: [
+                Lanes::gather(each, |r| r.gain[0]),
+                Lanes::gather(each, |r| r.gain[1]),
+            ],
+            ends: [
+                Lanes::gather(each, |r| r.ends[0]),
+                Lanes::gather(each, |r| r.ends[1]),
+            ],
+        }
+    }
 }
 
 /// `F_hat(omega) = ramp(omega) * g(d) + B_d*omega` with `d` the direction of
@@ -456,13 +588,14 @@ pub fn ramp<T: Number>(gain: &[T; 2], omega: T) -> T {
 #[inline(always)]
 fn model_torque<T: Number>(
     directions: [&DirectionModel<T>; 2],
-    gain: &[T; 2],
+    ramp: &Ramp<T>,
     omega: T,
     magnitude: &impl Magnitude<T>,
 ) -> T {
     let [positive, negative] = directions;
     let d = DirectionModel::of_sign(positive, negative, omega);
-    signed_torque(ramp(gain, omega), magnitude.of(&d, omega), d.viscous, omega)
+    let g = magnitude.of(&d, omega);
+    T::settle(ramp.times(omega, g) + d.viscous.mul_acc(omega))
 }
 
 /// A model's magnitude `g(d)` of direction `d` at `omega` (a trait, not a
@@ -536,8 +669,8 @@ pub struct CoulombViscous<T: Number> {
     pub positive: DirectionModel<T>,
     /// For `omega < 0` (magnitudes).
     pub negative: DirectionModel<T>,
-    /// See [`FrictionModel::ramp_gain`].
-    pub ramp_gain: [T; 2],
+    /// The zero-speed ramp.
+    pub ramp: Ramp<T>,
 }
 
 impl<T: Number> CoulombViscous<T> {
@@ -547,7 +680,7 @@ impl<T: Number> CoulombViscous<T> {
     pub fn torque(&self, omega: T) -> T {
         model_torque(
             [&self.positive, &self.negative],
-            &self.ramp_gain,
+            &self.ramp,
             omega,
             &Coulomb,
         )
@@ -566,10 +699,7 @@ impl<const N: usize> CoulombViscous<Lanes<N>> {
         Self {
             positive: dir(|m| &m.positive),
             negative: dir(|m| &m.negative),
-            ramp_gain: [
-                Lanes::gather(each, |m| m.ramp_gain[0]),
-                Lanes::gather(each, |m| m.ramp_gain[1]),
-            ],
+            ramp: Ramp::lanes(&each.map(|m| &m.ramp)),
         }
     }
 }
@@ -617,9 +747,9 @@ impl<T: Number, S: StribeckShape<T>> StribeckModel<T, S> {
         let CoulombViscous {
             positive,
             negative,
-            ramp_gain,
+            ramp,
         } = &self.coulomb_viscous;
-        model_torque([positive, negative], ramp_gain, omega, &Bumped(&self.shape))
+        model_torque([positive, negative], ramp, omega, &Bumped(&self.shape))
     }
 }
 
@@ -645,8 +775,8 @@ impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
 pub struct ModelView<'a, T: Number, S> {
     /// `[positive, negative]`.
     pub directions: [&'a DirectionModel<T>; 2],
-    /// See [`FrictionModel::ramp_gain`].
-    pub ramp_gain: &'a [T; 2],
+    /// The zero-speed ramp.
+    pub ramp: &'a Ramp<T>,
     /// Where the Stribeck shape is.
     pub shape: &'a S,
 }
@@ -662,7 +792,7 @@ impl<T: Number, S: StribeckShape<T>> ModelView<'_, T, S> {
     /// The zero-speed ramp `sat(omega/omega_eps)` in [-1, 1].
     #[inline(always)]
     pub fn ramp(&self, omega: T) -> T {
-        ramp(self.ramp_gain, omega)
+        self.ramp.at(omega)
     }
 
     /// `g_hat(omega)` of direction `d`, N*m (>= 0).
@@ -681,7 +811,7 @@ impl<T: Number, S: StribeckShape<T>> ModelView<'_, T, S> {
     /// `F_hat(omega)` with these magnitudes, N*m.
     #[inline(always)]
     pub fn torque(&self, omega: T) -> T {
-        model_torque(self.directions, self.ramp_gain, omega, &Bumped(self.shape))
+        model_torque(self.directions, self.ramp, omega, &Bumped(self.shape))
     }
 }
 
@@ -692,7 +822,7 @@ impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
         let cv = &self.coulomb_viscous;
         ModelView {
             directions: [&cv.positive, &cv.negative],
-            ramp_gain: &cv.ramp_gain,
+            ramp: &cv.ramp,
             shape: &self.shape,
         }
     }
@@ -708,21 +838,21 @@ impl<'a, const N: usize> StribeckModel<Lanes<N>, LaneShapes<'a, N>> {
 /// The parts are public so the low-speed rules ([`crate::low_speed`]) and the
 /// LuGre observer ([`crate::lugre_observer`]) can replace the ramp by another
 /// sign and the magnitudes by adapted ones ([`crate::adaptation`]).
+// `repr(C)`: the coefficients before the table (see `ControllerConfig`).
+#[repr(C)]
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct FrictionModel<T: Scalar> {
     /// For `omega >= 0`.
     pub positive: DirectionModel<T>,
     /// For `omega < 0` (magnitudes).
     pub negative: DirectionModel<T>,
-    /// `1/omega_eps` per speed unit, as two factors (each within the number
-    /// type's range, so fixed point can have a narrow band): the ramp is
-    /// `sat((omega * ramp_gain[0]) * ramp_gain[1])`.
-    pub ramp_gain: [T; 2],
+    /// The zero-speed ramp `sat(omega/omega_eps)`.
+    pub ramp: Ramp<T>,
+    /// Whether `phi` is evaluated at all (false for Coulomb + viscous).
+    pub has_stribeck: bool,
     /// The Stribeck shape `phi(x)`, `x` in speed units, linearly
     /// interpolated in a table ([`crate::interpolant`]).
     pub shape: Table<T, STRIBECK_TABLE>,
-    /// Whether `phi` is evaluated at all (false for Coulomb + viscous).
-    pub has_stribeck: bool,
     /// Largest error of the tabulated `phi` against `exp(-x^delta)`.
     pub stribeck_error: f64,
 }
@@ -746,7 +876,7 @@ impl<T: Scalar> FrictionModel<T> {
             "finite and > 0 rad/s",
         )?;
         let (w, t) = (scaling.omega, scaling.torque);
-        let ramp_gain = split_gain::<T>(w / eps).ok_or(ConfigError::new(
+        let gain = split_gain::<T>(w / eps).ok_or(ConfigError::new(
             "friction_model.zero_speed_band",
             eps,
             "wider for this number type: (speed unit / zero_speed_band) must not exceed \
@@ -791,7 +921,7 @@ impl<T: Scalar> FrictionModel<T> {
         Ok(Self {
             positive: dir(&params.positive),
             negative: dir(&params.negative),
-            ramp_gain,
+            ramp: Ramp::new(gain),
             shape,
             has_stribeck,
             stribeck_error,
@@ -823,8 +953,20 @@ impl<T: Scalar> FrictionModel<T> {
     /// `F_hat(omega)`, N*m, with the same sign as `omega`.
     #[inline(always)]
     pub fn torque(&self, omega: T) -> T {
+        self.torque_shaped(omega, true)
+    }
+
+    /// [`Self::torque`], the Stribeck bump left out where `may_have_bump`
+    /// is false (a constant on the controller's lean step, whose model has
+    /// none; else its own flag decides).
+    #[inline(always)]
+    pub(crate) fn torque_shaped(&self, omega: T, may_have_bump: bool) -> T {
         let directions = [&self.positive, &self.negative];
-        model_torque(directions, &self.ramp_gain, omega, &Bumped(self))
+        if may_have_bump {
+            model_torque(directions, &self.ramp, omega, &Bumped(self))
+        } else {
+            model_torque(directions, &self.ramp, omega, &Coulomb)
+        }
     }
 
     /// The model with the magnitudes `directions` (its own, or adapted
@@ -834,7 +976,7 @@ impl<T: Scalar> FrictionModel<T> {
         let [positive, negative] = directions;
         ModelView {
             directions: [positive, negative],
-            ramp_gain: &self.ramp_gain,
+            ramp: &self.ramp,
             shape: self,
         }
     }
@@ -858,10 +1000,13 @@ impl<T: Scalar> StribeckShape<T> for FrictionModel<T> {
 }
 
 /// `gain` as two factors whose product is `gain`, each at most half the
-/// number type's range (`None` if that is impossible).
+/// number type's range (`None` if that is impossible; a float's gain is
+/// never split, its second factor is 1).
 pub(crate) fn split_gain<T: Scalar>(gain: f64) -> Option<[T; 2]> {
     if gain <= T::MAX / 2.0 {
         Some([T::from_f64(gain), T::ONE])
+    } else if !T::SPLITS_GAINS {
+        None
     } else {
         let root = libm::sqrt(gain);
         (root <= T::MAX / 2.0).then(|| {
@@ -993,6 +1138,63 @@ mod tests {
         }
         for too_big in [1.01 * half * half, 1e6] {
             assert_eq!(split_gain::<Q24>(too_big), None, "{too_big}");
+        }
+    }
+}
+
+#[cfg(test)]
+mod ramp_tests {
+    use super::*;
+    use crate::fixed::Q24;
+
+    /// The shortcut against the product on every value within `span`
+    /// steps of each end and of zero, and on a sweep across the range.
+    fn ends_are_exact<T: Scalar>(gain: f64, sweep: impl Fn(f64) -> T) {
+        let ramp = Ramp::new(split_gain::<T>(gain).unwrap());
+        let [top, bottom] = ramp.ends;
+        assert!(
+            top > T::ZERO && bottom < T::ZERO,
+            "{gain}: {top:?} {bottom:?}"
+        );
+        assert!(ramp.product(top) < T::ONE && ramp.product(top.next_up()) == T::ONE);
+        assert!(ramp.product(bottom) > -T::ONE && ramp.product(bottom.next_down()) == -T::ONE);
+        let check = |x: T| assert_eq!(ramp.at(x), ramp.product(x), "{gain}: at {x:?}");
+        for start in [top, bottom, T::ZERO] {
+            let (mut up, mut down) = (start, start);
+            for _ in 0..200 {
+                check(up);
+                check(down);
+                up = up.next_up();
+                down = down.next_down();
+            }
+        }
+        for k in -1000..=1000 {
+            check(sweep(k as f64 / 1000.0));
+        }
+    }
+
+    #[test]
+    fn the_ramp_skips_its_product_exactly_where_it_is_saturated() {
+        for gain in [1e-3, 0.37, 1.0, 10.0, 3141.59, 1e6, 3.3e7] {
+            ends_are_exact::<f64>(gain, |u| u * 1e3 / gain);
+            ends_are_exact::<f32>(gain, |u| (u * 1e3 / gain) as f32);
+        }
+        // Q7.24 in per-unit speed: the paper's band of 0.1 rad/s at 314 rad/s
+        // (a split gain), and bands up to the whole range.
+        for gain in [3141.59, 4000.0, 127.0, 2.0, 1.0] {
+            ends_are_exact::<Q24>(gain, |u| Q24::from_f64(u * 100.0 / gain));
+        }
+    }
+
+    #[test]
+    fn a_ramp_that_never_saturates_is_never_skipped() {
+        // Q7.24's largest speed times this gain stays below 1.
+        let ramp = Ramp::new(split_gain::<Q24>(1.0 / 256.0).unwrap());
+        let [top, bottom] = ramp.ends;
+        assert_eq!([top, bottom], [Q24::from_f64(1e9), Q24::from_f64(-1e9)]);
+        for x in [Q24::from_f64(127.9), Q24::from_f64(-128.0), Q24::ZERO] {
+            assert_eq!(ramp.at(x), ramp.product(x));
+            assert!(ramp.at(x).abs_val() < Q24::ONE);
         }
     }
 }

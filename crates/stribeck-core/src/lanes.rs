@@ -183,9 +183,16 @@ impl<const N: usize> Number for Lanes<N> {
     type Mask = LaneMask<N>;
     const ZERO: Self = Self([0.0; N]);
     const ONE: Self = Self([1.0; N]);
+    const ABSENT: Self = Self([-0.0; N]);
+    const SPLITS_GAINS: bool = false;
+    const SCALAR: bool = false;
 
     // As for f64: the accumulator and the integrator are the value itself.
     crate::scalar::float_accumulator!();
+    #[inline(always)]
+    fn integrate(integral: Self, gain: Self, error: Self, lo: Self, hi: Self) -> Self {
+        (integral + gain * error).clamp_to(lo, hi)
+    }
 
     #[inline(always)]
     fn clamp_acc(sum: Self, limit: Self) -> Self {

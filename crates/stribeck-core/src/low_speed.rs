@@ -27,7 +27,7 @@
 //! `"demand"` needs a velocity loop (it is refused in torque mode).
 
 use crate::error::ConfigError;
-use crate::friction::{split_gain, ModelView, StribeckShape};
+use crate::friction::{split_gain, split_product, ModelView, StribeckShape};
 use crate::scalar::{Number, Scalar};
 
 /// The zero-speed rule of the friction model (see the module docs).
@@ -69,7 +69,7 @@ impl LowSpeed {
 /// The `"demand"` rule built for a controller: `1/u_eps` in the controller's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct DemandRule<T> {
-    /// `1/u_eps` per current unit as two factors (see [`crate::friction::FrictionModel::ramp_gain`]).
+    /// `1/u_eps` per current unit as two factors (see [`crate::friction::Ramp::gain`]).
     pub gain: [T; 2],
 }
 
@@ -123,10 +123,9 @@ pub fn demand_sign<T: Number>(gain: &[T; 2], ramp: T, demand: T) -> T {
     if T::all(!inside) {
         return ramp;
     }
-    let [g0, g1] = *gain;
     T::select(
         inside,
-        T::clamp_acc((demand * g0).mul_acc(g1), T::ONE),
+        T::clamp_acc(split_product(demand, gain), T::ONE),
         ramp,
     )
 }

@@ -244,17 +244,22 @@ impl<T: Number> PidConfig<T> {
         let p = self.kp * error;
         // Without a derivative, alpha = beta = 0 and the formula gives 0 (in
         // floats +0 from a reset state), so skipping it changes no result.
-        let d = if derivative {
+        // The sum leaves an absent derivative out (`ABSENT`, not a float's
+        // +0.0: adding that is an instruction, and it would only turn a -0
+        // into +0, where `p + i` is never -0: the integrator starts at +0,
+        // and a float sum is -0 only of two -0).
+        let (d, d_term) = if derivative {
             let previous = if state.primed {
                 state.measurement
             } else {
                 measurement
             };
-            T::settle(
+            let d = T::settle(
                 self.alpha.mul_acc(state.derivative) - self.beta.mul_acc(measurement - previous),
-            )
+            );
+            (d, d)
         } else {
-            T::ZERO
+            (T::ZERO, T::ABSENT)
         };
         let integral = T::integrate(
             state.integral,
@@ -266,7 +271,7 @@ impl<T: Number> PidConfig<T> {
         let candidate = T::integral_value(integral);
         // The output before its limit is kept exact (not saturated), so the
         // anti-windup test sees the true excess.
-        let sum = |i: T| p.acc() + i.acc() + d.acc() + offset.acc();
+        let sum = |i: T| p.acc() + i.acc() + d_term.acc() + offset.acc();
         let unsaturated = sum(candidate);
         let (i, total) = if T::all(T::acc_within(unsaturated, limit)) {
             // Not limited (in every lane), so nothing winds up: clamp_acc

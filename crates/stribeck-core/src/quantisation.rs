@@ -142,8 +142,8 @@ pub fn coarse_gains<T: Scalar>(
     }
     // The ramp's gain is split into two factors only to fit the range: their
     // product is the coefficient.
-    let [e0, e1] = fe.ramp_gain;
-    let [h0, h1] = fh.ramp_gain;
+    let [e0, e1] = fe.ramp.gain;
+    let [h0, h1] = fh.ramp.gain;
     add(
         "friction_model.zero_speed_band",
         e0 * e1,

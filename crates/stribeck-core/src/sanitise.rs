@@ -4,8 +4,9 @@
 //! `f64` of 1e39 converted to `f32`, an encoder glitch divided by a tiny
 //! period) would turn into `inf - inf = NaN` inside the observers and stay in
 //! their state for good. So the step first tests that every input the mode
-//! reads is ordinary ([`Scalar::is_ordinary`]: within `+-SIGNAL_LIMIT`, one
-//! mask and one compare per input, which also rejects NaN); the rare input
+//! reads is ordinary (within `+-SIGNAL_LIMIT`, which also rejects NaN: in
+//! floats `|a| + |b|` against the limit, one compare for a pair of inputs,
+//! [`Scalar::both_ordinary`]); the rare input
 //! that is not goes to a cold path, which holds the last command on a NaN
 //! ([`ControllerOutput::held`], the state untouched) and otherwise lets the
 //! step go on with the input saturated at `+-SIGNAL_LIMIT`. The limits the state runs into
@@ -34,13 +35,13 @@ pub fn has_nan<T: Scalar>(mode: ControlMode, input: &ControllerInput<T>) -> bool
 }
 
 /// Whether every input the controller reads in `mode` is within
-/// `+-Scalar::SIGNAL_LIMIT` (so none is NaN or infinite).
+/// `+-Scalar::SIGNAL_LIMIT` (so none is NaN or infinite), or false for
+/// some that are (see [`Scalar::both_ordinary`]: those take the path of
+/// [`ControllerConfig::unusual`], which leaves them as they are).
 #[inline(always)]
 pub(crate) fn ordinary<T: Scalar>(mode: ControlMode, input: &ControllerInput<T>) -> bool {
-    input.omega.is_ordinary()
-        & input.omega_ref.is_ordinary()
-        & (mode != ControlMode::Position
-            || (input.theta.is_ordinary() & input.theta_ref.is_ordinary()))
+    T::both_ordinary(input.omega, input.omega_ref)
+        & (mode != ControlMode::Position || T::both_ordinary(input.theta, input.theta_ref))
 }
 
 impl<T: Scalar> ControllerConfig<T> {

@@ -54,10 +54,26 @@ pub trait Number:
     const ZERO: Self;
     /// Multiplicative identity.
     const ONE: Self;
+    /// A term that is not there: `x + ABSENT` is `x` bit for bit, so a
+    /// compiler drops the add (floats: -0.0, since `x + 0.0` turns a -0 into
+    /// +0 and must be computed; fixed point: 0).
+    const ABSENT: Self;
+    /// Whether a gain beyond half the range is kept as two factors
+    /// ([`crate::friction::split_product`]; fixed point). A float keeps one
+    /// factor and 1, and its products skip the 1.
+    const SPLITS_GAINS: bool;
+    /// One value, not lanes: a shortcut taken on a value's own test is
+    /// cheaper than the work it skips (lanes take it only when every lane
+    /// is in it, and the test alone costs about what it skips).
+    const SCALAR: bool;
 
     /// A sum of values and products before it is rounded and saturated back
     /// into `Self` (floats: `Self`; fixed point: a wider integer).
-    type Acc: Copy + Debug + Add<Output = Self::Acc> + Sub<Output = Self::Acc>;
+    type Acc: Copy
+        + Debug
+        + Add<Output = Self::Acc>
+        + Sub<Output = Self::Acc>
+        + Neg<Output = Self::Acc>;
 
     /// `self` as an accumulator term (exact).
     fn acc(self) -> Self::Acc;
@@ -78,7 +94,9 @@ pub trait Number:
     /// precision).
     type IntegralGain: Copy + Debug + PartialEq + Send + Sync;
 
-    /// `integral + gain*error` limited to `[lo, hi]` (requires `lo <= hi`).
+    /// `integral + gain*error` limited to `[lo, hi]`, where `lo = -hi <= 0`
+    /// (the PID's limits: a float scalar tests `|x| <= hi`, one compare on a
+    /// Cortex-M4F where the two bounds are two compares and two loads).
     fn integrate(
         integral: Self::Integral,
         gain: Self::IntegralGain,
@@ -212,6 +230,23 @@ pub trait Scalar: Number<Mask = bool> + PartialOrd {
     /// Whether `|self| <= SIGNAL_LIMIT` (false for NaN and infinities).
     fn is_ordinary(self) -> bool;
 
+    /// Whether both are ordinary; true only if they are, but it may be false
+    /// for a pair that is: floats test `|a| + |b| <= SIGNAL_LIMIT`, one
+    /// compare for two inputs, so a pair that is each near the limit takes
+    /// the caller's path for inputs to saturate, which leaves ordinary
+    /// values as they are.
+    #[inline(always)]
+    fn both_ordinary(a: Self, b: Self) -> bool {
+        a.is_ordinary() & b.is_ordinary()
+    }
+
+    /// The least value above `self` (itself at the top of the range; NaN
+    /// stays NaN). For searches when a config is built.
+    fn next_up(self) -> Self;
+
+    /// The greatest value below `self` (itself at the bottom of the range).
+    fn next_down(self) -> Self;
+
     /// `self` limited to `[-SIGNAL_LIMIT, SIGNAL_LIMIT]` (not NaN: what a NaN gives is not specified).
     fn saturate_signal(self) -> Self;
 
@@ -337,14 +372,10 @@ macro_rules! float_accumulator {
         fn settle(sum: Self) -> Self {
             sum
         }
-        // The integrator of a float is the float: the same operations as a
-        // sum and a clamp, in the same order.
+        // The integrator of a float is the float (`integrate`: the sum, then
+        // the clamp).
         type Integral = Self;
         type IntegralGain = Self;
-        #[inline(always)]
-        fn integrate(integral: Self, gain: Self, error: Self, lo: Self, hi: Self) -> Self {
-            (integral + gain * error).clamp_to(lo, hi)
-        }
         #[inline(always)]
         fn integral_value(integral: Self) -> Self {
             integral
@@ -364,7 +395,14 @@ macro_rules! float_number {
         type Mask = bool;
         const ZERO: Self = 0.0;
         const ONE: Self = 1.0;
+        const ABSENT: Self = -0.0;
+        const SPLITS_GAINS: bool = false;
+        const SCALAR: bool = true;
         float_accumulator!();
+        #[inline(always)]
+        fn integrate(integral: Self, gain: Self, error: Self, _lo: Self, hi: Self) -> Self {
+            (integral + gain * error).clamp_symmetric(hi)
+        }
         // The limits are tests of a value in range and a branch to the rare
         // clamp: on the FPv4 of a Cortex-M4F, which has no min/max
         // instruction, a select costs a compare, a flag transfer, an IT and
@@ -439,6 +477,29 @@ macro_rules! float_scalar {
             // |x| by clearing the sign bit (core has no `abs` at this MSRV);
             // a NaN compares false.
             Self::from_bits(self.to_bits() & (!0 >> 1)) <= Self::SIGNAL_LIMIT as Self
+        }
+        #[inline(always)]
+        fn both_ordinary(a: Self, b: Self) -> bool {
+            // A NaN or an infinity makes the sum NaN or infinite; the sum
+            // of two values within the limit is finite (the limit is far
+            // below the type's maximum).
+            let abs = |x: Self| Self::from_bits(x.to_bits() & (!0 >> 1));
+            abs(a) + abs(b) <= Self::SIGNAL_LIMIT as Self
+        }
+        fn next_up(self) -> Self {
+            // (core's `next_up` is newer than the MSRV)
+            if self.is_nan() || self == Self::INFINITY {
+                self
+            } else if self == 0.0 {
+                Self::from_bits(1)
+            } else if self > 0.0 {
+                Self::from_bits(self.to_bits() + 1)
+            } else {
+                Self::from_bits(self.to_bits() - 1)
+            }
+        }
+        fn next_down(self) -> Self {
+            -Scalar::next_up(-self)
         }
         #[inline(always)]
         fn saturate_signal(self) -> Self {

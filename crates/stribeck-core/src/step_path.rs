@@ -3,7 +3,8 @@
 //! A config knows its loop, its compensation and which terms are off, so
 //! the common case need not test them every period. The paper's controller
 //! (velocity PI + DOB + RTOB with equal cutoffs, a one-term observer filter:
-//! `"zoh"` or `"backward_diff"`, no low-speed extension) takes the lean path:
+//! `"zoh"` or `"backward_diff"`, a Coulomb + viscous friction model, no
+//! low-speed extension) takes the lean path:
 //! [`ControllerConfig::step_shaped`] with a constant [`Shape`], so the tests
 //! of the position loop, of the other compensations, of the derivative and
 //! of the filter's second term compile away. Every other config without a
@@ -45,6 +46,9 @@ pub(crate) struct Shape {
     pub(crate) derivative: bool,
     /// The observer filters use their previous input (`"bilinear"`).
     pub(crate) previous_input: bool,
+    /// The friction model may have a Stribeck bump (its own flag then
+    /// decides; the paper's Coulomb + viscous model has none).
+    pub(crate) stribeck: bool,
 }
 
 impl Shape {
@@ -55,6 +59,7 @@ impl Shape {
         shared_filter: true,
         derivative: false,
         previous_input: false,
+        stribeck: false,
     };
 }
 
@@ -81,6 +86,7 @@ impl<T: Scalar> ControllerConfig<T> {
             shared_filter: self.rtob_shares_dob_filter,
             derivative: self.velocity_pid.has_derivative(),
             previous_input: self.dob.uses_previous_input,
+            stribeck: self.friction.has_stribeck,
         }
     }
 
@@ -91,6 +97,7 @@ impl<T: Scalar> ControllerConfig<T> {
             && own.shared_filter == s.shared_filter
             && own.derivative == s.derivative
             && own.previous_input == s.previous_input
+            && own.stribeck == s.stribeck
     }
 
     /// One control period: see the module docs of [`crate::controller`]
@@ -246,7 +253,7 @@ impl<T: Scalar> ControllerConfig<T> {
         };
         let current = state.current;
         let tau_dis_hat = observers.disturbance(&mut state.dob, current, omega);
-        let friction = self.friction.torque(omega);
+        let friction = self.friction.torque_shaped(omega, shape.stribeck);
         let tau_ext_hat =
             observers.reaction(&mut state.rtob, current, omega, friction, tau_dis_hat);
         Estimates {
@@ -404,5 +411,17 @@ mod tests {
             ..paper_pi()
         };
         assert_eq!(path(&demand), StepPath::Extended);
+        // A Stribeck bump in the model: the general step (which evaluates it).
+        let mut bumped = paper_pi();
+        bumped.friction_model.positive.breakaway = 2.0 * bumped.friction_model.positive.coulomb;
+        assert_eq!(path(&bumped), StepPath::General);
+        let general = ControllerConfig::<f32>::new(&bumped, TS).unwrap();
+        let mut lean = general;
+        lean.path = StepPath::Lean;
+        let (mut a, mut b) = (ControllerState::default(), ControllerState::default());
+        let input = general.input_from_si(0.3, 0.0, 1.0, 0.0);
+        // The lean step leaves the bump out: the general one is the model.
+        let (x, y) = (general.step(&mut a, &input), lean.step(&mut b, &input));
+        assert_ne!(x.tau_ext_hat, y.tau_ext_hat);
     }
 }
