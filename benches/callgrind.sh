@@ -21,7 +21,8 @@
 # wrapper is measured instead (marked *): it then holds the step and nothing else
 # but the call's prologue and epilogue.
 #
-# Then an ESTIMATE (not a measurement) of the loop rate on a 168 MHz Cortex-M4F.
+# (The x86-64 counts used to be turned into a Cortex-M4F cycle estimate here;
+# benches/cortex-m.sh now counts the Thumb-2 instructions exactly.)
 #
 # Usage: benches/callgrind.sh            (from anywhere in the workspace)
 #        CALLS=1024000 benches/callgrind.sh
@@ -103,33 +104,4 @@ echo
 echo "(valgrind $(valgrind --version | sed 's/^valgrind-//'), $(rustc --version | cut -d' ' -f1-2), release profile, $calls calls each;"
 echo "* = the wrapper that holds the inlined function; targets: f32 <= 150, Q7.24 <= 200)"
 echo
-
-# The estimate: cycles per step = x86-64 instructions x an assumed number of
-# M4F cycles per x86-64 instruction, for the controller step alone (no ISR
-# entry and exit, ~12 + ~12 cycles, plus lazy FP stacking for f32).
-cpi=1.3
-estimate() {
-    awk -v ir="${1%\*}" -v cpi="$cpi" 'BEGIN {
-        cycles = ir * cpi
-        printf "| %.0f | %.0f kHz |", cycles, 168e6 / cycles / 1e3
-    }'
-}
-echo "ESTIMATE (not a measurement: there is no Cortex-M4 here) of the controller step on a"
-echo "168 MHz Cortex-M4F, assuming $cpi M4 cycles per x86-64 instruction:"
-echo
-echo "| number type | cycles per step | loop rate at 100 % CPU |"
-echo "|---|---:|---:|"
-echo "| f32 (FPU) $(estimate "${step[f32]}")"
-echo "| Q7.24 (integer) $(estimate "${step[q24]}")"
-echo "| f64 | - | not an option: the M4F has no double-precision FPU (soft-float calls) |"
-echo
-echo "Assumption: Thumb-2 needs about one instruction per x86-64 instruction (separate loads"
-echo "where x86 uses memory operands, but no moves between register files), at ~1.3 cycles"
-echo "each: single-precision VFP arithmetic issues in 1 cycle, loads take 1-2, taken branches"
-echo "1-3 (pipeline refill). For Q7.24 this is pessimistic: x86-64 sign-extends every i32"
-echo "operand (movsxd) before a 64-bit imul, where the M4's SMULL (or SMLAL, accumulating the"
-echo "rounding constant) takes two 32-bit registers; the 64-bit shift is LSR/ORR; the one"
-echo "saturation test per sum is a compare and a predicted branch on both; an i32 saturating"
-echo "add, add + jo on x86-64, is a single QADD."
-echo "Not included: flash wait states (5 at 168 MHz, mostly hidden by the ART accelerator for"
-echo "straight-line code) and interrupt latency. Measure with the DWT cycle counter on hardware."
+echo "On Cortex-M the counts are exact, on each instruction set: bash benches/cortex-m.sh"
