@@ -441,7 +441,7 @@ impl<T: Number> DirectionModel<T> {
     }
 }
 
-/// `(x * gain[0]) * gain[1]` for a gain from [`split_gain`], as an
+/// `(x * gain[0]) * gain[1]` for a gain split into two factors, as an
 /// accumulator term: a float's `gain[1]` is 1 and is not multiplied
 /// (`y * 1.0` is `y` to the bit).
 #[inline(always)]
@@ -518,7 +518,7 @@ impl<T: Number> Ramp<T> {
 const RAMP_SEARCH: usize = 64;
 
 impl<T: Scalar> Ramp<T> {
-    /// The ramp of `gain` (two factors from [`split_gain`], both > 0).
+    /// The ramp of `gain` (`1/omega_eps` as two factors, both > 0).
     pub fn new(gain: [T; 2]) -> Self {
         let mut ramp = Self {
             gain,
