@@ -907,7 +907,19 @@ impl<T: Scalar> FrictionModel<T> {
         // The shape is cut to exactly zero where exp(-x^delta) falls below the tail.
         let x_end = params.stribeck_velocity
             * libm::pow(-libm::log(STRIBECK_TAIL), 1.0 / params.stribeck_exponent);
-        let shape = Table::sample(|x| params.stribeck_shape(x), x_end, w, Some(0.0));
+        let shape = match Table::sample(|x| params.stribeck_shape(x), x_end, w, Some(0.0)) {
+            Some(table) => table,
+            None if !has_stribeck => Table::zero(),
+            None => {
+                return Err(ConfigError::new(
+                    "friction_model.stribeck_velocity",
+                    params.stribeck_velocity,
+                    "within reach of the speed unit in this number type: 256 * (speed unit) / \
+                     x_end must be finite and non-zero in it, x_end the shape's extent (1.7 to \
+                     85 stribeck_velocity, by stribeck_exponent)",
+                ))
+            }
+        };
         let stribeck_error = if has_stribeck {
             shape.max_error(
                 |x| params.stribeck_shape(x),
@@ -1196,5 +1208,46 @@ mod ramp_tests {
             assert_eq!(ramp.at(x), ramp.product(x));
             assert!(ramp.at(x).abs_val() < Q24::ONE);
         }
+    }
+}
+
+#[cfg(test)]
+mod table_reach_tests {
+    use super::*;
+
+    /// A speed unit so small that the Stribeck table's grid spacing is not
+    /// finite in f32 (its index scale rounds to 0): refused, with the
+    /// parameter named, where the model has a bump; a model without one
+    /// never reads its shape and is built. (Found by the config fuzzer: the
+    /// table was NaN and the first step returned NaN.)
+    #[test]
+    fn a_stribeck_table_out_of_the_number_types_reach_is_refused() {
+        let d = DirectionFriction {
+            coulomb: 2.98,
+            breakaway: 2.98,
+            viscous: 2.98,
+        };
+        let mut params = FrictionParams {
+            positive: d,
+            negative: d,
+            stribeck_velocity: 2.98,
+            stribeck_exponent: 2.98,
+            lugre: None,
+        };
+        let tiny = Scaling {
+            omega: 1.19e-125,
+            theta: 1.0,
+            current: 1.0,
+            torque: 2.98,
+        };
+        let plain = FrictionModel::<f32>::new_scaled(&params, 1e-3, &tiny).unwrap();
+        assert!(!plain.has_stribeck);
+        assert_eq!(plain.torque(0.0), 0.0);
+        params.negative.breakaway = 2.0 * d.coulomb;
+        let e = FrictionModel::<f32>::new_scaled(&params, 1e-3, &tiny).unwrap_err();
+        assert_eq!(e.parameter, "friction_model.stribeck_velocity");
+        // f64 holds that grid: built, and its shape is finite.
+        let wide = FrictionModel::<f64>::new_scaled(&params, 1e-3, &tiny).unwrap();
+        assert!(wide.torque(0.0).is_finite() && wide.shape(0.0) == 1.0);
     }
 }

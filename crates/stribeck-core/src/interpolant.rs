@@ -45,10 +45,23 @@ impl<T: Scalar, const N: usize> Table<T, N> {
     /// units of `unit` (> 0). The grid is the one the number type's index
     /// scale really gives, so `f` is exact at every grid point. `last`, if
     /// given, replaces the value at the end of the grid (and so beyond it).
-    pub fn sample(f: impl Fn(f64) -> f64, x_end: f64, unit: f64, last: Option<f64>) -> Self {
+    ///
+    /// `None` where the number type cannot hold the grid: its index scale
+    /// `(N - 1) * unit / x_end` rounds to 0 or overflows, and the grid's
+    /// spacing would not be finite (a table of NaN). A config that needs the
+    /// table refuses it.
+    pub fn sample(
+        f: impl Fn(f64) -> f64,
+        x_end: f64,
+        unit: f64,
+        last: Option<f64>,
+    ) -> Option<Self> {
         let intervals = N.saturating_sub(1).max(1) as f64;
         let scale = T::index_scale(intervals * unit / x_end);
         let step = unit / T::index_scale_value(scale); // SI spacing of the grid
+        if !(step.is_finite() && step > 0.0) {
+            return None;
+        }
         let mut raw = [0.0; N];
         for (i, v) in raw.iter_mut().enumerate() {
             *v = f(step * i as f64);
@@ -62,10 +75,20 @@ impl<T: Scalar, const N: usize> Table<T, N> {
                 *s = T::from_f64(v1 - v0);
             }
         }
-        Self {
+        Some(Self {
             values: raw.map(T::from_f64),
             slopes,
             scale,
+        })
+    }
+
+    /// The table of `f = 0`, for a function that is never evaluated (the
+    /// shape of a friction model without a Stribeck bump).
+    pub fn zero() -> Self {
+        Self {
+            values: [T::ZERO; N],
+            slopes: [T::ZERO; N],
+            scale: T::index_scale(0.0),
         }
     }
 
@@ -176,7 +199,7 @@ mod tests {
     #[test]
     fn interpolates_linearly_and_is_flat_beyond_the_end() {
         // f(x) = x^2 on [0, 4] with 5 points: exact at integers, chords between
-        let t = Table::<f64, 5>::sample(|x| x * x, 4.0, 1.0, None);
+        let t = Table::<f64, 5>::sample(|x| x * x, 4.0, 1.0, None).unwrap();
         for (x, want) in [
             (0.0, 0.0),
             (1.0, 1.0),
@@ -193,19 +216,19 @@ mod tests {
         }
         assert_eq!(t.at(-1.0), 0.0);
         // arguments in units of 2 (x = 0.75 units is 1.5 SI)
-        let u = Table::<f64, 5>::sample(|x| x * x, 4.0, 2.0, Some(0.0));
+        let u = Table::<f64, 5>::sample(|x| x * x, 4.0, 2.0, Some(0.0)).unwrap();
         assert!((u.at(0.75) - 2.5).abs() < 1e-12 && u.at(5.0) == 0.0);
     }
 
     #[test]
     fn fixed_point_agrees_with_floats_to_its_resolution() {
         let f = |x: f64| libm::exp(-x * x);
-        let t = Table::<Q24, 257>::sample(f, 3.0, 1.0, None);
+        let t = Table::<Q24, 257>::sample(f, 3.0, 1.0, None).unwrap();
         let e = t.max_error(f, 3.0, 1.0, 4096);
         // h = 3/256: h^2/8 * max|f''| = 3.4e-5, plus the format's 6e-8 steps
         assert!(e < 3.5e-5, "{e}");
         // a unit far from 1 (per-unit speed of 314 rad/s)
-        let s = Table::<Q24, 257>::sample(f, 3.0, 314.16, None);
+        let s = Table::<Q24, 257>::sample(f, 3.0, 314.16, None).unwrap();
         let e = s.max_error(f, 3.0, 314.16, 4096);
         assert!(e < 5e-5, "{e}");
     }

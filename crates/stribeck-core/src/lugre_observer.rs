@@ -99,7 +99,12 @@ impl<T: Scalar> LugreObserverConfig<T> {
                 "small enough that sigma0*ts*(speed unit)/Ts fits the number type",
             ))?;
             let [r0, r1] = rate;
-            let decay = Table::sample(q, v_end, scaling.omega, None);
+            let decay = Table::sample(q, v_end, scaling.omega, None).ok_or(ConfigError::new(
+                "friction_model.bristle_stiffness",
+                sigma0,
+                "such that the decay table's extent, ln(1/tail)*Ts/(sigma0*ts), is a finite \
+                 non-zero number of speed units in this number type",
+            ))?;
             let table = LugreObserverConfig {
                 decay: [decay, decay],
                 rate: [rate, rate],

@@ -171,7 +171,7 @@ fn lane_tables_are_each_lanes_table_bit_for_bit() {
                 2.0 + (x / x_end).sin()
             }
         };
-        Table::sample(f, x_end, 1.0, None)
+        Table::sample(f, x_end, 1.0, None).unwrap()
     });
     assert!(tables
         .iter()
