@@ -536,7 +536,8 @@ impl<T: Scalar> Ramp<T> {
     /// moves by `outward` (`next_up` or `next_down`), from a guess; beyond
     /// the range (never skipped) where the search fails.
     fn end(&self, guess: f64, full: T, outward: fn(T) -> T) -> T {
-        let never = T::from_f64(guess.signum() * 2.0 * T::MAX);
+        // Beyond the range on the side of `full` (the guess may be infinite).
+        let never = T::from_f64(full.to_f64() * 2.0 * T::MAX);
         let inward = if full > T::ZERO {
             Scalar::next_down
         } else {
