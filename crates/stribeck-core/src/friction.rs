@@ -454,6 +454,13 @@ pub fn split_product<T: Number>(x: T, gain: &[T; 2]) -> T::Acc {
     }
 }
 
+/// `sat((x * gain[0]) * gain[1])` in [-1, 1] for a gain split into two
+/// factors: the zero-speed ramp's product, and the `"demand"` rule's.
+#[inline(always)]
+pub fn saturated_product<T: Number>(x: T, gain: &[T; 2]) -> T {
+    T::clamp_acc(split_product(x, gain), T::ONE)
+}
+
 /// The zero-speed ramp `sat(omega/omega_eps)`, computed as
 /// `sat((omega * gain[0]) * gain[1])` in [-1, 1]: saturating fixed point
 /// keeps the sign when the product overflows.
@@ -481,12 +488,14 @@ impl<T: Number> Ramp<T> {
     /// `sat((omega * gain[0]) * gain[1])` without the shortcut.
     #[inline(always)]
     fn product(&self, omega: T) -> T {
-        T::clamp_acc(split_product(omega, &self.gain), T::ONE)
+        saturated_product(omega, &self.gain)
     }
 
     /// `ramp(omega) * g` as an accumulator term, without the product where
     /// the ramp is +-1 (`1 * g` and `-1 * g` are `g` and `-g` to the bit,
     /// in fixed point too, whose accumulator holds `-g` exactly).
+    // The two tests are written out here and in `at`: one helper returning
+    // the side (an `Option<bool>`) gave the M4 Q7.24 step 5 instructions more.
     #[inline(always)]
     pub fn times(&self, omega: T, g: T) -> T::Acc {
         let [top, bottom] = self.ends;
@@ -1160,8 +1169,8 @@ mod ramp_tests {
     use super::*;
     use crate::fixed::Q24;
 
-    /// The shortcut against the product on every value within `span`
-    /// steps of each end and of zero, and on a sweep across the range.
+    /// The shortcut against the product on every value within 200 steps of
+    /// each end and of zero, and on a sweep across the range.
     fn ends_are_exact<T: Scalar>(gain: f64, sweep: impl Fn(f64) -> T) {
         let ramp = Ramp::new(split_gain::<T>(gain).unwrap());
         let [top, bottom] = ramp.ends;

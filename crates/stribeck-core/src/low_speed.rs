@@ -27,7 +27,7 @@
 //! `"demand"` needs a velocity loop (it is refused in torque mode).
 
 use crate::error::ConfigError;
-use crate::friction::{split_gain, split_product, ModelView, StribeckShape};
+use crate::friction::{saturated_product, split_gain, ModelView, StribeckShape};
 use crate::scalar::{Number, Scalar};
 
 /// The zero-speed rule of the friction model (see the module docs).
@@ -123,11 +123,7 @@ pub fn demand_sign<T: Number>(gain: &[T; 2], ramp: T, demand: T) -> T {
     if T::all(!inside) {
         return ramp;
     }
-    T::select(
-        inside,
-        T::clamp_acc(split_product(demand, gain), T::ONE),
-        ramp,
-    )
+    T::select(inside, saturated_product(demand, gain), ramp)
 }
 
 /// The loop's demand `p + i + d` (current units, before the compensation
