@@ -2,7 +2,7 @@
 
 Usage::
 
-    python benches/batch_modes.py [--motors M] [--steps N] [--repeat R] [--only NAME ...]
+    python benches/batch_modes.py [--motors M] [--steps N] [--repeat R] [--only NAME ...] [--simd LEVEL ...]
 
 The common case is the scenario of ``benches/batch.py``: ``paper_table1()``
 as it comes (torque mode, ``"dob_rtob"``, ideal current source, Coulomb +
@@ -13,6 +13,9 @@ reference or its ramp), so the ratio to the common case is what that mode
 costs. The rounds are interleaved (every mode once, then again), so a change
 in the machine's load touches every row alike; the table gives the median of
 ``--repeat`` rounds of ``result.loop_seconds`` (config builds included).
+Each mode runs at every SIMD level of the kernel this CPU has (``--simd``;
+default: all of ``stribeck._native.SIMD_LEVELS`` but ``"scalar"``), each
+level's ratios against its own common case, all in the same rounds.
 
 Issue #13's targets, one core, 4000 motors x 1e4 steps: the common case at
 most 6 ns (AVX2) or 3 ns (AVX-512); every other mode at most 2x the common
@@ -73,9 +76,12 @@ def _modes(base):
     ]
 
 
-def _target(name, precision, ns, common_ns):
+def _target(name, precision, ns, common_ns, level):
     if name.startswith("common"):
-        return "<= 6 (AVX2) / 3 (AVX-512) ns: " + ("met (AVX2)" if ns <= 6 else "missed")
+        limit = {"avx512": 3.0, "avx2": 6.0}.get(level)
+        if limit is None:
+            return "(no target for the scalar loop)"
+        return f"<= {limit:g} ns: {'met' if ns <= limit else 'missed'}"
     if precision == "f32":
         return f"<= 0.6x f64: {'met' if ns <= 0.6 * common_ns else 'missed'}"
     return f"<= 2x: {'met' if ns <= 2 * common_ns else 'missed'}"
@@ -87,7 +93,11 @@ def main(argv=None):
     ap.add_argument("--steps", type=int, default=10_000)
     ap.add_argument("--repeat", type=int, default=3)
     ap.add_argument("--only", nargs="*", help="rows whose name contains one of these words (the common case always runs)")
+    kernel_levels = [level for level in stribeck._native.SIMD_LEVELS if level != "scalar"][::-1]
+    ap.add_argument("--simd", nargs="*", default=kernel_levels or ["scalar"],
+                    choices=stribeck._native.SIMD_LEVELS, help="the SIMD levels to run each mode at")
     args = ap.parse_args(argv)
+    levels = args.simd
     motors, steps, repeat = args.motors, args.steps, max(1, args.repeat)
     base = stribeck.paper_table1()
     duration = steps * base.ts
@@ -101,20 +111,21 @@ def main(argv=None):
     if args.only:
         modes = modes[:1] + [m for m in modes[1:] if any(w.lower() in m[0].lower() for w in args.only)]
 
-    def run(config, precision, kind):
+    def run(config, precision, kind, level):
         kw = {} if kind is None else {f"{kind}_ref": references[kind]}
         r = stribeck.simulate_batch(config, duration, params={"motor.inertia": inertia}, tau_ext=tau,
-                                    record="metrics", threads=1, precision=precision, **kw)
-        return r.loop_seconds, r.lane_parallel_motors
+                                    record="metrics", threads=1, precision=precision, simd=level, **kw)
+        return r.loop_seconds, (r.lane_parallel_motors, r.simd)
 
     for _, config, precision, kind in modes:  # warm-up, and a bad mode fails before any timing
-        run(config, precision, kind)
-    seconds = {name: [] for name, *_ in modes}
-    lanes = {}
+        run(config, precision, kind, levels[0])
+    seconds = {(name, level): [] for name, *_ in modes for level in levels}
+    paths = {}
     for _ in range(repeat):
         for name, config, precision, kind in modes:
-            s, lanes[name] = run(config, precision, kind)
-            seconds[name].append(s)
+            for level in levels:
+                s, paths[name, level] = run(config, precision, kind, level)
+                seconds[name, level].append(s)
 
     work = motors * steps
     print(f"# simulate_batch per mode: {motors} motors x {steps} steps, record='metrics', 1 thread")
@@ -123,15 +134,25 @@ def main(argv=None):
           f"{os.getloadavg()[0]:.1f}; stribeck {stribeck.__version__} ({stribeck.build_profile})")
     print(f"- median of {repeat} interleaved rounds after a warm-up; ns per motor-step = loop_seconds / (motors x steps)")
     print()
-    common = statistics.median(seconds[modes[0][0]]) / work * 1e9
-    simd = stribeck._native.SIMD_KERNEL or "none"
-    print(f"| mode | precision | path (lane-parallel kernel: {simd}) | ns / motor-step (median) | / common case "
-          "| target |")
-    print("|---|---|---|---:|---:|---|")
+    print(f"- SIMD levels of this CPU: {', '.join(stribeck._native.SIMD_LEVELS)}; columns per level run")
+    print()
+
+    def ns(name, level):
+        return statistics.median(seconds[name, level]) / work * 1e9
+
+    common = {level: ns(modes[0][0], level) for level in levels}
+    head = " | ".join(f"{level}: ns / motor-step | {level}: / common | {level}: target" for level in levels)
+    print(f"| mode | precision | path | {head} |")
+    print("|---|---|---|" + "---:|---:|---|" * len(levels))
     for name, _, precision, _ in modes:
-        ns = statistics.median(seconds[name]) / work * 1e9
-        path = "kernel" if lanes[name] == motors else "scalar" if lanes[name] == 0 else f"{lanes[name]} in kernel"
-        print(f"| {name} | {precision} | {path} | {ns:.2f} | {ns / common:.2f}x | {_target(name, precision, ns, common)} |")
+        ran = {paths[name, level] for level in levels}
+        path = ", ".join(sorted("scalar" if n == 0 else lvl if n == motors else f"{n} in {lvl}" for n, lvl in ran))
+        cells = " | ".join(f"{ns(name, level):.2f} | {ns(name, level) / common[level]:.2f}x | "
+                           f"{_target(name, precision, ns(name, level), common[level], level)}" for level in levels)
+        print(f"| {name} | {precision} | {path} | {cells} |")
+    if {"avx512", "avx2"} <= set(levels):
+        print()
+        print(f"- AVX-512 against AVX2, common case: {common['avx512'] / common['avx2']:.2f}x")
     return 0
 
 

@@ -299,3 +299,43 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     adapting = replace(table1, controller="velocity", compensation="model",
                        adaptation=stribeck.Adaptation(memory=0.05, speed=5.0))
     assert stribeck.simulate_batch(adapting, 0.01, motors=motors).lane_parallel_motors == 0
+
+
+def test_every_simd_level_gives_the_same_bits(table1):
+    """The kernel at each level this CPU has (AVX-512: two registers of eight motors; AVX2: four of
+    four) and the scalar group loop: the same traces and metrics to the bit, on groups that take
+    the whole-period step, the substeps (a Stribeck plant) and a low-speed extension, with a partial
+    last group; BatchResult.simd tells the level that ran."""
+    size = stribeck._native.GROUP_SIZE
+    motors = 2 * size + 5
+    rng = np.random.default_rng(7)
+    params = {"motor.inertia": table1.motor.inertia * rng.uniform(0.6, 1.5, motors),
+              "friction.coulomb": table1.friction.coulomb * rng.uniform(0.3, 1.5, motors)}
+    bump = replace(table1, friction=replace(table1.friction, static=3.0 * table1.friction.coulomb))
+    demand = replace(table1, controller="velocity", compensation="model", low_speed="demand")
+    tau = scenarios.pulse(table1, 0.05, amplitude=0.01)
+    for cfg in (table1, bump, demand):
+        runs = {level: stribeck.simulate_batch(cfg, 0.05, params=params, tau_ext=tau, omega_ref=2.0,
+                                               simd=level, signals=["omega", "i_ref", "tau_dis_hat"])
+                for level in stribeck._native.SIMD_LEVELS}
+        assert runs["scalar"].simd == "scalar" and runs["scalar"].lane_parallel_motors == 0
+        for level, run in runs.items():
+            if level != "scalar":
+                assert run.simd == level and run.lane_parallel_motors == motors
+            for name in ("omega", "i_ref", "tau_dis_hat"):
+                np.testing.assert_array_equal(run.traces[name].view(np.uint64),
+                                              runs["scalar"].traces[name].view(np.uint64))
+            for name, values in run.metrics.items():
+                np.testing.assert_array_equal(values.view(np.uint64), runs["scalar"].metrics[name].view(np.uint64))
+    # "auto" is the widest level
+    assert stribeck.simulate_batch(table1, 0.01, motors=motors).simd == stribeck._native.SIMD_LEVELS[-1]
+
+
+def test_an_unknown_or_unavailable_simd_level_names_the_allowed_ones(table1):
+    allowed = ", ".join(f"'{level}'" for level in ("auto",) + stribeck._native.SIMD_LEVELS)
+    with pytest.raises(ValueError, match=f"simd = \"avx1024\" is not known: must be one of {allowed}"):
+        stribeck.simulate_batch(table1, 0.01, motors=3, simd="avx1024")
+    missing = [level for level in ("avx2", "avx512") if level not in stribeck._native.SIMD_LEVELS]
+    for level in missing:
+        with pytest.raises(ValueError, match=f"simd = \"{level}\" is not available on this CPU"):
+            stribeck.simulate_batch(table1, 0.01, motors=3, simd=level)

@@ -2,8 +2,11 @@
 //! under `perf` or callgrind):
 //!
 //! ```text
-//! cargo run --release -p stribeck-benches --example batch_throughput -- [motors] [steps] [threads] [signals] [stribeck]
+//! cargo run --release -p stribeck-benches --example batch_throughput -- [motors] [steps] [threads] [signals] [stribeck] [scalar|avx2|avx512]
 //! ```
+//!
+//! A level name limits the kernel to it (`Job::simd`; default: the widest
+//! this CPU has).
 //!
 //! Scenario: [`common::BatchScenario`] (defaults: 1000 motors, 10 000 steps,
 //! 1 thread, metrics only); `stribeck` 1 gives the controller's friction
@@ -20,7 +23,7 @@ mod common;
 
 use std::process::ExitCode;
 
-use stribeck_batch::{simulate, Field, Recording};
+use stribeck_batch::{simulate, Field, Job, Recording, SimdLevel};
 
 fn main() -> ExitCode {
     let args: Vec<usize> = std::env::args()
@@ -38,6 +41,9 @@ fn main() -> ExitCode {
         Some(3) => scenario.with_stribeck_plant(),
         _ => scenario,
     };
+    let simd = std::env::args()
+        .find_map(|a| SimdLevel::parse(&a))
+        .unwrap_or_default();
     let overrides = scenario.overrides();
     let mut out: Vec<Vec<f64>> = (0..signals).map(|_| vec![0.0; motors * steps]).collect();
     let recording = (signals > 0).then(|| Recording {
@@ -45,18 +51,19 @@ fn main() -> ExitCode {
         rows: out.iter_mut().map(|r| r.as_mut_slice()).collect(),
     });
     let start = std::time::Instant::now();
-    match simulate(
-        &scenario.job(threads),
-        |m| scenario.build(&overrides, m),
-        recording,
-    ) {
+    let job = Job {
+        simd,
+        ..scenario.job(threads)
+    };
+    match simulate(&job, |m| scenario.build(&overrides, m), recording) {
         Ok(outcome) => {
             let seconds = start.elapsed().as_secs_f64();
             let mean = outcome.metrics.iter().map(|m| m.final_omega).sum::<f64>() / motors as f64;
             println!(
-                "{motors} motors x {steps} steps on {} threads, {signals} signals recorded: \
+                "{motors} motors x {steps} steps on {} threads ({}), {signals} signals recorded: \
                  {seconds:.3} s, {:.2} ns per motor-step (mean final speed {mean:.4} rad/s)",
                 outcome.threads,
+                outcome.simd.name(),
                 seconds * 1e9 / (motors * steps) as f64
             );
             ExitCode::SUCCESS

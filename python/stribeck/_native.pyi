@@ -15,6 +15,7 @@ __all__ = [
     "build_profile",
     "GROUP_SIZE",
     "SIMD_KERNEL",
+    "SIMD_LEVELS",
     "SIGNALS",
     "simulate",
     "observe",
@@ -43,6 +44,7 @@ build_profile: Literal["debug", "release"]
 GROUP_SIZE: int
 """Motors per group of a batch worker (the lane-parallel kernel's width)."""
 SIMD_KERNEL: Optional[str]
+SIMD_LEVELS: Tuple[str, ...]
 """The instruction set the lane-parallel batch kernel runs on with this CPU ("avx2"), or None (every group in the scalar loop)."""
 PRECISIONS: Tuple[str, ...]
 """The `precision=` names, "f64", "f32", "q"."""
@@ -116,6 +118,7 @@ def simulate_batch(
     threads: int = 0,
     precision: _Precision = "f64",
     on_divergence: Literal["raise", "nan"] = "raise",
+    simd: str = "auto",
 ) -> Dict[str, Any]:
     """Run `motors` closed loops of `steps` periods (GIL released, `threads` workers, 0: one per core).
 
@@ -124,7 +127,9 @@ def simulate_batch(
     array shared by every motor or a C-contiguous (motors, steps) one, row m
     for motor m; `out` maps signal names to C-contiguous (motors, steps)
     arrays filled with the traces.
-    Returns one float64 array per metric plus "loop_seconds" and "threads".
+    Returns one float64 array per metric plus "loop_seconds", "threads",
+    "lane_parallel_motors" and "simd" (the level the kernel ran at, "scalar"
+    if no group took it); `simd` limits the kernel to a level of SIMD_LEVELS.
     Inputs and `params` are copied first; interruptible and divergence-checked
     like `simulate` (FloatingPointError naming the motor; with
     `on_divergence="nan"` that motor's metrics and samples are NaN instead).

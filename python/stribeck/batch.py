@@ -171,6 +171,9 @@ class BatchResult:
         ``stribeck._native.SIMD_KERNEL``); the others ran in the scalar group
         loop, several times slower, with the same bits. A mode the kernel does
         not cover yet shows here as 0.
+    simd : str
+        The instruction set the kernel ran: ``"avx512"`` (eight motors per
+        register), ``"avx2"`` (four), or ``"scalar"`` when no motor took it.
     """
 
     t: FloatArray
@@ -183,6 +186,7 @@ class BatchResult:
     threads: int
     loop_seconds: float
     lane_parallel_motors: int = 0
+    simd: str = "scalar"
 
     @property
     def motors(self) -> int:
@@ -232,6 +236,7 @@ def simulate_batch(
     threads: Optional[int] = None,
     progress: bool = False,
     on_divergence: Literal["raise", "nan"] = "raise",
+    simd: str = "auto",
 ) -> BatchResult:
     """Simulate many motors, each with its own parameters, in one call.
 
@@ -307,6 +312,12 @@ def simulate_batch(
         ``"nan"`` gives that motor NaN metrics (and NaN samples from the
         first out-of-range one on) and runs the others to the end, exactly as
         they would run without it (a Monte-Carlo study counts its unstable draws).
+    simd : {"auto", "avx512", "avx2", "scalar"}
+        The widest instructions the lane-parallel kernel may use: ``"auto"``
+        (the default) the widest this CPU has, or a level of
+        ``stribeck._native.SIMD_LEVELS`` (those this CPU has). The results
+        are the same bits at every level; a narrower one is for comparing
+        speeds (``BatchResult.simd`` tells the level that ran).
 
     Returns
     -------
@@ -407,7 +418,7 @@ def simulate_batch(
 
     bar = _Progress(motors) if progress else None
     columns: Dict[str, List[np.ndarray]] = {name: [] for name in METRICS}
-    loop_seconds, used_threads, lane_parallel = 0.0, 0, 0
+    loop_seconds, used_threads, lane_parallel, level = 0.0, 0, 0, "scalar"
     for a in range(0, motors, chunk):
         b = min(motors, a + chunk)
         current, velocity = shared_noise or _inputs.noise_inputs(
@@ -417,11 +428,13 @@ def simulate_batch(
             config, steps, b - a, {k: v[a:b] for k, v in arrays.items()}, tau, ref, angle, current, velocity,
             {s: traces[s][a:b] for s in signals},
             at=at_index, settling_band=float(settling_band), threads=threads or 0, precision=precision,
-            on_divergence=on_divergence,
+            on_divergence=on_divergence, simd=simd,
         )
         loop_seconds += out.pop("loop_seconds")
         used_threads = out.pop("threads")
         lane_parallel += out.pop("lane_parallel_motors")
+        ran = out.pop("simd")
+        level = ran if ran != "scalar" else level
         for name in METRICS:
             columns[name].append(out[name])
         if bar is not None:
@@ -438,4 +451,5 @@ def simulate_batch(
         threads=used_threads,
         loop_seconds=loop_seconds,
         lane_parallel_motors=lane_parallel,
+        simd=level if lane_parallel else "scalar",
     )

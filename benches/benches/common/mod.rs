@@ -320,6 +320,7 @@ impl BatchScenario {
             },
             threads,
             on_divergence: stribeck_batch::OnDivergence::Stop,
+            simd: stribeck_batch::SimdLevel::default(),
         }
     }
 

@@ -12,13 +12,13 @@
 //! asked for (the global pool is not used). A group of `f64` motors runs one
 //! of two ways:
 //!
-//! - through the lane-parallel [`kernel`] when the CPU has AVX2 (detected at
-//!   run time) and every config of the group is in its fast case: ideal
-//!   current source, Coulomb + viscous friction (per direction), exact
-//!   sensor, torque mode or the velocity loop, any compensation, observers
-//!   of any method with or without a shared filter, SI units. The motors of
-//!   the group are lanes of packed `f64` registers (structure of arrays, four
-//!   motors per `ymm` register) and each control period is one branch-free
+//! - through the lane-parallel [`kernel`] when the CPU has AVX-512 or AVX2
+//!   (detected at run time; [`Job::simd`] may limit it) and every config of
+//!   the group is in its fast case (see the kernel's docs: every loop,
+//!   compensation, zero-speed rule, sensor and plant, in SI units, without
+//!   adaptation). The motors of
+//!   the group are lanes of packed `f64` registers (structure of arrays, eight
+//!   motors per `zmm` register, four per `ymm`) and each control period is one branch-free
 //!   block of the core's own floating-point operations, in the core's order;
 //!   a lane whose plant step needs the plant's substep logic (a zero crossing,
 //!   a breakaway, anything but sliding one way or staying stuck) takes that
@@ -26,8 +26,8 @@
 //!   lanes too. It is several times faster per motor-step than the scalar
 //!   loop; the README's table of measured figures gives the numbers and
 //!   `benches/batch.py` reproduces them.
-//! - otherwise (other plants, sensors or modes; `f32` and Q7.24 controllers;
-//!   a CPU without AVX2) through the scalar group loop, which steps the
+//! - otherwise (adaptation, scaled units, a group that mixes structures; `f32` and Q7.24 controllers;
+//!   a CPU without AVX2, or `Job::simd` = [`SimdLevel::Scalar`]) through the scalar group loop, which steps the
 //!   motors of the group in lock-step with the core's `step`.
 //!
 //! Each motor gets its [`Metrics`], computed online; with a [`Recording`],
@@ -55,6 +55,7 @@ use stribeck_core::{ClosedLoopConfig, ClosedLoopState, Inputs, Sample, Scalar, Q
 
 pub use guard::{Cancel, Stop};
 pub use inputs::MotorInputs;
+pub use kernel::SimdLevel;
 pub use metrics::{Accumulator, MetricOptions, Metrics, Reference, METRIC_NAMES};
 pub use params::{OverrideError, Overrides, Param, NAMES as PARAM_NAMES};
 /// The recorded-signal table is the core's (`Field::ALL`, `Field::name`).
@@ -91,6 +92,10 @@ pub struct Job<'a> {
     pub threads: usize,
     /// What a motor whose plant diverges does to the batch.
     pub on_divergence: OnDivergence,
+    /// The widest SIMD level the lane-parallel kernel may use
+    /// (`SimdLevel::default()`: the widest this CPU has). The results are
+    /// the same bits at every level; a narrower one is for comparing them.
+    pub simd: SimdLevel,
 }
 
 /// What a batch does when a motor's plant state leaves [`guard::STATE_LIMIT`].
@@ -186,6 +191,9 @@ pub struct Outcome {
     /// Motors whose group ran in the lane-parallel kernel (the others ran in
     /// the scalar group loop; the results are the same bits either way).
     pub lane_parallel_motors: usize,
+    /// The level the kernel ran at (`job.simd` on this CPU; its groups ran
+    /// at no other).
+    pub simd: SimdLevel,
 }
 
 /// Stack of each batch worker thread, bytes (reserved, touched only as deep
@@ -284,7 +292,7 @@ where
                 for m in first..first + lanes {
                     configs.push(build(m).map_err(|e| Failure::Build(m, e))?);
                 }
-                let lane_parallel = T::lane_parallel(&configs);
+                let lane_parallel = T::lane_parallel(&configs, job.simd);
                 let run = T::run_group(job, reference, &configs, fields, &mut rows, cancel);
                 match (run, job.on_divergence) {
                     (Err(GroupStop::Diverged { .. }), OnDivergence::Nan) => {
@@ -328,6 +336,7 @@ where
         metrics,
         threads: pool.current_num_threads(),
         lane_parallel_motors,
+        simd: job.simd.on_this_cpu(),
     })
 }
 
@@ -394,8 +403,8 @@ pub trait GroupScalar: Scalar + Send + Sync {
     ) -> Result<[Metrics; GROUP_SIZE], GroupStop>;
 
     /// Whether [`Self::run_group`] runs these configs in the lane-parallel
-    /// kernel on this CPU.
-    fn lane_parallel(configs: &[ClosedLoopConfig<Self>]) -> bool;
+    /// kernel on this CPU, limited to `simd`.
+    fn lane_parallel(configs: &[ClosedLoopConfig<Self>], simd: SimdLevel) -> bool;
 }
 
 /// `impl Lane` for a number type whose group loop is `$run` (called with
@@ -404,8 +413,8 @@ pub trait GroupScalar: Scalar + Send + Sync {
 macro_rules! lane {
     ($t:ty, $run:expr, $kernel:expr) => {
         impl GroupScalar for $t {
-            fn lane_parallel(configs: &[ClosedLoopConfig<Self>]) -> bool {
-                $kernel(configs)
+            fn lane_parallel(configs: &[ClosedLoopConfig<Self>], simd: SimdLevel) -> bool {
+                $kernel(configs, simd)
             }
 
             #[inline(never)]
@@ -437,9 +446,9 @@ fn run_group_f64(
         .unwrap_or_else(|| run_group(job, reference, configs, fields, rows, cancel))
 }
 
-lane!(f64, run_group_f64, kernel::takes);
-lane!(f32, run_group, |_| false);
-lane!(Q24, run_group, |_| false);
+lane!(f64, run_group_f64, kernel::takes_at);
+lane!(f32, run_group, |_, _| false);
+lane!(Q24, run_group, |_, _| false);
 
 #[inline(always)]
 fn run_group<T: Scalar>(

@@ -81,6 +81,7 @@ fn every_motor_matches_its_single_run_on_any_thread_count() {
             },
             threads,
             on_divergence: stribeck_batch::OnDivergence::Stop,
+            simd: stribeck_batch::SimdLevel::default(),
         };
         let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
         let recording = Recording {
@@ -136,6 +137,7 @@ fn a_motor_that_cannot_be_built_is_named() {
         metrics: MetricOptions::default(),
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,
+        simd: stribeck_batch::SimdLevel::default(),
     };
     let err = simulate(
         &job,
@@ -171,6 +173,7 @@ fn inputs_and_recordings_of_the_wrong_size_are_refused() {
         metrics: MetricOptions::default(),
         threads: 1,
         on_divergence: stribeck_batch::OnDivergence::Stop,
+        simd: stribeck_batch::SimdLevel::default(),
     };
     let configure = |_| build(&motor, &controller);
     assert!(matches!(
@@ -229,6 +232,7 @@ fn recorded(fields: &[Field], motors: usize, steps: usize) -> Vec<Vec<f64>> {
         },
         threads: 1,
         on_divergence: stribeck_batch::OnDivergence::Stop,
+        simd: stribeck_batch::SimdLevel::default(),
         per_motor: Default::default(),
     };
     let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];

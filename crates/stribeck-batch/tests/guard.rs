@@ -54,6 +54,7 @@ fn job(motors: usize, steps: usize, inputs: Inputs<'_>, threads: usize) -> Job<'
         metrics: MetricOptions::default(),
         threads,
         on_divergence: stribeck_batch::OnDivergence::Stop,
+        simd: stribeck_batch::SimdLevel::default(),
     }
 }
 
@@ -239,6 +240,7 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
             };
             let job = Job {
                 on_divergence: mode,
+                simd: stribeck_batch::SimdLevel::default(),
                 ..job(motors, steps, inputs, 2)
             };
             let outcome = simulate_with(&job, build, Some(recording), &Cancel::new()).unwrap();

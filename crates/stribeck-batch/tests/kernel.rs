@@ -1,7 +1,7 @@
 //! The lane-parallel kernel against the core, bit for bit, on randomised
 //! parameters: every motor of a batch must produce exactly the samples (all
 //! 20 fields) and the metrics of a single `ClosedLoopConfig::run` of its own
-//! config, on 1 and 2 threads.
+//! config, on 1 and 2 threads, at each SIMD width the CPU has (AVX-512 and AVX2).
 //!
 //! Each seed draws a population of motors that visits every case of the
 //! plant the kernel mirrors or hands to the core: rest and stiction (drives
@@ -32,6 +32,7 @@
 
 use stribeck_batch::{
     kernel, simulate, Accumulator, Field, Job, MetricOptions, MotorInputs, Recording, Reference,
+    SimdLevel,
 };
 use stribeck_core::*;
 
@@ -533,7 +534,10 @@ fn check(seed: u64) -> [usize; 5] {
         .iter()
         .filter(|g| extended(g) && kernel::takes(g))
         .count();
-    for threads in [1, 2] {
+    // the widest level this CPU has on one thread, AVX2 on two (with
+    // AVX-512, both widths of the kernel; the same bits at each)
+    let levels = [SimdLevel::available(), SimdLevel::Avx2];
+    for (threads, simd) in [1, 2].into_iter().zip(levels) {
         let job = Job {
             motors,
             steps,
@@ -542,9 +546,11 @@ fn check(seed: u64) -> [usize; 5] {
             metrics: options,
             threads,
             on_divergence: stribeck_batch::OnDivergence::Stop,
+            simd,
         };
         // metrics alone (the record-free kernel) and with every field recorded
         let alone = simulate(&job, configure, None).unwrap();
+        assert_eq!(alone.simd, simd.on_this_cpu());
         let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
         let recording = Recording {
             fields: fields.clone(),
@@ -764,6 +770,7 @@ fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
         metrics: options,
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,
+        simd: stribeck_batch::SimdLevel::default(),
     };
     simulate(&job, |m| build(&params[m], 10), Some(recording)).unwrap();
     let z = fields.iter().position(|f| *f == Field::Z).unwrap();

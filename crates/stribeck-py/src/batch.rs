@@ -12,7 +12,7 @@ use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use stribeck_batch::{
     BatchError, Field, GroupScalar, Job, MetricOptions, MotorInputs, OnDivergence, Overrides,
-    Recording, METRIC_NAMES,
+    Recording, SimdLevel, METRIC_NAMES,
 };
 use stribeck_core::{ClosedLoopConfig, Inputs, MotorConfig, Signal, Q24};
 
@@ -134,14 +134,15 @@ fn run<T: Precision + GroupScalar>(
 }
 
 /// Simulates `motors` closed loops of `steps` periods; returns a dict of
-/// per-motor metric arrays plus "loop_seconds", "threads" and "lane_parallel_motors". `params` maps
+/// per-motor metric arrays plus "loop_seconds", "threads", "lane_parallel_motors" and
+/// "simd" (the level the kernel ran at: "avx512", "avx2", or "scalar" if no group took it). `params` maps
 /// config fields (dotted paths) to one float64 value per motor, replacing the
 /// field before its defaults are resolved (as `dataclasses.replace` of the
 /// config would); each input is a float, a `(steps,)` float64 array shared by
 /// every motor or a `(motors, steps)` one, row `m` for motor `m`; `out` maps
 /// signal names to `(motors, steps)` float64 arrays that receive the traces.
 #[pyfunction]
-#[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64", on_divergence = "raise"))]
+#[pyo3(signature = (config, steps, motors, params, tau_ext, omega_ref, theta_ref, current_noise, velocity_noise, out, at = None, settling_band = 0.02, threads = 0, precision = "f64", on_divergence = "raise", simd = "auto"))]
 #[allow(clippy::too_many_arguments)]
 pub fn simulate_batch<'py>(
     py: Python<'py>,
@@ -160,6 +161,7 @@ pub fn simulate_batch<'py>(
     threads: usize,
     precision: &str,
     on_divergence: &str,
+    simd: &str,
 ) -> PyResult<Bound<'py, PyDict>> {
     let parsed = parse(config)?;
     let precision = PrecisionName::parse(precision)?;
@@ -168,6 +170,7 @@ pub fn simulate_batch<'py>(
             "on_divergence = {on_divergence:?} is not known: must be 'raise' or 'nan'"
         ))
     })?;
+    let simd = simd_level(simd)?;
     let names = [
         "tau_ext",
         "omega_ref",
@@ -261,6 +264,7 @@ pub fn simulate_batch<'py>(
         },
         threads,
         on_divergence,
+        simd,
     };
     let (outcome, seconds) = match precision {
         PrecisionName::F64 => run::<f64>(py, &parsed, &overrides, &job, recording)?,
@@ -280,5 +284,39 @@ pub fn simulate_batch<'py>(
     result.set_item("loop_seconds", seconds)?;
     result.set_item("threads", outcome.threads)?;
     result.set_item("lane_parallel_motors", outcome.lane_parallel_motors)?;
+    let level = if outcome.lane_parallel_motors == 0 {
+        SimdLevel::Scalar
+    } else {
+        outcome.simd
+    };
+    result.set_item("simd", level.name())?;
     Ok(result)
+}
+
+/// Parses `simd`: `"auto"` (the widest level this CPU has) or a level this
+/// CPU has (`"avx512"`, `"avx2"`, `"scalar"`).
+fn simd_level(simd: &str) -> PyResult<SimdLevel> {
+    let available = SimdLevel::available();
+    let allowed = || {
+        let names: Vec<String> = SimdLevel::ALL
+            .iter()
+            .filter(|l| **l <= available)
+            .map(|l| format!("'{}'", l.name()))
+            .collect();
+        format!("'auto', {}", names.join(", "))
+    };
+    match simd {
+        "auto" => Ok(available),
+        name => match SimdLevel::parse(name) {
+            Some(level) if level <= available => Ok(level),
+            Some(_) => Err(PyValueError::new_err(format!(
+                "simd = {name:?} is not available on this CPU: must be one of {}",
+                allowed()
+            ))),
+            None => Err(PyValueError::new_err(format!(
+                "simd = {name:?} is not known: must be one of {}",
+                allowed()
+            ))),
+        },
+    }
 }

@@ -381,9 +381,17 @@ fn _native(m: &Bound<'_, PyModule>) -> PyResult<()> {
     )?;
     // Motors per group of a batch worker (the lane-parallel kernel's width).
     m.add("GROUP_SIZE", stribeck_batch::GROUP_SIZE)?;
-    // The instruction set of the lane-parallel kernel on this CPU, if any.
-    let simd = stribeck_batch::kernel::available().then_some("avx2");
+    // The widest instruction set of the lane-parallel kernel on this CPU, if
+    // any, and every level a batch may be limited to here (`simd=`).
+    let widest = stribeck_batch::SimdLevel::available();
+    let simd = (widest > stribeck_batch::SimdLevel::Scalar).then_some(widest.name());
     m.add("SIMD_KERNEL", simd)?;
+    let levels: Vec<&str> = stribeck_batch::SimdLevel::ALL
+        .iter()
+        .filter(|l| **l <= widest)
+        .map(|l| l.name())
+        .collect();
+    m.add("SIMD_LEVELS", pyo3::types::PyTuple::new(m.py(), levels)?)?;
     // The recorded-signal table (names in recording order), the one of the core.
     let signals: Vec<&str> = Field::ALL.iter().map(|f| f.name()).collect();
     m.add("SIGNALS", pyo3::types::PyTuple::new(m.py(), signals)?)?;

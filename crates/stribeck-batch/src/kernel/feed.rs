@@ -4,35 +4,35 @@
 //! ([`PerLane`], when some signal has a row per motor).
 //!
 //! Per lane, the group's rows are gathered a block of [`BLOCK`] steps at a
-//! time into step-major columns (`column[step][quad]`, one register's lanes
-//! side by side), so that the packed step loads a quad's four inputs with
+//! time into step-major columns (`column[step][register]`, one register's lanes
+//! side by side), so that the packed step loads a register's inputs with
 //! one aligned load, as it loads a coefficient, and each row is read in
 //! runs of contiguous values. Loading lane by lane from the `motors x steps`
-//! rows instead would touch 16 rows, `steps` values apart, per register.
+//! rows instead would touch every lane's row, `steps` values apart, per register.
 
 use stribeck_core::{Inputs, Lanes, Signal, StepInput};
 
-use super::{RegisterValues, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP};
+use super::{RegisterValues, GROUP_SIZE};
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::Job;
 
 /// The inputs of the kernel's steps, read in order of the step.
-pub(super) trait Feed {
+pub(super) trait Feed<const M: usize> {
     /// Whether lanes may differ (known when compiling, so the shared feed
     /// carries none of the per-lane code).
     const PER_LANE: bool;
     /// Moves to step `n` (called for `n = 0, 1, ...` in order).
     fn seek(&mut self, n: usize);
-    /// Quad `q`'s external torque at the current step.
-    fn tau_ext(&self, q: usize) -> L;
-    /// Quad `q`'s speed reference.
-    fn omega_ref(&self, q: usize) -> L;
-    /// Quad `q`'s angle reference (read in position mode only).
-    fn theta_ref(&self, q: usize) -> L;
-    /// Quad `q`'s current noise.
-    fn current_noise(&self, q: usize) -> L;
-    /// Quad `q`'s speed noise.
-    fn velocity_noise(&self, q: usize) -> L;
+    /// Register `q`'s external torque at the current step.
+    fn tau_ext(&self, q: usize) -> Lanes<M>;
+    /// Register `q`'s speed reference.
+    fn omega_ref(&self, q: usize) -> Lanes<M>;
+    /// Register `q`'s angle reference (read in position mode only).
+    fn theta_ref(&self, q: usize) -> Lanes<M>;
+    /// Register `q`'s current noise.
+    fn current_noise(&self, q: usize) -> Lanes<M>;
+    /// Register `q`'s speed noise.
+    fn velocity_noise(&self, q: usize) -> Lanes<M>;
     /// Lane `l`'s inputs (of the group) at the current step, for the scalar code.
     fn lane(&self, l: usize) -> StepInput;
 }
@@ -52,30 +52,30 @@ impl<'a> Shared<'a> {
     }
 }
 
-impl Feed for Shared<'_> {
+impl<const M: usize> Feed<M> for Shared<'_> {
     const PER_LANE: bool = false;
     #[inline(always)]
     fn seek(&mut self, n: usize) {
         self.now = self.inputs.at(n);
     }
     #[inline(always)]
-    fn tau_ext(&self, _: usize) -> L {
+    fn tau_ext(&self, _: usize) -> Lanes<M> {
         Lanes::splat(self.now.tau_ext)
     }
     #[inline(always)]
-    fn omega_ref(&self, _: usize) -> L {
+    fn omega_ref(&self, _: usize) -> Lanes<M> {
         Lanes::splat(self.now.omega_ref)
     }
     #[inline(always)]
-    fn theta_ref(&self, _: usize) -> L {
+    fn theta_ref(&self, _: usize) -> Lanes<M> {
         Lanes::splat(self.now.theta_ref)
     }
     #[inline(always)]
-    fn current_noise(&self, _: usize) -> L {
+    fn current_noise(&self, _: usize) -> Lanes<M> {
         Lanes::splat(self.now.current_noise)
     }
     #[inline(always)]
-    fn velocity_noise(&self, _: usize) -> L {
+    fn velocity_noise(&self, _: usize) -> Lanes<M> {
         Lanes::splat(self.now.velocity_noise)
     }
     #[inline(always)]
@@ -88,30 +88,30 @@ impl Feed for Shared<'_> {
 /// are 16 KiB, which stay in L1 next to the group's state and coefficients.
 const BLOCK: usize = 32;
 
-/// One signal of a block: `[step][quad]`, each a register's lanes.
-type Column = [[RegisterValues; REGISTERS_PER_GROUP]; BLOCK];
+/// One signal of a block: `[step][register]`, each a register's lanes.
+type Column<const M: usize, const R: usize> = [[RegisterValues<M>; R]; BLOCK];
 
 /// Each lane its own inputs.
-pub(super) struct PerLane<'a> {
+pub(super) struct PerLane<'a, const M: usize, const R: usize> {
     /// Lane `l`'s inputs; lanes beyond the group's motors repeat its last
     /// (as their coefficients repeat its last config).
     lanes: [Inputs<'a>; GROUP_SIZE],
-    tau_ext: Column,
-    omega_ref: Column,
-    theta_ref: Column,
-    current_noise: Column,
-    velocity_noise: Column,
+    tau_ext: Column<M, R>,
+    omega_ref: Column<M, R>,
+    theta_ref: Column<M, R>,
+    current_noise: Column<M, R>,
+    velocity_noise: Column<M, R>,
     /// First step of the block.
     start: usize,
     /// The current step.
     n: usize,
 }
 
-impl<'a> PerLane<'a> {
+impl<'a, const M: usize, const R: usize> PerLane<'a, M, R> {
     /// The inputs of the group's `motors` lanes, motors `0..motors` of `job`.
     pub(super) fn new(job: &Job<'a>, motors: usize) -> Self {
         let last = motors.saturating_sub(1);
-        let empty = [[[0.0; MOTORS_PER_REGISTER]; REGISTERS_PER_GROUP]; BLOCK];
+        let empty = [[[0.0; M]; R]; BLOCK];
         Self {
             lanes: core::array::from_fn(|l| job.inputs_of(l.min(last))),
             tau_ext: empty,
@@ -129,7 +129,7 @@ impl<'a> PerLane<'a> {
     fn gather(&mut self, start: usize) {
         self.start = start;
         for (l, lane) in self.lanes.iter().enumerate() {
-            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
+            let (q, j) = (l / M, l % M);
             fill(&mut self.tau_ext, q, j, lane.tau_ext, start);
             fill(&mut self.omega_ref, q, j, lane.omega_ref, start);
             fill(&mut self.theta_ref, q, j, lane.theta_ref, start);
@@ -139,18 +139,23 @@ impl<'a> PerLane<'a> {
     }
 
     #[inline(always)]
-    fn at<'c>(&self, column: &'c Column, q: usize) -> &'c RegisterValues {
-        const NAN: RegisterValues = [f64::NAN; MOTORS_PER_REGISTER];
+    fn at(&self, column: &Column<M, R>, q: usize) -> Lanes<M> {
         column
             .get(self.n - self.start)
             .and_then(|s| s.get(q))
-            .unwrap_or(&NAN)
+            .map_or(Lanes::splat(f64::NAN), |v| Lanes(*v))
     }
 }
 
 /// Lane `(q, j)` of `column`: `signal`'s values from step `start` on (a
 /// constant is written once, with the first block).
-fn fill(column: &mut Column, q: usize, j: usize, signal: Signal<'_>, start: usize) {
+fn fill<const M: usize, const R: usize>(
+    column: &mut Column<M, R>,
+    q: usize,
+    j: usize,
+    signal: Signal<'_>,
+    start: usize,
+) {
     let slots = column.iter_mut().filter_map(|s| s.get_mut(q)?.get_mut(j));
     match signal {
         Signal::Constant(_) if start > 0 => {}
@@ -162,7 +167,7 @@ fn fill(column: &mut Column, q: usize, j: usize, signal: Signal<'_>, start: usiz
     }
 }
 
-impl Feed for PerLane<'_> {
+impl<const M: usize, const R: usize> Feed<M> for PerLane<'_, M, R> {
     const PER_LANE: bool = true;
     #[inline(always)]
     fn seek(&mut self, n: usize) {
@@ -172,24 +177,24 @@ impl Feed for PerLane<'_> {
         }
     }
     #[inline(always)]
-    fn tau_ext(&self, q: usize) -> L {
-        Lanes(*self.at(&self.tau_ext, q))
+    fn tau_ext(&self, q: usize) -> Lanes<M> {
+        self.at(&self.tau_ext, q)
     }
     #[inline(always)]
-    fn omega_ref(&self, q: usize) -> L {
-        Lanes(*self.at(&self.omega_ref, q))
+    fn omega_ref(&self, q: usize) -> Lanes<M> {
+        self.at(&self.omega_ref, q)
     }
     #[inline(always)]
-    fn theta_ref(&self, q: usize) -> L {
-        Lanes(*self.at(&self.theta_ref, q))
+    fn theta_ref(&self, q: usize) -> Lanes<M> {
+        self.at(&self.theta_ref, q)
     }
     #[inline(always)]
-    fn current_noise(&self, q: usize) -> L {
-        Lanes(*self.at(&self.current_noise, q))
+    fn current_noise(&self, q: usize) -> Lanes<M> {
+        self.at(&self.current_noise, q)
     }
     #[inline(always)]
-    fn velocity_noise(&self, q: usize) -> L {
-        Lanes(*self.at(&self.velocity_noise, q))
+    fn velocity_noise(&self, q: usize) -> Lanes<M> {
+        self.at(&self.velocity_noise, q)
     }
     fn lane(&self, l: usize) -> StepInput {
         self.lanes
@@ -198,45 +203,58 @@ impl Feed for PerLane<'_> {
     }
 }
 
-/// How a quad's metrics follow the speed reference at a step (the
+/// How a register's metrics follow the speed reference at a step (the
 /// overshoot and the settling band of [`crate::Accumulator::record`]).
 #[derive(Clone, Copy)]
-pub(super) enum Track<'a> {
+pub(super) enum Track<'a, const M: usize, const R: usize> {
     /// Not now: before the final stretch of a shared reference, or a zero one.
     Off,
     /// The shared reference `r`, its band and the step.
     Shared(f64, f64, i64),
     /// Each lane its own reference (a per-motor `omega_ref`), at step `n`.
-    Lanes(&'a LaneReferences, usize),
+    Lanes(&'a LaneReferences<M, R>, usize),
 }
 
-/// The final speed reference of each lane of a quad, its band and the
+/// The final speed reference of each lane of a register, its band and the
 /// first sample `k0` of its final stretch.
-#[derive(Clone, Copy, Debug, Default)]
-pub(super) struct QuadReference {
-    value: RegisterValues,
+#[derive(Clone, Copy, Debug)]
+pub(super) struct RegisterReference<const M: usize> {
+    value: RegisterValues<M>,
     /// `crate::metrics::direction` of each lane's reference.
-    sign: RegisterValues,
-    band: RegisterValues,
-    from: [usize; MOTORS_PER_REGISTER],
+    sign: RegisterValues<M>,
+    band: RegisterValues<M>,
+    from: [usize; M],
 }
 
-/// Every lane's [`QuadReference`], read off its own speed reference.
-pub(super) struct LaneReferences([QuadReference; REGISTERS_PER_GROUP]);
+impl<const M: usize> RegisterReference<M> {
+    /// No reference in any lane.
+    const NONE: Self = Self {
+        value: [0.0; M],
+        sign: [0.0; M],
+        band: [0.0; M],
+        from: [0; M],
+    };
+}
 
-impl LaneReferences {
+/// Every lane's [`RegisterReference`], read off its own speed reference.
+pub(super) struct LaneReferences<const M: usize, const R: usize>([RegisterReference<M>; R]);
+
+impl<const M: usize, const R: usize> LaneReferences<M, R> {
     /// The references of the group's `motors` lanes (`shared`: the batch's).
     pub(super) fn new(job: &Job<'_>, shared: Reference, motors: usize) -> Self {
         let last = motors.saturating_sub(1);
-        let mut quads = [QuadReference::default(); REGISTERS_PER_GROUP];
+        let mut registers = [RegisterReference::NONE; R];
         for l in 0..GROUP_SIZE {
             let r = job.reference_of(l.min(last), shared);
-            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
-            if let Some(quad) = quads.get_mut(q) {
-                let slots = (quad.value.get_mut(j), quad.band.get_mut(j));
-                if let (Some(value), Some(band), Some(from), Some(sign)) =
-                    (slots.0, slots.1, quad.from.get_mut(j), quad.sign.get_mut(j))
-                {
+            let (q, j) = (l / M, l % M);
+            if let Some(register) = registers.get_mut(q) {
+                let slots = (register.value.get_mut(j), register.band.get_mut(j));
+                if let (Some(value), Some(band), Some(from), Some(sign)) = (
+                    slots.0,
+                    slots.1,
+                    register.from.get_mut(j),
+                    register.sign.get_mut(j),
+                ) {
                     // as `Accumulator::new` computes it
                     *band = job.metrics.settling_band * r.value.abs();
                     *value = r.value;
@@ -245,27 +263,21 @@ impl LaneReferences {
                 }
             }
         }
-        Self(quads)
+        Self(registers)
     }
 
     #[inline(always)]
-    pub(super) fn quad(&self, q: usize) -> &QuadReference {
-        const NONE: &QuadReference = &QuadReference {
-            value: [0.0; MOTORS_PER_REGISTER],
-            sign: [0.0; MOTORS_PER_REGISTER],
-            band: [0.0; MOTORS_PER_REGISTER],
-            from: [0; MOTORS_PER_REGISTER],
-        };
-        self.0.get(q).unwrap_or(NONE)
+    pub(super) fn register(&self, q: usize) -> &RegisterReference<M> {
+        self.0.get(q).unwrap_or(&const { RegisterReference::NONE })
     }
 }
 
-impl QuadReference {
+impl<const M: usize> RegisterReference<M> {
     /// `Accumulator::record`'s tracking at step `n`, in the lanes past their
     /// own `k0` with a nonzero reference: `if r > 0 { off } else { -off }`
     /// is the select on `r > 0`.
     #[inline(always)]
-    pub(super) fn track(&self, acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>, omega: L, n: usize) {
+    pub(super) fn track(&self, acc: &mut LaneAccumulator<M>, omega: Lanes<M>, n: usize) {
         let lanes = self.from.iter().zip(&self.value).enumerate();
         let active = lanes.fold(0u32, |bits, (j, (from, r))| {
             bits | (u32::from(n >= *from && *r != 0.0) << j)

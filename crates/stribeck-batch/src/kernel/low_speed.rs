@@ -1,40 +1,39 @@
-//! The controller's observers and compensation of a quad whose controllers
+//! The controller's observers and compensation of a register whose controllers
 //! run a low-speed extension (the `"demand"` rule, the LuGre observer, the
 //! `"reference"` rule under `"dob_rtob"`): the core's
-//! [`LowSpeedCompensation`], in lanes, in an AVX2 context of its own.
+//! [`LowSpeedCompensation`], in lanes, in a SIMD context of its own.
 
-use pulp::x86::V3;
 use stribeck_core::blocks::{Command, LowSpeedCompensation, Observers};
 use stribeck_core::dob::DobState;
 use stribeck_core::low_speed::loop_demand;
 use stribeck_core::pid::{PidOutput, PidState};
 use stribeck_core::Lanes;
 
-use super::{Coefficients, RegisterValues, Shape, State, L};
+use super::{Coefficients, RegisterValues, Shape, State};
 
-/// What the step of an extended quad returns: `[tau_dis_hat,
+/// What the step of an extended register returns: `[tau_dis_hat,
 /// tau_ext_hat]`, and the compensation current with the command.
-pub(super) type ExtendedStep = ([L; 2], (L, PidOutput<L>));
+pub(super) type ExtendedStep<const M: usize> = ([Lanes<M>; 2], (Lanes<M>, PidOutput<Lanes<M>>));
 
 /// The controller's memory that [`extended_step`] updates: a copy in and
 /// out, so that the loop's state does not escape to the call in the
 /// instances that make it (the general sensor's, which groups without an
 /// extension run too).
 #[derive(Clone, Copy, Debug)]
-pub(super) struct Memory {
-    pub(super) dob: DobState<L>,
-    pub(super) rtob: DobState<L>,
-    pub(super) pid: PidState<L>,
+pub(super) struct Memory<const M: usize> {
+    pub(super) dob: DobState<Lanes<M>>,
+    pub(super) rtob: DobState<Lanes<M>>,
+    pub(super) pid: PidState<Lanes<M>>,
     /// `i[k-1]`, the last command after saturation.
-    pub(super) current: RegisterValues,
-    pub(super) bristle: RegisterValues,
-    pub(super) demand: RegisterValues,
+    pub(super) current: RegisterValues<M>,
+    pub(super) bristle: RegisterValues<M>,
+    pub(super) demand: RegisterValues<M>,
 }
 
-impl Memory {
+impl<const M: usize> Memory<M> {
     /// The parts of `s`.
     #[inline(always)]
-    pub(super) fn of(s: &State) -> Self {
+    pub(super) fn of(s: &State<M>) -> Self {
         Self {
             dob: s.dob,
             rtob: s.rtob,
@@ -47,7 +46,7 @@ impl Memory {
 
     /// Back into `s` (all but `current`, which the step sets itself).
     #[inline(always)]
-    pub(super) fn store(&self, s: &mut State) {
+    pub(super) fn store(&self, s: &mut State<M>) {
         s.dob = self.dob;
         s.rtob = self.rtob;
         s.pid = self.pid;
@@ -56,7 +55,7 @@ impl Memory {
     }
 }
 
-/// The controller of quad `c` after its speed command, as the core's
+/// The controller of register `c` after its speed command, as the core's
 /// extended step runs it (`ControllerConfig::step` with a low-speed
 /// extension): the DOB, the rule's `F_hat` and the one the RTOB removes,
 /// the RTOB, the compensation (under `"lugre"` the observer's, its bristle
@@ -69,14 +68,14 @@ impl Memory {
 /// motor-step where 41.9 without it.
 #[inline(never)]
 #[cold]
-pub(super) fn extended_step(
-    simd: V3,
+pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
+    simd: S,
     shape: &Shape,
-    c: &Coefficients<'_>,
-    command: Command<'_, L>,
-    memory: Memory,
-    speeds: [L; 3],
-) -> (ExtendedStep, Memory) {
+    c: &Coefficients<'_, M>,
+    command: Command<'_, Lanes<M>>,
+    memory: Memory<M>,
+    speeds: [Lanes<M>; 3],
+) -> (ExtendedStep<M>, Memory<M>) {
     pulp::Simd::vectorize(
         simd,
         Extended {
@@ -90,19 +89,19 @@ pub(super) fn extended_step(
 }
 
 /// [`extended_step`]'s arguments, as `pulp` runs it.
-struct Extended<'a, 'c> {
+struct Extended<'a, 'c, const M: usize> {
     shape: &'a Shape,
-    c: &'a Coefficients<'c>,
-    command: Command<'a, L>,
-    s: Memory,
-    speeds: [L; 3],
+    c: &'a Coefficients<'c, M>,
+    command: Command<'a, Lanes<M>>,
+    s: Memory<M>,
+    speeds: [Lanes<M>; 3],
 }
 
-impl pulp::WithSimd for Extended<'_, '_> {
-    type Output = (ExtendedStep, Memory);
+impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
+    type Output = (ExtendedStep<M>, Memory<M>);
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> (ExtendedStep, Memory) {
+    fn with_simd<S: pulp::Simd>(self, _: S) -> (ExtendedStep<M>, Memory<M>) {
         let Extended {
             shape,
             c,

@@ -1,16 +1,20 @@
-//! The lane-parallel `f64` kernel: [`GROUP_SIZE`] motors per group as four quads
-//! of [`MOTORS_PER_REGISTER`] lanes, one array per signal (structure of arrays), each
-//! control period of a quad one block of packed AVX2 instructions over its
-//! four motors (`vmulpd`, `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`,
-//! `vmaxpd`/`vminpd`, one `ymm` register per signal: the core's [`Lanes`]
-//! compiled inside `pulp`'s AVX2 context). The
-//! quads of a group are stepped one after the other within each period, so
+//! The lane-parallel `f64` kernel: [`GROUP_SIZE`] motors per group as
+//! registers of lanes, one array per signal (structure of arrays), each
+//! control period of a register one block of packed instructions over its
+//! motors: with AVX-512 two registers of eight (`zmm`, the compares into
+//! mask registers), with AVX2 four quads of four (`ymm`: `vmulpd`,
+//! `vaddpd`, `vsubpd`, `vcmppd`, `vblendvpd`, `vmaxpd`/`vminpd`), one
+//! register per signal: the core's [`Lanes`] compiled inside `pulp`'s
+//! context for the level ([`SimdLevel`], the widest the CPU has unless the
+//! job's `simd` limits it). The one source, `run`, is instantiated for
+//! both widths. The
+//! registers of a group are stepped one after the other within each period, so
 //! their independent dependency chains overlap in the CPU. The only branches
 //! in a period are on the group's structure (uniform across lanes), the
 //! PID's common case (no lane at its output limit: the limited case's
 //! selects are skipped, as the scalar step skips its branch) and the rare
-//! fallback. AVX2 is detected at run time through `pulp`'s safe token;
-//! without it (or off x86-64) every group runs the scalar group loop, so the
+//! fallback. The level is detected at run time through `pulp`'s safe tokens;
+//! without AVX2 (or off x86-64) every group runs the scalar group loop, so the
 //! build stays portable and no `unsafe` is written here.
 //!
 //! # What it runs, and what it mirrors
@@ -25,7 +29,7 @@
 //! table, its own Stribeck velocity and exponent: a load per lane), or, in a
 //! group none of whose models has a bump (a separate instance of the step),
 //! `CoulombViscous::torque`, which never looks a table up; instantiated for
-//! [`Lanes`] of four motors, with configs gathered from the lanes' own
+//! [`Lanes`] of a register's motors, with configs gathered from the lanes' own
 //! (`DobConfig::lanes`, ...). Each lane's operations are the `f64` step's,
 //! in the same order, so the results are its to the bit. A group whose
 //! controllers run a low-speed extension (the `"demand"` rule, the LuGre
@@ -33,7 +37,7 @@
 //! extended step in lanes instead: [`LowSpeedCompensation`] (the rule's
 //! `F_hat`, the one the RTOB removes, the LuGre observer with each lane's
 //! own decay tables, [`LugreObserverLanes`]), the controller's bristle
-//! torque and the loop's demand kept per lane, one AVX2 call out of line
+//! torque and the loop's demand kept per lane, one SIMD call out of line
 //! (`low_speed::extended_step`) that only the general sensor's instances
 //! make, so the exact sensor's (the common case) keep their registers.
 //!
@@ -51,7 +55,7 @@
 //! [`LugrePlant::step`] ([`MotorConfig::lugre_plant`]), the bristle state
 //! `z` kept per lane and recorded as `Sample.z` is (the state at the start
 //! of the period), with no fallback either. These two run after every
-//! quad's controller, quads side by side (`plant::GroupPlant`). The metrics'
+//! register's controller, lanes side by side (`plant::GroupPlant`). The metrics'
 //! per-sample terms are the core's too
 //! (`crate::metrics::Running`, the scalar [`crate::Accumulator::record`]'s).
 //! The rest mirrors [`ClosedLoopConfig::step`] lane by lane, in the same
@@ -82,14 +86,14 @@
 //! whose configs is outside the fast case (adaptation of the friction
 //! model; scaled units; or configs of one group that differ in mode,
 //! compensation, zero-speed rule, filter, sensor structure or the
-//! plant's kind (whole period, substeps, LuGre), or of the quads whose
-//! plant steps together in the electrical model or the substeps: two quads
-//! for the static law, one if voltage-driven, all four for LuGre) runs the
+//! plant's kind (whole period, substeps, LuGre), or of the lanes whose
+//! plant steps together in the electrical model or the substeps: eight
+//! for the static law, four if voltage-driven, all sixteen for LuGre) runs the
 //! scalar group loop
 //! (`Lane::run_group` of the scalar core) instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
-use plant::GroupPlant;
+use plant::{GroupPlant, STATIC_LANES, VOLTAGE_LANES};
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::lanes::all_of;
@@ -108,19 +112,68 @@ use stribeck_core::{blocks::LowSpeedCompensation, MotorConfig};
 use crate::metrics::{LaneAccumulator, Metrics, Reference};
 use crate::{Cancel, Field, GroupStop, Job};
 
-/// Motors of one `ymm` register: one lane each, one register per signal.
-pub const MOTORS_PER_REGISTER: usize = 4;
+/// Motors of one group: `R` registers of `M` lanes each, stepped one after
+/// the other in each control period (so that their independent dependency
+/// chains overlap in the CPU), four `ymm` registers of four `f64`s with
+/// AVX2, two `zmm` registers of eight with AVX-512: the group, its plan and
+/// its results are the same at every width.
+pub const GROUP_SIZE: usize = 16;
+
+/// The widest instructions a batch may run its groups with ([`crate::Job`]'s
+/// `simd`); a CPU without them runs the widest it has below. The results
+/// are the same bits at every level.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq, PartialOrd, Ord, Hash)]
+pub enum SimdLevel {
+    /// The scalar group loop only (no kernel).
+    Scalar,
+    /// AVX2 (x86-64-v3): four motors per `ymm` register.
+    Avx2,
+    /// AVX-512 (x86-64-v4): eight motors per `zmm` register; the default,
+    /// so that the CPU decides.
+    #[default]
+    Avx512,
+}
+
+impl SimdLevel {
+    /// Every level, narrowest first.
+    pub const ALL: [Self; 3] = [Self::Scalar, Self::Avx2, Self::Avx512];
+
+    /// Parses `"scalar" | "avx2" | "avx512"`.
+    pub fn parse(name: &str) -> Option<Self> {
+        Self::ALL.into_iter().find(|l| l.name() == name)
+    }
+
+    /// The level's name, as [`SimdLevel::parse`] reads it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Self::Scalar => "scalar",
+            Self::Avx2 => "avx2",
+            Self::Avx512 => "avx512",
+        }
+    }
+
+    /// The widest level this CPU runs (detected once, at run time).
+    pub fn available() -> Self {
+        #[cfg(target_arch = "x86_64")]
+        {
+            if pulp::x86::V4::is_available() {
+                return Self::Avx512;
+            }
+            if pulp::x86::V3::is_available() {
+                return Self::Avx2;
+            }
+        }
+        Self::Scalar
+    }
+
+    /// The level a batch limited to `self` runs at on this CPU.
+    pub fn on_this_cpu(self) -> Self {
+        self.min(Self::available())
+    }
+}
 
 /// A register's lanes in memory: one `f64` per motor.
-pub(crate) type RegisterValues = [f64; MOTORS_PER_REGISTER];
-
-/// Registers of a group, stepped one after the other in each control period
-/// (so that their independent dependency chains overlap in the CPU, each
-/// within the 16 `ymm` registers).
-const REGISTERS_PER_GROUP: usize = 4;
-
-/// Motors of one group.
-pub const GROUP_SIZE: usize = MOTORS_PER_REGISTER * REGISTERS_PER_GROUP;
+pub(crate) type RegisterValues<const M: usize> = [f64; M];
 
 /// What every motor of a group shares: the structure of the step.
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
@@ -165,13 +218,13 @@ enum PlantShape {
     Lugre,
 }
 
-/// A quad's plant, in lanes: the core's own whole-period step, or a part
+/// A register's plant, in lanes: the core's own whole-period step, or a part
 /// of the group's [`GroupPlant`].
 #[derive(Clone, Copy, Debug)]
-// One per quad, never moved in the loop: the size difference is harmless.
+// One per register, never moved in the loop: the size difference is harmless.
 #[allow(clippy::large_enum_variant)]
-enum LanePlant {
-    Period(IdealPeriod<L>),
+enum LanePlant<const M: usize> {
+    Period(IdealPeriod<Lanes<M>>),
     Group,
 }
 
@@ -188,39 +241,33 @@ impl Shape {
     }
 }
 
-/// A register's lanes as the core's lane number.
-type L = Lanes<MOTORS_PER_REGISTER>;
-
 /// Per-lane coefficients, read off each lane's config.
 #[derive(Clone, Copy, Debug)]
-struct Coefficients<'c> {
-    sensor: SensorConfig<L>,
+struct Coefficients<'c, const M: usize> {
+    sensor: SensorConfig<Lanes<M>>,
     // the controller's blocks, in lanes (the core's own step functions)
-    dob: DobConfig<L>,
-    rtob: RtobConfig<L>,
-    model: StribeckModel<L, LaneShapes<'c, MOTORS_PER_REGISTER>>,
-    velocity_pid: PidConfig<L>,
-    position_pid: PidConfig<L>,
-    speed_limit: L,
-    inv_kt: L,
-    limit: L,
+    dob: DobConfig<Lanes<M>>,
+    rtob: RtobConfig<Lanes<M>>,
+    model: StribeckModel<Lanes<M>, LaneShapes<'c, M>>,
+    velocity_pid: PidConfig<Lanes<M>>,
+    position_pid: PidConfig<Lanes<M>>,
+    speed_limit: Lanes<M>,
+    inv_kt: Lanes<M>,
+    limit: Lanes<M>,
     // the low-speed extensions (each present in every lane or in none)
-    demand: Option<DemandRule<L>>,
-    lugre: Option<LugreObserverLanes<'c, MOTORS_PER_REGISTER>>,
+    demand: Option<DemandRule<Lanes<M>>>,
+    lugre: Option<LugreObserverLanes<'c, M>>,
     // the plant (the core's)
-    plant: LanePlant,
+    plant: LanePlant<M>,
 }
 
-/// The shape and coefficients of a group, or `None` if a config is outside
-/// the fast case (see the module docs). RegisterValues beyond `configs.len()` repeat
-/// the last config.
-fn plan(
+/// The shape and coefficients of a group, in `R` registers of `M` lanes,
+/// or `None` if a config is outside the fast case (see the module docs).
+/// Lanes beyond `configs.len()` repeat the last config.
+fn plan<const M: usize, const R: usize>(
     configs: &[ClosedLoopConfig<f64>],
-) -> Option<(
-    Shape,
-    [Coefficients<'_>; REGISTERS_PER_GROUP],
-    Option<GroupPlant>,
-)> {
+) -> Option<(Shape, [Coefficients<'_, M>; R], Option<GroupPlant>)> {
+    const { assert!(M * R == GROUP_SIZE) };
     let first = configs.first()?;
     let shape_of = |c: &ClosedLoopConfig<f64>| -> Option<Shape> {
         let k = &c.controller;
@@ -268,23 +315,26 @@ fn plan(
         ..shape
     };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
-    let [a, b, c, d] = [0, 1, 2, 3].map(|q| coefficients(q, &lane, shape.plant));
+    let registers: Option<Vec<_>> = (0..R)
+        .map(|q| coefficients::<M>(q, &lane, shape.plant))
+        .collect();
+    let registers: [Coefficients<'_, M>; R] = registers?.try_into().ok()?;
     let group = match shape.plant {
         PlantShape::Period => None,
         PlantShape::Substeps if voltage_driven(configs) => {
             let plant = |q: usize| {
-                let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
-                    core::array::from_fn(|j| lane(MOTORS_PER_REGISTER * q + j));
+                let each: [&ClosedLoopConfig<f64>; VOLTAGE_LANES] =
+                    core::array::from_fn(|j| lane(VOLTAGE_LANES * q + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
             let [a, b, c, d] = [0, 1, 2, 3].map(plant);
             Some(GroupPlant::Voltage([a?, b?, c?, d?]))
         }
         PlantShape::Substeps => {
-            // the plant of quads 2p and 2p + 1
+            // the plant of lanes 8p to 8p + 7
             let plant = |p: usize| {
-                let each: [&ClosedLoopConfig<f64>; 2 * MOTORS_PER_REGISTER] =
-                    core::array::from_fn(|j| lane(2 * MOTORS_PER_REGISTER * p + j));
+                let each: [&ClosedLoopConfig<f64>; STATIC_LANES] =
+                    core::array::from_fn(|j| lane(STATIC_LANES * p + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
             let [a, b] = [0, 1].map(plant);
@@ -296,7 +346,7 @@ fn plan(
             Some(GroupPlant::Lugre(plant))
         }
     };
-    Some((shape, [a?, b?, c?, d?], group))
+    Some((shape, registers, group))
 }
 
 /// Whether some config's plant is voltage-driven.
@@ -308,18 +358,17 @@ fn voltage_driven(configs: &[ClosedLoopConfig<f64>]) -> bool {
     })
 }
 
-/// The coefficients of quad `q`; `lane(l)` is the config of lane `l` of
-/// the group (`None` if its plants cannot share lanes).
-fn coefficients<'c>(
+/// The coefficients of register `q`; `lane(l)` is the config of lane `l`
+/// of the group (`None` if its plants cannot share lanes).
+fn coefficients<'c, const M: usize>(
     q: usize,
     lane: &dyn Fn(usize) -> &'c ClosedLoopConfig<f64>,
     plant: PlantShape,
-) -> Option<Coefficients<'c>> {
-    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues {
-        core::array::from_fn(|j| f(lane(q * MOTORS_PER_REGISTER + j)))
+) -> Option<Coefficients<'c, M>> {
+    let v = |f: &dyn Fn(&ClosedLoopConfig<f64>) -> f64| -> RegisterValues<M> {
+        core::array::from_fn(|j| f(lane(q * M + j)))
     };
-    let each: [&ClosedLoopConfig<f64>; MOTORS_PER_REGISTER] =
-        core::array::from_fn(|j| lane(q * MOTORS_PER_REGISTER + j));
+    let each: [&ClosedLoopConfig<f64>; M] = core::array::from_fn(|j| lane(q * M + j));
     let controllers = each.map(|c| &c.controller);
     let plant = match plant {
         PlantShape::Period => LanePlant::Period(IdealPeriod::lanes(&all_of(&each, |c| {
@@ -353,10 +402,10 @@ fn coefficients<'c>(
 /// `Some(part of each lane)` if every lane has `part`, `Some(None)` if
 /// none has, `None` (the group falls back) if some have it.
 #[allow(clippy::option_option)] // three cases, each with its own meaning
-fn lanes_of<'c, C, R: ?Sized>(
-    each: &[&'c C; MOTORS_PER_REGISTER],
+fn lanes_of<'c, C, R: ?Sized, const M: usize>(
+    each: &[&'c C; M],
     part: impl Fn(&'c C) -> Option<&'c R>,
-) -> Option<Option<[&'c R; MOTORS_PER_REGISTER]>> {
+) -> Option<Option<[&'c R; M]>> {
     match all_of(each, |c| part(c)) {
         Some(all) => Some(Some(all)),
         None if each.iter().all(|c| part(c).is_none()) => Some(None),
@@ -365,36 +414,61 @@ fn lanes_of<'c, C, R: ?Sized>(
 }
 
 /// The loop's memory for the lanes.
-#[derive(Clone, Copy, Debug, Default)]
-struct State {
-    theta: RegisterValues,
-    omega: RegisterValues,
+#[derive(Clone, Copy, Debug)]
+struct State<const M: usize> {
+    theta: RegisterValues<M>,
+    omega: RegisterValues<M>,
     /// `i[k-1]`, the last command after saturation.
-    current: RegisterValues,
+    current: RegisterValues<M>,
     /// The plant's armature current and current-loop integral (with a
     /// current lag or a voltage-driven motor).
-    armature_current: RegisterValues,
-    current_integral: RegisterValues,
+    armature_current: RegisterValues<M>,
+    current_integral: RegisterValues<M>,
     /// The LuGre bristle state `z`, rad (LuGre plants only).
-    z: RegisterValues,
+    z: RegisterValues<M>,
     /// The controller's LuGre observer's bristle torque (its
     /// `LugreObserverState`), N*m, and the loop's demand `p + i + d` of
     /// the last period, A (the `"demand"` rule's input).
-    bristle: RegisterValues,
-    demand: RegisterValues,
+    bristle: RegisterValues<M>,
+    demand: RegisterValues<M>,
     /// The current and the load torque the group's plant is driven with
     /// over this period (a [`GroupPlant`] only).
-    drive: RegisterValues,
-    load: RegisterValues,
+    drive: RegisterValues<M>,
+    load: RegisterValues<M>,
     /// With a computation delay: the command applied over this period (the
     /// one before `current`), and the one to apply over the next.
-    applied: RegisterValues,
-    pending: RegisterValues,
-    sensor: SensorState<L>,
-    dob: DobState<L>,
-    rtob: DobState<L>,
-    pid: PidState<L>,
-    position_pid: PidState<L>,
+    applied: RegisterValues<M>,
+    pending: RegisterValues<M>,
+    sensor: SensorState<Lanes<M>>,
+    dob: DobState<Lanes<M>>,
+    rtob: DobState<Lanes<M>>,
+    pid: PidState<Lanes<M>>,
+    position_pid: PidState<Lanes<M>>,
+}
+
+impl<const M: usize> Default for State<M> {
+    fn default() -> Self {
+        let zero = [0.0; M];
+        Self {
+            theta: zero,
+            omega: zero,
+            current: zero,
+            armature_current: zero,
+            current_integral: zero,
+            z: zero,
+            bristle: zero,
+            demand: zero,
+            drive: zero,
+            load: zero,
+            applied: zero,
+            pending: zero,
+            sensor: Default::default(),
+            dob: Default::default(),
+            rtob: Default::default(),
+            pid: Default::default(),
+            position_pid: Default::default(),
+        }
+    }
 }
 
 /// A kernel output recorded per step: an index into [`Signals`].
@@ -420,22 +494,28 @@ enum Out {
 }
 
 /// A step's outputs, for the recording: one register of lanes per [`Out`].
-#[derive(Clone, Copy, Debug, Default)]
-struct Signals([RegisterValues; 15]);
+#[derive(Clone, Copy, Debug)]
+struct Signals<const M: usize>([RegisterValues<M>; 15]);
 
-impl Signals {
+impl<const M: usize> Default for Signals<M> {
+    fn default() -> Self {
+        Self([[0.0; M]; 15])
+    }
+}
+
+impl<const M: usize> Signals<M> {
     #[inline(always)]
-    fn set(&mut self, out: Out, values: RegisterValues) {
+    fn set(&mut self, out: Out, values: RegisterValues<M>) {
         self.0[out as usize] = values;
     }
 
     #[inline(always)]
-    fn slot(&mut self, out: Out) -> &mut RegisterValues {
+    fn slot(&mut self, out: Out) -> &mut RegisterValues<M> {
         &mut self.0[out as usize]
     }
 
     #[inline(always)]
-    fn get(&self, out: Out) -> &RegisterValues {
+    fn get(&self, out: Out) -> &RegisterValues<M> {
         &self.0[out as usize]
     }
 }
@@ -503,23 +583,38 @@ fn constant(configs: &[ClosedLoopConfig<f64>], field: Field, lugre: bool) -> Opt
 /// through the lane-parallel kernel on this CPU, rather than through the
 /// scalar group loop (for tests and diagnostics; the results are the same).
 pub fn takes(configs: &[ClosedLoopConfig<f64>]) -> bool {
-    configs.len() <= GROUP_SIZE && available() && plan(configs).is_some()
+    takes_at(configs, SimdLevel::default())
 }
 
-/// Whether this CPU runs the kernel (x86-64 with AVX2).
+/// [`takes`] for a batch limited to `limit` ([`crate::Job`]'s `simd`).
+pub fn takes_at(configs: &[ClosedLoopConfig<f64>], limit: SimdLevel) -> bool {
+    configs.len() <= GROUP_SIZE
+        && match limit.on_this_cpu() {
+            SimdLevel::Scalar => false,
+            SimdLevel::Avx2 => plan::<4, 4>(configs).is_some(),
+            SimdLevel::Avx512 => plan::<8, 2>(configs).is_some(),
+        }
+}
+
+/// Whether this CPU runs the kernel (x86-64 with AVX2 or AVX-512).
 pub fn available() -> bool {
-    #[cfg(target_arch = "x86_64")]
-    {
-        pulp::x86::V3::is_available()
-    }
-    #[cfg(not(target_arch = "x86_64"))]
-    {
-        false
-    }
+    SimdLevel::available() > SimdLevel::Scalar
 }
 
-/// Runs the fast kernel on a group if the CPU and the group's configs allow
-/// it (else `None`, nothing done). `rows[j]` is the group's part of field `j`.
+/// A group's batch, inputs and outputs, for [`run_group`].
+type Group<'a, 'j> = (
+    &'a Job<'j>,
+    Reference,
+    &'a [ClosedLoopConfig<f64>],
+    &'a [Field],
+);
+
+/// The results of a group (or `None`: the scalar group loop must run it).
+type GroupRun = Option<Result<[Metrics; GROUP_SIZE], GroupStop>>;
+
+/// Runs the fast kernel on a group at the widest level the CPU and the
+/// job's `simd` allow, if the group's configs allow it (else `None`,
+/// nothing done). `rows[j]` is the group's part of field `j`.
 /// Like the scalar group loop it checks `cancel` and the lanes' finiteness
 /// once per chunk of steps ([`crate::guard`]), outside the packed arithmetic.
 pub(crate) fn run_group(
@@ -529,43 +624,58 @@ pub(crate) fn run_group(
     fields: &[Field],
     rows: &mut [&mut [f64]],
     cancel: &Cancel,
-) -> Option<Result<[Metrics; GROUP_SIZE], GroupStop>> {
+) -> GroupRun {
+    let group = (job, reference, configs, fields);
     #[cfg(target_arch = "x86_64")]
     {
-        let simd = pulp::x86::V3::try_new()?;
-        let (shape, coefficients, group) = plan(configs)?;
-        let kernel = avx2::Kernel {
-            job,
-            reference,
-            shape: &shape,
-            c: &coefficients,
-            plant: group.as_ref(),
-            configs,
-            fields,
-            rows,
-            cancel,
-        };
-        let acc = match kernel.run(simd) {
-            Ok(acc) => acc,
-            Err(stop) => return Some(Err(stop)),
-        };
-        Some(Ok(core::array::from_fn(|l| {
-            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
-            let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
-            a.finish(j, job.steps, job.metrics, job.reference_of(l, reference))
-        })))
+        match job.simd.on_this_cpu() {
+            SimdLevel::Avx512 => run_at::<8, 2, _>(pulp::x86::V4::try_new()?, group, rows, cancel),
+            SimdLevel::Avx2 => run_at::<4, 4, _>(pulp::x86::V3::try_new()?, group, rows, cancel),
+            SimdLevel::Scalar => None,
+        }
     }
     #[cfg(not(target_arch = "x86_64"))]
     {
-        let _ = (job, reference, configs, fields, rows, cancel, plan);
+        let _ = (group, rows, cancel, plan::<4, 4>);
         None
     }
 }
 
+/// [`run_group`] in `R` registers of `M` lanes, in the context of `simd`.
 #[cfg(target_arch = "x86_64")]
-mod avx2;
+fn run_at<const M: usize, const R: usize, S: pulp::Simd>(
+    simd: S,
+    (job, reference, configs, fields): Group<'_, '_>,
+    rows: &mut [&mut [f64]],
+    cancel: &Cancel,
+) -> GroupRun {
+    let (shape, coefficients, group) = plan::<M, R>(configs)?;
+    let kernel = run::Kernel {
+        job,
+        reference,
+        shape: &shape,
+        c: &coefficients,
+        plant: group.as_ref(),
+        configs,
+        fields,
+        rows,
+        cancel,
+    };
+    let acc = match kernel.run(simd) {
+        Ok(acc) => acc,
+        Err(stop) => return Some(Err(stop)),
+    };
+    Some(Ok(core::array::from_fn(|l| {
+        let (q, j) = (l / M, l % M);
+        let a = acc.get(q).copied().unwrap_or_else(LaneAccumulator::new);
+        a.finish(j, job.steps, job.metrics, job.reference_of(l, reference))
+    })))
+}
+
 #[cfg(target_arch = "x86_64")]
 mod feed;
 #[cfg(target_arch = "x86_64")]
 mod low_speed;
 mod plant;
+#[cfg(target_arch = "x86_64")]
+mod run;

@@ -1,18 +1,22 @@
 //! The group's plant where it takes substeps (the static friction law with
 //! any electrical model, or LuGre friction): stepped after every quad's
-//! controller, quads side by side, in an AVX2 context of its own.
+//! register's controller, lanes side by side, in a SIMD context of its own.
+//! Its lanes are the group's, whatever the registers' width: the plan and
+//! the arithmetic are the same at every [`super::SimdLevel`].
 
-#[cfg(target_arch = "x86_64")]
-use pulp::x86::V3;
 use stribeck_core::motor::{LugrePlant, MotorStep, StaticPlant};
 use stribeck_core::Lanes;
 
-use super::{
-    Out, RegisterValues, Signals, State, GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
-};
+use super::{Out, RegisterValues, Signals, State, GROUP_SIZE};
 
-/// The group's plant where it takes substeps: the static law two quads at
-/// a time (a voltage-driven one quad by quad), LuGre all four at once. A
+/// Lanes of a static-law plant stepped together.
+pub(super) const STATIC_LANES: usize = 8;
+
+/// Lanes of a voltage-driven plant stepped together.
+pub(super) const VOLTAGE_LANES: usize = 4;
+
+/// The group's plant where it takes substeps: the static law eight lanes at
+/// a time (a voltage-driven four by four), LuGre all sixteen at once. A
 /// substep is a chain of operations, each waiting on the last (a division
 /// and an `exp`; LuGre's implicit solve): quads side by side are chains the
 /// core runs together. One quad at a time, the Stribeck law ran 1.45 times
@@ -24,30 +28,26 @@ use super::{
 #[derive(Clone, Debug)]
 #[allow(clippy::large_enum_variant)]
 pub(super) enum GroupPlant {
-    Static([StaticPlant<Pair>; REGISTERS_PER_GROUP / 2]),
-    Voltage([StaticPlant<L>; REGISTERS_PER_GROUP]),
+    Static([StaticPlant<Lanes<STATIC_LANES>>; GROUP_SIZE / STATIC_LANES]),
+    Voltage([StaticPlant<Lanes<VOLTAGE_LANES>>; GROUP_SIZE / VOLTAGE_LANES]),
     Lugre(LugrePlant<Lanes<GROUP_SIZE>>),
 }
-
-/// Two quads' lanes as the core's lane number.
-pub(super) type Pair = Lanes<{ 2 * MOTORS_PER_REGISTER }>;
 
 /// The group's plant over one period by the core's substeps (static law or
 /// LuGre; [`GroupPlant`] says how many quads side by side), driven by each
 /// quad's `drive` and `load`, after every quad's controller: updates the
-/// quads' plant states and (with `record`) their friction, current and
-/// bristle state. One function, in an AVX2 context of its own,
+/// registers' plant states and (with `record`) their friction, current and
+/// bristle state. One function, in a SIMD context of its own,
 /// that the 24 instances with substeps call: inlined into each, its code
 /// (the friction law's `exp`, ten substeps' selects) took the release build
 /// past 9 minutes; the call costs a few instructions against the substeps'
 /// hundreds.
-#[cfg(target_arch = "x86_64")]
 #[inline(never)]
-pub(super) fn group_plant(
-    simd: V3,
+pub(super) fn group_plant<S: pulp::Simd, const M: usize, const R: usize>(
+    simd: S,
     plant: &GroupPlant,
-    state: &mut [State; REGISTERS_PER_GROUP],
-    signals: &mut [Signals; REGISTERS_PER_GROUP],
+    state: &mut [State<M>; R],
+    signals: &mut [Signals<M>; R],
     record: bool,
 ) {
     pulp::Simd::vectorize(
@@ -62,16 +62,14 @@ pub(super) fn group_plant(
 }
 
 /// [`group_plant`]'s arguments, as `pulp` runs it.
-#[cfg(target_arch = "x86_64")]
-struct GroupPeriod<'a> {
+struct GroupPeriod<'a, const M: usize, const R: usize> {
     plant: &'a GroupPlant,
-    state: &'a mut [State; REGISTERS_PER_GROUP],
-    signals: &'a mut [Signals; REGISTERS_PER_GROUP],
+    state: &'a mut [State<M>; R],
+    signals: &'a mut [Signals<M>; R],
     record: bool,
 }
 
-#[cfg(target_arch = "x86_64")]
-impl pulp::WithSimd for GroupPeriod<'_> {
+impl<const M: usize, const R: usize> pulp::WithSimd for GroupPeriod<'_, M, R> {
     type Output = ();
 
     #[inline(always)]
@@ -82,27 +80,26 @@ impl pulp::WithSimd for GroupPeriod<'_> {
             signals,
             record,
         } = self;
+        let mut group = Registers { state, signals };
         match plant {
-            GroupPlant::Static(pairs) => {
-                let quads = state.chunks_exact_mut(2).zip(signals.chunks_exact_mut(2));
-                for (plant, (state, signals)) in pairs.iter().zip(quads) {
-                    period(plant, state, signals, record);
+            GroupPlant::Static(each) => {
+                for (p, plant) in each.iter().enumerate() {
+                    period(plant, &mut group, p * STATIC_LANES, record);
                 }
             }
             GroupPlant::Voltage(each) => {
-                let quads = state.chunks_exact_mut(1).zip(signals.chunks_exact_mut(1));
-                for (plant, (state, signals)) in each.iter().zip(quads) {
-                    period(plant, state, signals, record);
+                for (p, plant) in each.iter().enumerate() {
+                    period(plant, &mut group, p * VOLTAGE_LANES, record);
                 }
             }
             GroupPlant::Lugre(plant) => {
                 // the bristle state the period starts from
                 if record {
-                    for (s, out) in state.iter().zip(signals.iter_mut()) {
+                    for (s, out) in group.state.iter().zip(group.signals.iter_mut()) {
                         out.set(Out::Z, s.z);
                     }
                 }
-                period(plant, state, signals, record);
+                period(plant, &mut group, 0, record);
             }
         }
     }
@@ -132,38 +129,40 @@ impl<const N: usize> Integrated<N> for LugrePlant<Lanes<N>> {
     }
 }
 
-/// `plant` over one period of `quads` (`N` lanes: all of theirs), driven by
-/// their `drive` and `load`; with `record`, the friction and current of
-/// its first substep.
+/// The group's registers, as the plant reads and writes them lane by lane.
+struct Registers<'a, const M: usize, const R: usize> {
+    state: &'a mut [State<M>; R],
+    signals: &'a mut [Signals<M>; R],
+}
+
+/// `plant` over one period of the group's lanes `first..first + N`,
+/// driven by their `drive` and `load`; with `record`, the friction and
+/// current of its first substep.
 #[inline(always)]
-fn period<const N: usize, P: Integrated<N>>(
+fn period<const N: usize, const M: usize, const R: usize, P: Integrated<N>>(
     plant: &P,
-    quads: &mut [State],
-    signals: &mut [Signals],
+    group: &mut Registers<'_, M, R>,
+    first: usize,
     record: bool,
 ) {
     let [a, b, c, d] = P::PARTS;
-    let mut x = [
-        gather(quads, a),
-        gather(quads, b),
-        gather(quads, c),
-        gather(quads, d),
-    ];
-    let first = plant.step(
+    let mut x = [a, b, c, d].map(|p| group.gather(first, p));
+    let first_step = plant.step(
         &mut x,
-        gather(quads, Part::Drive),
-        gather(quads, Part::Load),
+        group.gather(first, Part::Drive),
+        group.gather(first, Part::Load),
     );
     for (v, p) in x.into_iter().zip(P::PARTS) {
-        scatter(v, quads, p);
+        group.scatter(v, first, p);
     }
     if record {
-        scatter_out(first.friction, signals, Out::TauFric);
-        scatter_out(first.current, signals, Out::Current);
+        group.scatter_out(first_step.friction, first, Out::TauFric);
+        group.scatter_out(first_step.current, first, Out::Current);
     }
 }
 
-/// A plant state or input of [`State`], for [`gather`] and [`scatter`].
+/// A plant state or input of [`State`], for [`Registers::gather`] and
+/// [`Registers::scatter`].
 #[derive(Clone, Copy)]
 enum Part {
     Theta,
@@ -175,9 +174,9 @@ enum Part {
     Load,
 }
 
-impl State {
+impl<const M: usize> State<M> {
     #[inline(always)]
-    fn part(&mut self, p: Part) -> &mut RegisterValues {
+    fn part(&mut self, p: Part) -> &mut RegisterValues<M> {
         match p {
             Part::Theta => &mut self.theta,
             Part::Omega => &mut self.omega,
@@ -190,34 +189,45 @@ impl State {
     }
 }
 
-/// `quads`' part `p` side by side.
-#[inline(always)]
-fn gather<const N: usize>(quads: &mut [State], p: Part) -> Lanes<N> {
-    let mut all = [0.0; N];
-    for (to, s) in all
-        .chunks_exact_mut(MOTORS_PER_REGISTER)
-        .zip(quads.iter_mut())
-    {
-        to.copy_from_slice(s.part(p));
+impl<const M: usize, const R: usize> Registers<'_, M, R> {
+    /// Lane `l` of the group: its register and its lane there.
+    #[inline(always)]
+    fn at(l: usize) -> (usize, usize) {
+        (l / M, l % M)
     }
-    Lanes(all)
-}
 
-/// `v` back into `quads`' part `p`.
-#[inline(always)]
-fn scatter<const N: usize>(v: Lanes<N>, quads: &mut [State], p: Part) {
-    for (from, s) in v.0.chunks_exact(MOTORS_PER_REGISTER).zip(quads.iter_mut()) {
-        s.part(p).copy_from_slice(from);
+    /// Part `p` of lanes `first..first + N`, side by side.
+    #[inline(always)]
+    fn gather<const N: usize>(&mut self, first: usize, p: Part) -> Lanes<N> {
+        let mut all = [0.0; N];
+        for (k, to) in all.iter_mut().enumerate() {
+            let (q, j) = Self::at(first + k);
+            if let Some(v) = self.state.get_mut(q).and_then(|s| s.part(p).get(j)) {
+                *to = *v;
+            }
+        }
+        Lanes(all)
     }
-}
 
-/// `v` into the quads' recorded output `out`.
-#[inline(always)]
-fn scatter_out<const N: usize>(v: Lanes<N>, signals: &mut [Signals], out: Out) {
-    for (from, s) in
-        v.0.chunks_exact(MOTORS_PER_REGISTER)
-            .zip(signals.iter_mut())
-    {
-        s.slot(out).copy_from_slice(from);
+    /// `v` back into part `p` of lanes `first..first + N`.
+    #[inline(always)]
+    fn scatter<const N: usize>(&mut self, v: Lanes<N>, first: usize, p: Part) {
+        for (k, from) in v.0.iter().enumerate() {
+            let (q, j) = Self::at(first + k);
+            if let Some(to) = self.state.get_mut(q).and_then(|s| s.part(p).get_mut(j)) {
+                *to = *from;
+            }
+        }
+    }
+
+    /// `v` into the recorded output `out` of lanes `first..first + N`.
+    #[inline(always)]
+    fn scatter_out<const N: usize>(&mut self, v: Lanes<N>, first: usize, out: Out) {
+        for (k, from) in v.0.iter().enumerate() {
+            let (q, j) = Self::at(first + k);
+            if let Some(to) = self.signals.get_mut(q).and_then(|s| s.slot(out).get_mut(j)) {
+                *to = *from;
+            }
+        }
     }
 }

@@ -1,8 +1,9 @@
-//! The control period of a quad of motors in packed AVX2 (`pulp`'s `V3`
-//! token): the kernel's arithmetic, operation for operation the scalar
-//! core's (see the parent module's docs for what it mirrors).
+//! The control periods of a group, `R` registers of `M` motors each, in
+//! packed instructions (the context of `pulp`'s token `S`: `V4` with
+//! AVX-512, `V3` with AVX2): the kernel's arithmetic, operation for
+//! operation the scalar core's (see the parent module's docs for what it
+//! mirrors). One source for every width.
 
-use pulp::x86::V3;
 use stribeck_core::blocks::{Command, Observers};
 use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
@@ -12,18 +13,18 @@ use super::low_speed::{extended_step, Memory};
 use super::plant::group_plant;
 use super::{
     constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, Shape, Signals, Source, State,
-    GROUP_SIZE, L, MOTORS_PER_REGISTER, REGISTERS_PER_GROUP,
+    GROUP_SIZE,
 };
 use crate::metrics::{direction, LaneAccumulator, Reference};
 use crate::record::{ColumnRecorder, Rows};
 use crate::{Cancel, Field, GroupStop, Job};
 
 /// A group's whole run.
-pub(super) struct Kernel<'a, 'j, 'r> {
+pub(super) struct Kernel<'a, 'j, 'r, const M: usize, const R: usize> {
     pub(super) job: &'a Job<'j>,
     pub(super) reference: Reference,
     pub(super) shape: &'a Shape,
-    pub(super) c: &'a [Coefficients<'a>; REGISTERS_PER_GROUP],
+    pub(super) c: &'a [Coefficients<'a, M>; R],
     pub(super) plant: Option<&'a GroupPlant>,
     pub(super) configs: &'a [ClosedLoopConfig<f64>],
     pub(super) fields: &'a [Field],
@@ -31,17 +32,18 @@ pub(super) struct Kernel<'a, 'j, 'r> {
     pub(super) cancel: &'a Cancel,
 }
 
-type Output = Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop>;
+/// Each register's metrics, or why the group stopped.
+type Output<const M: usize, const R: usize> = Result<[LaneAccumulator<M>; R], GroupStop>;
 
-impl Kernel<'_, '_, '_> {
+impl<const M: usize, const R: usize> Kernel<'_, '_, '_, M, R> {
     /// Runs the group: picks the instance of [`steps`] for its structure
     /// (the feed, the loop, the sensor, whether anything is recorded) and
-    /// hands that instance alone to `pulp`, compiled with the AVX2 features
+    /// hands that instance alone to `pulp`, compiled with `S`'s features
     /// enabled (every call below it inlined). One context per instance keeps
     /// each a function of its own, whose stack frame is one instance's (all
     /// of them inlined into one context would need several MiB of stack in
     /// a debug build).
-    pub(super) fn run(self, simd: V3) -> Output {
+    pub(super) fn run<S: pulp::Simd>(self, simd: S) -> Output<M, R> {
         let Kernel {
             job,
             reference,
@@ -59,12 +61,17 @@ impl Kernel<'_, '_, '_> {
         if job.per_motor.is_empty() {
             by_shape(simd, a, rows, Shared::new(job.inputs))
         } else {
-            by_shape(simd, a, rows, PerLane::new(job, configs.len()))
+            by_shape(simd, a, rows, PerLane::<M, R>::new(job, configs.len()))
         }
     }
 }
 
-fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F) -> Output {
+fn by_shape<S: pulp::Simd, const M: usize, const R: usize, F: Feed<M>>(
+    simd: S,
+    a: Args<'_, '_, M, R>,
+    rows: &mut [&mut [f64]],
+    feed: F,
+) -> Output<M, R> {
     use ControlMode::{None as Torque, Position, Velocity};
     use PlantShape::{Lugre, Period, Substeps};
     // a group whose models have no Stribeck bump runs an instance without
@@ -75,20 +82,32 @@ fn by_shape<F: Feed>(simd: V3, a: Args<'_, '_>, rows: &mut [&mut [f64]], feed: F
     // one call, `group_plant`, in the substeps' instances only); the
     // substeps' groups always take the model's bump
     match (a.2.mode, a.2.plant, a.2.stribeck) {
-        (Torque, Period, false) => by_sensor::<false, false, false, false, F>(simd, a, rows, feed),
-        (Torque, Period, true) => by_sensor::<false, false, true, false, F>(simd, a, rows, feed),
+        (Torque, Period, false) => {
+            by_sensor::<false, false, false, false, S, M, R, F>(simd, a, rows, feed)
+        }
+        (Torque, Period, true) => {
+            by_sensor::<false, false, true, false, S, M, R, F>(simd, a, rows, feed)
+        }
         (Torque, Substeps | Lugre, _) => {
-            by_sensor::<false, false, true, true, F>(simd, a, rows, feed)
+            by_sensor::<false, false, true, true, S, M, R, F>(simd, a, rows, feed)
         }
-        (Velocity, Period, false) => by_sensor::<true, false, false, false, F>(simd, a, rows, feed),
-        (Velocity, Period, true) => by_sensor::<true, false, true, false, F>(simd, a, rows, feed),
+        (Velocity, Period, false) => {
+            by_sensor::<true, false, false, false, S, M, R, F>(simd, a, rows, feed)
+        }
+        (Velocity, Period, true) => {
+            by_sensor::<true, false, true, false, S, M, R, F>(simd, a, rows, feed)
+        }
         (Velocity, Substeps | Lugre, _) => {
-            by_sensor::<true, false, true, true, F>(simd, a, rows, feed)
+            by_sensor::<true, false, true, true, S, M, R, F>(simd, a, rows, feed)
         }
-        (Position, Period, false) => by_sensor::<true, true, false, false, F>(simd, a, rows, feed),
-        (Position, Period, true) => by_sensor::<true, true, true, false, F>(simd, a, rows, feed),
+        (Position, Period, false) => {
+            by_sensor::<true, true, false, false, S, M, R, F>(simd, a, rows, feed)
+        }
+        (Position, Period, true) => {
+            by_sensor::<true, true, true, false, S, M, R, F>(simd, a, rows, feed)
+        }
         (Position, Substeps | Lugre, _) => {
-            by_sensor::<true, true, true, true, F>(simd, a, rows, feed)
+            by_sensor::<true, true, true, true, S, M, R, F>(simd, a, rows, feed)
         }
     }
 }
@@ -100,19 +119,22 @@ fn by_sensor<
     const POSITION: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
-    F: Feed,
+    S: pulp::Simd,
+    const M: usize,
+    const R: usize,
+    F: Feed<M>,
 >(
-    simd: V3,
-    a: Args<'_, '_>,
+    simd: S,
+    a: Args<'_, '_, M, R>,
     rows: &mut [&mut [f64]],
     feed: F,
-) -> Output {
+) -> Output<M, R> {
     // (a low-speed extension takes the general sensor's instances: the
     // exact sensor's, the common case, then have no branch to it)
     match (!a.2.sensor_is_exact() || a.2.extended, !a.5.is_empty()) {
         (false, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, F> {
+            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
@@ -121,7 +143,7 @@ fn by_sensor<
         ),
         (false, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, F> {
+            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
@@ -130,7 +152,7 @@ fn by_sensor<
         ),
         (true, false) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, F> {
+            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
@@ -139,7 +161,7 @@ fn by_sensor<
         ),
         (true, true) => pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, F> {
+            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
@@ -161,10 +183,13 @@ struct Instance<
     const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
+    S,
+    const M: usize,
+    const R: usize,
     F,
 > {
-    simd: V3,
-    a: Args<'a, 'j>,
+    simd: S,
+    a: Args<'a, 'j, M, R>,
     rows: &'g mut [&'r mut [f64]],
     feed: F,
 }
@@ -176,32 +201,35 @@ impl<
         const RECORD: bool,
         const STRIBECK: bool,
         const SUBSTEPS: bool,
-        F: Feed,
+        S: pulp::Simd,
+        const M: usize,
+        const R: usize,
+        F: Feed<M>,
     > pulp::WithSimd
-    for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>
+    for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>
 {
-    type Output = Output;
+    type Output = Output<M, R>;
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> Output {
-        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
+    fn with_simd<T: pulp::Simd>(self, _: T) -> Output<M, R> {
+        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>(
             self.simd, self.a, self.rows, self.feed,
         )
     }
 }
 
-type Args<'a, 'j> = (
+type Args<'a, 'j, const M: usize, const R: usize> = (
     &'a Job<'j>,
     Reference,
     &'a Shape,
-    &'a [Coefficients<'a>; REGISTERS_PER_GROUP],
+    &'a [Coefficients<'a, M>; R],
     &'a [ClosedLoopConfig<f64>],
     &'a [Field],
     &'a Cancel,
     Option<&'a GroupPlant>,
 );
 
-/// Every control period of the group, the quads one after the other in
+/// Every control period of the group, the registers one after the other in
 /// each; after each chunk of periods, the cancel flag and the lanes'
 /// finiteness (see [`crate::guard`]).
 #[inline(always)]
@@ -212,17 +240,20 @@ fn steps<
     const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
-    F: Feed,
+    S: pulp::Simd,
+    const M: usize,
+    const R: usize,
+    F: Feed<M>,
 >(
-    simd: V3,
-    (job, reference, shape, c, configs, fields, cancel, plant): Args<'_, '_>,
+    simd: S,
+    (job, reference, shape, c, configs, fields, cancel, plant): Args<'_, '_, M, R>,
     rows: &mut [&mut [f64]],
     mut feed: F,
-) -> Result<[LaneAccumulator<MOTORS_PER_REGISTER>; REGISTERS_PER_GROUP], GroupStop> {
+) -> Output<M, R> {
     let steps = job.steps;
-    let mut state = [State::default(); REGISTERS_PER_GROUP];
-    let mut acc = [LaneAccumulator::<MOTORS_PER_REGISTER>::new(); REGISTERS_PER_GROUP];
-    let mut signals = [Signals::default(); REGISTERS_PER_GROUP];
+    let mut state = [State::<M>::default(); R];
+    let mut acc = [LaneAccumulator::<M>::new(); R];
+    let mut signals = [Signals::<M>::default(); R];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
     // a reference per motor (only with per-lane inputs): each lane's, for the metrics
@@ -258,14 +289,14 @@ fn steps<
                     }
                 }
             }
-            // once per step, as the quads share it (or index it: one reference per lane)
+            // once per step, as the registers share it (or index it: one reference per lane)
             let track = match &lane_references {
                 Some(refs) => Track::Lanes(refs, n),
                 None if n >= reference.from && r != 0.0 => Track::Shared(r, band, n as i64),
                 None => Track::Off,
             };
             let mut need = 0;
-            for q in 0..REGISTERS_PER_GROUP {
+            for q in 0..R {
                 let (Some(c), Some(st), Some(ac), Some(sg)) = (
                     c.get(q),
                     state.get_mut(q),
@@ -275,9 +306,9 @@ fn steps<
                     continue;
                 };
                 let inputs = (&feed, q);
-                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, F>(
+                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>(
                     simd, shape, c, st, ac, sg, inputs, track,
-                ) << (q * MOTORS_PER_REGISTER);
+                ) << (q * M);
             }
             if SUBSTEPS {
                 if let Some(plant) = plant {
@@ -295,7 +326,7 @@ fn steps<
             recorder.flush();
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
-            let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
+            let (q, j) = (l / M, l % M);
             let bounded = crate::guard::bounded;
             state
                 .get(q)
@@ -323,16 +354,19 @@ fn step<
     const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
-    F: Feed,
+    S: pulp::Simd,
+    const M: usize,
+    const R: usize,
+    F: Feed<M>,
 >(
-    simd: V3,
+    simd: S,
     shape: &Shape,
-    c: &Coefficients<'_>,
-    s: &mut State,
-    acc: &mut LaneAccumulator<MOTORS_PER_REGISTER>,
-    out: &mut Signals,
+    c: &Coefficients<'_, M>,
+    s: &mut State<M>,
+    acc: &mut LaneAccumulator<M>,
+    out: &mut Signals<M>,
     (input, q): (&F, usize),
-    track: Track<'_>,
+    track: Track<'_, M, R>,
 ) -> u32 {
     let (theta, omega) = (Lanes(s.theta), Lanes(s.omega));
     // the sensor (the core's, in lanes): encoder, speed source, low-pass, noise
@@ -346,11 +380,15 @@ fn step<
     // the controller: the core's blocks, in lanes
     let theta_measured = reading.theta;
     let (dis, ext, speed_command, (comp, pid)) = if SENSED && shape.extended {
-        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_measured);
-        let reference = if VELOCITY { speed_command } else { L::ZERO };
+        let speed_command = speed_command::<POSITION, M, F>(c, s, (input, q), theta_measured);
+        let reference = if VELOCITY {
+            speed_command
+        } else {
+            Lanes::<M>::ZERO
+        };
         let speeds = [measured, speed_command, reference];
         let memory = Memory::of(s);
-        let command = command::<VELOCITY>(c);
+        let command = command::<VELOCITY, M>(c);
         let ((estimates, step), memory) = extended_step(simd, shape, c, command, memory, speeds);
         memory.store(s);
         (estimates[0], estimates[1], speed_command, step)
@@ -363,15 +401,19 @@ fn step<
         };
         let current = Lanes(s.current);
         let dis = observers.disturbance(&mut s.dob, current, measured);
-        let friction = model::<STRIBECK>(c, measured);
+        let friction = model::<STRIBECK, M>(c, measured);
         let ext = observers.reaction(&mut s.rtob, current, measured, friction, dis);
-        let speed_command = speed_command::<POSITION, F>(c, s, (input, q), theta_measured);
+        let speed_command = speed_command::<POSITION, M, F>(c, s, (input, q), theta_measured);
         let from_reference = shape.friction_from_reference;
-        let at_reference = || model::<STRIBECK>(c, speed_command);
+        let at_reference = || model::<STRIBECK, M>(c, speed_command);
         let torque =
             (shape.compensation).torque([dis, ext], friction, from_reference, at_reference);
-        let reference = if VELOCITY { speed_command } else { L::ZERO };
-        let step = command::<VELOCITY>(c).step(&mut s.pid, measured, reference, torque);
+        let reference = if VELOCITY {
+            speed_command
+        } else {
+            Lanes::<M>::ZERO
+        };
+        let step = command::<VELOCITY, M>(c).step(&mut s.pid, measured, reference, torque);
         (dis, ext, speed_command, step)
     };
     if RECORD {
@@ -396,7 +438,7 @@ fn step<
                 }
             }
         }
-        Track::Lanes(refs, n) => refs.quad(q).track(acc, omega, n),
+        Track::Lanes(refs, n) => refs.register(q).track(acc, omega, n),
     }
     // plant: the core's whole-period step (the torque read again rather
     // than kept live in a register across the metrics)
@@ -417,15 +459,15 @@ fn step<
             let need = if p.all_done { 0 } else { (!p.done).bits() };
             ([p.theta, p.omega, p.friction, i], need)
         }
-        // the group's plant, after every quad's controller (see `group_plant`)
+        // the group's plant, after every register's controller (see `group_plant`)
         LanePlant::Group if SUBSTEPS => {
             (s.drive, s.load) = (i.0, tau.0);
-            ([theta, omega, L::ZERO, i], 0)
+            ([theta, omega, Lanes::<M>::ZERO, i], 0)
         }
         // the plan gives the group's plant to the SUBSTEPS instances only
         // (here its code would cost the whole-period step its registers):
         // should it come here, every lane takes the core's own step
-        LanePlant::Group => ([theta, omega, L::ZERO, i], (1 << MOTORS_PER_REGISTER) - 1),
+        LanePlant::Group => ([theta, omega, Lanes::<M>::ZERO, i], (1 << M) - 1),
     };
     let [theta_next, omega_next, friction, current] = plant;
     s.theta = theta_next.0;
@@ -446,9 +488,11 @@ fn step<
     need
 }
 
-/// How quad `c` forms its command (torque mode unless `VELOCITY`).
+/// How register `c` forms its command (torque mode unless `VELOCITY`).
 #[inline(always)]
-fn command<'a, const VELOCITY: bool>(c: &'a Coefficients<'_>) -> Command<'a, L> {
+fn command<'a, const VELOCITY: bool, const M: usize>(
+    c: &'a Coefficients<'_, M>,
+) -> Command<'a, Lanes<M>> {
     Command {
         pid: &c.velocity_pid,
         inv_torque_constant: c.inv_kt,
@@ -461,12 +505,12 @@ fn command<'a, const VELOCITY: bool>(c: &'a Coefficients<'_>) -> Command<'a, L> 
 /// The speed the velocity loop follows: `omega_ref`, plus the position
 /// loop's output (from the measured angle `theta`) in position mode.
 #[inline(always)]
-fn speed_command<const POSITION: bool, F: Feed>(
-    c: &Coefficients<'_>,
-    s: &mut State,
+fn speed_command<const POSITION: bool, const M: usize, F: Feed<M>>(
+    c: &Coefficients<'_, M>,
+    s: &mut State<M>,
     (input, q): (&F, usize),
-    theta: L,
-) -> L {
+    theta: Lanes<M>,
+) -> Lanes<M> {
     if POSITION {
         let pid = c.position_pid.step(
             &mut s.position_pid,
@@ -484,7 +528,10 @@ fn speed_command<const POSITION: bool, F: Feed>(
 /// The controller's `F_hat(omega)`, with the Stribeck bump only in a group
 /// where some lane's model has one ([`Shape`]'s `stribeck`).
 #[inline(always)]
-fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
+fn model<const STRIBECK: bool, const M: usize>(
+    c: &Coefficients<'_, M>,
+    omega: Lanes<M>,
+) -> Lanes<M> {
     if STRIBECK {
         c.model.torque(omega)
     } else {
@@ -495,18 +542,18 @@ fn model<const STRIBECK: bool>(c: &Coefficients<'_>, omega: L) -> L {
 /// The plant step of the lanes in `need`, by the core's own code.
 #[inline(never)]
 #[cold]
-fn fall_back(
+fn fall_back<const M: usize, const R: usize>(
     configs: &[ClosedLoopConfig<f64>],
-    states: &mut [State; REGISTERS_PER_GROUP],
-    signals: &mut [Signals; REGISTERS_PER_GROUP],
-    feed: &impl Feed,
+    states: &mut [State<M>; R],
+    signals: &mut [Signals<M>; R],
+    feed: &impl Feed<M>,
     need: u32,
 ) {
     for l in 0..GROUP_SIZE {
         if need & (1 << l) == 0 {
             continue;
         }
-        let (q, j) = (l / MOTORS_PER_REGISTER, l % MOTORS_PER_REGISTER);
+        let (q, j) = (l / M, l % M);
         let (Some(config), Some(s), Some(out)) = (
             configs.get(l).or(configs.last()),
             states.get_mut(q),
@@ -546,13 +593,13 @@ fn fall_back(
 }
 
 /// Buffers the recorded signals of the step just taken: per signal, a
-/// register per quad (lanes beyond the group's motors are not written out).
+/// register of lanes each (lanes beyond the group's motors are not written out).
 #[inline(always)]
-fn record(
+fn record<const M: usize, const R: usize>(
     recorder: &mut ColumnRecorder<'_, '_, GROUP_SIZE>,
     sources: &[Source],
-    signals: &[Signals; REGISTERS_PER_GROUP],
-    feed: &impl Feed,
+    signals: &[Signals<M>; R],
+    feed: &impl Feed<M>,
 ) {
     let slot = recorder.open_step();
     for (c, source) in sources.iter().enumerate() {
@@ -561,8 +608,8 @@ fn record(
         };
         match *source {
             Source::Out(out) => {
-                for (quad, sig) in lanes.chunks_exact_mut(MOTORS_PER_REGISTER).zip(signals) {
-                    quad.copy_from_slice(sig.get(out));
+                for (register, sig) in lanes.chunks_exact_mut(M).zip(signals) {
+                    register.copy_from_slice(sig.get(out));
                 }
             }
             Source::TauExt => fill(lanes, feed, |i| i.tau_ext),
@@ -574,7 +621,11 @@ fn record(
 
 /// An input as a recorded signal: each lane's own, or the shared value once.
 #[inline(always)]
-fn fill<F: Feed>(lanes: &mut [f64; GROUP_SIZE], feed: &F, of: impl Fn(&StepInput) -> f64) {
+fn fill<const M: usize, F: Feed<M>>(
+    lanes: &mut [f64; GROUP_SIZE],
+    feed: &F,
+    of: impl Fn(&StepInput) -> f64,
+) {
     if F::PER_LANE {
         for (l, value) in lanes.iter_mut().enumerate() {
             *value = of(&feed.lane(l));
