@@ -283,6 +283,7 @@ impl Accumulator {
 /// terms are those of [`Accumulator::record`], and
 /// [`LaneAccumulator::finish`] hands each lane to [`Accumulator::finish`].
 #[derive(Clone, Copy, Debug)]
+#[cfg_attr(not(feature = "simd"), allow(dead_code))]
 pub(crate) struct LaneAccumulator<const N: usize> {
     pub(crate) final_omega: [f64; N],
     pub(crate) final_theta: [f64; N],
@@ -292,6 +293,7 @@ pub(crate) struct LaneAccumulator<const N: usize> {
     pub(crate) last_outside: [i64; N],
 }
 
+#[cfg_attr(not(feature = "simd"), allow(dead_code))]
 impl<const N: usize> LaneAccumulator<N> {
     /// Nothing recorded yet (the values of [`Accumulator::new`]).
     pub(crate) fn new() -> Self {

@@ -93,6 +93,9 @@
 //! (`Lane::run_group` of the scalar core) instead.
 //! Tests check every motor bit for bit against [`ClosedLoopConfig::run`].
 
+// without the `simd` feature the plan is never run (the scalar group loop takes every group)
+#![cfg_attr(not(feature = "simd"), allow(dead_code, unused_imports))]
+
 use plant::{GroupPlant, STATIC_LANES, VOLTAGE_LANES};
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
@@ -154,7 +157,7 @@ impl SimdLevel {
 
     /// The widest level this CPU runs (detected once, at run time).
     pub fn available() -> Self {
-        #[cfg(target_arch = "x86_64")]
+        #[cfg(all(target_arch = "x86_64", feature = "simd"))]
         {
             if pulp::x86::V4::is_available() {
                 return Self::Avx512;
@@ -315,10 +318,7 @@ fn plan<const M: usize, const R: usize>(
         ..shape
     };
     let lane = |l: usize| configs.get(l).or(configs.last()).unwrap_or(first);
-    let registers: Option<Vec<_>> = (0..R)
-        .map(|q| coefficients::<M>(q, &lane, shape.plant))
-        .collect();
-    let registers: [Coefficients<'_, M>; R] = registers?.try_into().ok()?;
+    let registers = every(|q| coefficients::<M>(q, &lane, shape.plant))?;
     let group = match shape.plant {
         PlantShape::Period => None,
         PlantShape::Substeps if voltage_driven(configs) => {
@@ -327,8 +327,7 @@ fn plan<const M: usize, const R: usize>(
                     core::array::from_fn(|j| lane(VOLTAGE_LANES * q + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
-            let [a, b, c, d] = [0, 1, 2, 3].map(plant);
-            Some(GroupPlant::Voltage([a?, b?, c?, d?]))
+            Some(GroupPlant::Voltage(every(plant)?))
         }
         PlantShape::Substeps => {
             // the plant of lanes 8p to 8p + 7
@@ -337,8 +336,7 @@ fn plan<const M: usize, const R: usize>(
                     core::array::from_fn(|j| lane(STATIC_LANES * p + j));
                 StaticPlant::lanes(&all_of(&each, |c| c.motor.static_plant())?)
             };
-            let [a, b] = [0, 1].map(plant);
-            Some(GroupPlant::Static([a?, b?]))
+            Some(GroupPlant::Static(every(plant)?))
         }
         PlantShape::Lugre => {
             let each: [&ClosedLoopConfig<f64>; GROUP_SIZE] = core::array::from_fn(lane);
@@ -347,6 +345,12 @@ fn plan<const M: usize, const R: usize>(
         }
     };
     Some((shape, registers, group))
+}
+
+/// `[part(0), ..., part(N - 1)]` if every part is there.
+fn every<T, const N: usize>(part: impl FnMut(usize) -> Option<T>) -> Option<[T; N]> {
+    let parts: Option<Vec<T>> = (0..N).map(part).collect();
+    parts?.try_into().ok()
 }
 
 /// Whether some config's plant is voltage-driven.
@@ -626,7 +630,7 @@ pub(crate) fn run_group(
     cancel: &Cancel,
 ) -> GroupRun {
     let group = (job, reference, configs, fields);
-    #[cfg(target_arch = "x86_64")]
+    #[cfg(all(target_arch = "x86_64", feature = "simd"))]
     {
         match job.simd.on_this_cpu() {
             SimdLevel::Avx512 => run_at::<8, 2, _>(pulp::x86::V4::try_new()?, group, rows, cancel),
@@ -634,7 +638,7 @@ pub(crate) fn run_group(
             SimdLevel::Scalar => None,
         }
     }
-    #[cfg(not(target_arch = "x86_64"))]
+    #[cfg(not(all(target_arch = "x86_64", feature = "simd")))]
     {
         let _ = (group, rows, cancel, plan::<4, 4>);
         None
@@ -642,7 +646,7 @@ pub(crate) fn run_group(
 }
 
 /// [`run_group`] in `R` registers of `M` lanes, in the context of `simd`.
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 fn run_at<const M: usize, const R: usize, S: pulp::Simd>(
     simd: S,
     (job, reference, configs, fields): Group<'_, '_>,
@@ -672,10 +676,10 @@ fn run_at<const M: usize, const R: usize, S: pulp::Simd>(
     })))
 }
 
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod feed;
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod low_speed;
 mod plant;
-#[cfg(target_arch = "x86_64")]
+#[cfg(all(target_arch = "x86_64", feature = "simd"))]
 mod run;
