@@ -14,7 +14,12 @@ medians are quoted:
   included: the time NumPy needs to write the same number of bytes.
 
 The ratio ``(recording - none) / copyto`` is what recording adds beyond the
-loop, in units of that memory time (target: at most 1.5).
+loop, in units of that memory time (target: at most 1.5). It is formed in
+each round from that round's own runs and the median over rounds is the
+figure: on a shared machine whose speed jumps between rounds (the loop alone
+was measured at 52 and at 90 ns a step within one run), a ratio of medians
+taken from different rounds moves by a factor of several, a paired one far
+less. The ratio of the medians is printed too.
 """
 
 from __future__ import annotations
@@ -85,8 +90,12 @@ def report(times: Dict[str, List[float]], work: int, unit: str, none_label: str)
     ratios = {}
     for k in ("four", "all"):
         added = ns[k] - ns["none"]
-        ratios[k] = added / ns[f"copyto {k}"]
+        paired = sorted((r - n) / c for r, n, c in zip(times[k], times["none"], times[f"copyto {k}"]))
+        ratios[k] = statistics.median(paired)
+        quartiles = statistics.quantiles(paired, n=4) if len(paired) > 1 else [paired[0]] * 3
         verdict = "meets" if ratios[k] <= TARGET else "misses"
-        print(f"- {count[k]} signals: recording adds {added:.2f} ns / {unit} to the loop, "
-              f"np.copyto takes {ns[f'copyto {k}']:.2f}: ratio {ratios[k]:.2f} ({verdict} the target <= {TARGET})")
+        print(f"- {count[k]} signals: ratio {ratios[k]:.2f} (median over rounds of (recording - loop) / "
+              f"np.copyto, each round its own; quartiles {quartiles[0]:.2f} ... {quartiles[2]:.2f}; "
+              f"{verdict} the target <= {TARGET}); from the medians: recording adds {added:.2f} ns / {unit}, "
+              f"np.copyto takes {ns[f'copyto {k}']:.2f}, ratio {added / ns[f'copyto {k}']:.2f}")
     return ratios
