@@ -14,7 +14,7 @@ steps, ``record="metrics"``.
 
 1. ``simulate_batch`` on 1 and 2 threads: wall time of the Rust loop
    (``result.loop_seconds``, building M configs included); this scenario
-   runs in the lane-parallel AVX2 kernel of ``stribeck-batch``, bit-identical
+   runs in the lane-parallel kernel of ``stribeck-batch`` (AVX-512 or AVX2), bit-identical
    to the core. Then on 1 thread the same pulse given per motor, as a
    ``(M, N)`` array of equal rows (``tau_ext`` of one row per motor: what
    per-motor inputs cost against the shared ``(N,)`` series; the copy of

@@ -3,12 +3,15 @@
 The loops run in Rust (crate ``stribeck-batch``) with the GIL released,
 spread over a pool of threads built for the call. Motor ``m``'s traces are
 bit-identical to ``stribeck.simulate`` of its own config, whatever the number
-of threads or chunks: in the common case (ideal current source, Coulomb and
-viscous friction, exact sensor, ``controller="none"`` or ``"velocity"``,
-``precision="f64"``) sixteen motors at a time run as lanes of packed AVX2
-arithmetic that performs the core's own floating-point operations in the
-core's order (a motor whose plant step needs the plant's substep logic takes
-that step through the core); every other config runs the core's step itself.
+of threads or chunks. With ``precision="f64"``, sixteen motors at a time run
+as lanes of packed AVX-512 or AVX2 arithmetic (the widest the CPU has,
+detected at run time; ``simd=`` limits it) that performs the core's own
+floating-point operations in the core's order: every controller mode,
+friction law, plant, sensor model and low-speed extension. Online adaptation,
+scaled units, f32, Q7.24 and a group of sixteen whose configs differ in
+structure run the core's step itself, motor by motor, with the same bits and
+several times slower; ``BatchResult.lane_parallel_motors`` and
+``BatchResult.simd`` tell which path a run took.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@
 //!
 //! There is no `unsafe` and no intrinsic here: the operations are loops over
 //! the `N` values, always inlined. Called from code compiled for a SIMD
-//! target (the batch kernel runs inside `pulp`'s AVX2 context), the
+//! target (the batch kernel runs inside `pulp`'s AVX-512 or AVX2 context), the
 //! optimiser makes each one a packed instruction (`vaddpd`, `vcmppd`,
 //! `vblendvpd`, `vmaxpd`, ...); elsewhere they are correct, only slower.
 

@@ -107,7 +107,7 @@ impl<const M: usize, const R: usize> pulp::WithSimd for GroupPeriod<'_, M, R> {
 
 /// A plant [`period`] steps: the core's `step` and the parts of [`State`]
 /// it integrates, in its order. (A trait, not a closure: a closure is not
-/// always inlined, and then runs without the AVX2 features.)
+/// always inlined, and then runs without the kernel's SIMD features.)
 trait Integrated<const N: usize> {
     const PARTS: [Part; 4];
     fn step(&self, x: &mut [Lanes<N>; 4], i: Lanes<N>, tau: Lanes<N>) -> MotorStep<Lanes<N>>;

@@ -152,7 +152,7 @@ impl<T: Real> LugrePlant<T> {
     /// A stage's solve: the current, then
     /// `(I - gh*M) [w, z] = [w_rhs + gh*(Kt*i + tau)/J, z_rhs]`.
     /// (A function, always inlined, where a closure was left a call outside
-    /// the kernel's AVX2 context.)
+    /// the kernel's SIMD context.)
     #[inline(always)]
     fn solve(&self, s: &Stage<T>, w_rhs: T, z_rhs: T, i_rhs: T) -> (T, T, T) {
         let gh = s.gh;
