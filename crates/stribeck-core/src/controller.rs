@@ -281,7 +281,7 @@ impl<T: Scalar> ControllerConfig<T> {
         ts: f64,
         scaling: Scaling,
     ) -> Result<Self, ConfigError> {
-        let s = &scaling;
+        let s = scaling.checked()?;
         let model = FrictionModel::new_scaled(&params.friction_model, params.zero_speed_band, s)?;
         // Shared or not, the RTOB's own filter is built (at the DOB's cutoff
         // when shared), so `rtob()` always describes the RTOB's filter.

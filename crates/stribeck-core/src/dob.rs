@@ -115,6 +115,7 @@ impl<T: Scalar> DobConfig<T> {
         cutoff_name: &'static str,
         scaling: &Scaling,
     ) -> Result<Self, ConfigError> {
+        let scaling = scaling.checked()?;
         let jn = positive(
             "observer.nominal_inertia",
             params.nominal_inertia,

@@ -879,6 +879,7 @@ impl<T: Scalar> FrictionModel<T> {
         zero_speed_band: f64,
         scaling: &Scaling,
     ) -> Result<Self, ConfigError> {
+        let scaling = scaling.checked()?;
         params.validate(FrictionRole::Model)?;
         let eps = positive(
             "friction_model.zero_speed_band",

@@ -63,8 +63,99 @@ impl Scaling {
     }
 }
 
+impl Scaling {
+    /// `self` if every base is finite and > 0 (a scaled constructor's first
+    /// check: a negative or zero base would flip or collapse the signals it
+    /// scales, and a coefficient scaled by it could overflow to an infinity
+    /// that the first step turns into NaN).
+    pub fn checked(&self) -> Result<&Self, ConfigError> {
+        positive("scaling.omega", self.omega, "finite and > 0 rad/s")?;
+        positive("scaling.theta", self.theta, "finite and > 0 rad")?;
+        positive("scaling.current", self.current, "finite and > 0 A")?;
+        positive("scaling.torque", self.torque, "finite and > 0 N*m")?;
+        Ok(self)
+    }
+}
+
 impl Default for Scaling {
     fn default() -> Self {
         Self::SI
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::{
+        Compensation, ControlMode, ControllerConfig, ControllerInput, ControllerState,
+    };
+    use crate::presets::{table1_controller, TS};
+    use crate::Q24;
+
+    fn with(field: usize, value: f64) -> Scaling {
+        let mut s = Scaling::from_ranges(400.0, 100.0, 2.0, 0.0589).unwrap();
+        *[&mut s.omega, &mut s.theta, &mut s.current, &mut s.torque][field] = value;
+        s
+    }
+
+    #[test]
+    fn a_base_not_finite_and_positive_is_refused_naming_it() {
+        let params = table1_controller(ControlMode::Velocity, Compensation::DobRtob);
+        let names = [
+            "scaling.omega",
+            "scaling.theta",
+            "scaling.current",
+            "scaling.torque",
+        ];
+        for (field, name) in names.into_iter().enumerate() {
+            for bad in [
+                0.0,
+                -0.0,
+                -128.0,
+                f64::NAN,
+                f64::INFINITY,
+                f64::NEG_INFINITY,
+            ] {
+                let e =
+                    ControllerConfig::<f32>::new_scaled(&params, TS, with(field, bad)).unwrap_err();
+                assert_eq!(e.parameter, name, "{bad}");
+                assert!(e.allowed.contains("> 0"), "{e}");
+                let e =
+                    ControllerConfig::<Q24>::new_scaled(&params, TS, with(field, bad)).unwrap_err();
+                assert_eq!(e.parameter, name, "{bad}");
+            }
+            // a valid base of any size is taken
+            assert!(ControllerConfig::<f64>::new_scaled(&params, TS, with(field, 3.5)).is_ok());
+        }
+    }
+
+    /// Found by the config fuzzer: a negative speed unit made the scaled
+    /// zero-speed band negative, the f32 ramp's gain -inf, and the first
+    /// step from rest `-inf * 0` = NaN in tau_ext_hat.
+    #[test]
+    fn the_fuzzed_negative_speed_unit_is_refused_and_si_still_steps() {
+        let params = crate::controller::ControllerParams {
+            zero_speed_band: 2.121_995_791e-314,
+            ..table1_controller(ControlMode::None, Compensation::DobRtob)
+        };
+        let s = Scaling {
+            omega: -128.0,
+            theta: 1.0,
+            current: 2.98,
+            torque: 2.98,
+        };
+        let e = ControllerConfig::<f32>::new_scaled(&params, TS, s).unwrap_err();
+        assert_eq!(e.parameter, "scaling.omega");
+        // in SI units the band is positive: refused as too narrow for f32, or built and finite
+        match ControllerConfig::<f32>::new_scaled(&params, TS, Scaling::SI) {
+            Ok(c) => {
+                let out = c.step(&mut ControllerState::default(), &ControllerInput::default());
+                assert!(
+                    out.tau_ext_hat.is_finite() && out.current.is_finite(),
+                    "{out:?}"
+                );
+            }
+            Err(e) => assert_eq!(e.parameter, "friction_model.zero_speed_band", "{e}"),
+        }
     }
 }
