@@ -214,7 +214,9 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
         omega_ref: Signal::Constant(1.0),
         ..Inputs::default()
     };
-    let (motors, steps) = (40, 3000);
+    // (the unstable motors leave the range at step 14; 1000 steps are more
+    // than two of the kernel's chunks, so NaN mode runs on past a check)
+    let (motors, steps) = (40, 1000);
     for variant in Variant::ALL {
         let mut kp = vec![0.01; motors];
         kp[23] = 1e3;

@@ -586,15 +586,30 @@ fn check(seed: u64) -> [usize; 5] {
 
 #[test]
 fn kernel_is_bit_identical_to_the_core_on_random_motors() {
-    let mut counts = [0; 5];
-    // fewer in a debug build (CI's `cargo test`: about 4 s a seed there,
-    // with the lanes' code unoptimised), ten times as many with --release
+    // fewer in a debug build (CI's `cargo test`: 4 to 10 s a seed there,
+    // with the lanes' code unoptimised), ten times as many with --release;
+    // the even and the odd seeds on two threads side by side (the debug
+    // build's longest test), their counts summed
     let seeds = if cfg!(debug_assertions) { 24 } else { 240 };
-    for seed in 0..seeds {
-        for (total, n) in counts.iter_mut().zip(check(seed)) {
-            *total += n;
+    let half = |parity: u64| {
+        let mut counts = [0; 5];
+        for seed in (parity..seeds).step_by(2) {
+            for (total, n) in counts.iter_mut().zip(check(seed)) {
+                *total += n;
+            }
         }
-    }
+        counts
+    };
+    let halves = std::thread::scope(|s| {
+        let odd = s.spawn(|| half(1));
+        let even = half(0);
+        (even, odd.join())
+    });
+    let (even, odd) = match halves {
+        (even, Ok(odd)) => (even, odd),
+        (_, Err(panic)) => std::panic::resume_unwind(panic),
+    };
+    let counts: [usize; 5] = core::array::from_fn(|k| even[k] + odd[k]);
     let [fast, fast_bumped, fast_lugre, fast_extended, all] = counts;
     eprintln!(
         "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the \
