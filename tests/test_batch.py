@@ -216,17 +216,18 @@ def test_bad_input_is_named(table1, monkeypatch):
     speed_filter=st.sampled_from([None, None, 800.0]),
     delay=st.booleans(),
     plant=st.sampled_from(["coulomb", "coulomb", "stribeck", "lag", "lugre"]),
+    adapts=st.sampled_from([False, False, True]),
     seed=st.integers(0, 2**32 - 1),
 )
 def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation, low_speed, method, own_rtob,
                                                        asymmetric, noise, limit, encoder, velocity,
-                                                       speed_filter, delay, plant, seed):
+                                                       speed_filter, delay, plant, adapts, seed):
     """The lane-parallel kernel against stribeck.simulate, every trace bit for bit: stick, breakaway,
     reversals, saturation, noise, an encoder's counts and the speed from their difference, a
     computation delay; the plant an ideal current source with Coulomb + viscous friction (the
     whole-period step), a Stribeck bump or a current lag (the substeps) or LuGre friction; every
     compensation (the LuGre observer too) under every zero-speed rule (the low-speed extensions run in
-    the kernel as well)."""
+    the kernel as well), adapting the friction model or not (the adapted estimates are traces too)."""
     table1 = stribeck.paper_table1()
     rng = np.random.default_rng(seed)
     friction = replace(table1.friction, coulomb_negative=table1.friction.coulomb * 1.3,
@@ -242,6 +243,9 @@ def test_lane_kernel_is_bit_identical_on_random_configs(controller, compensation
     if low_speed == "demand" and controller == "none":
         low_speed = "ramp"  # "demand" follows the velocity loop's demand
     cfg = replace(cfg, low_speed=low_speed, demand_band=None if seed % 3 else 0.02)
+    if adapts:
+        cfg = replace(cfg, adaptation=stribeck.Adaptation(memory=float(rng.uniform(0.02, 0.1)),
+                                                          speed=float(rng.uniform(2.0, 15.0))))
     if compensation == "lugre":  # the observer's own bristles (a LuGre plant's are replaced below)
         cfg = replace(cfg, friction_model=replace(friction, model="lugre", bristle_stiffness=80.0,
                                                   bristle_damping=0.02))
@@ -279,8 +283,8 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     """Groups of GROUP_SIZE motors: the first without a Stribeck bump (kernel: the whole-period step),
     the second with one in every other motor (the two plants' steps in one group: scalar loop), the last
     partial one without; a Stribeck config (kernel: the substeps) and a LuGre plant (kernel: the LuGre
-    substeps) and the LuGre observer with the "demand" rule run every motor in the kernel, f32 and
-    adaptation none."""
+    substeps), the LuGre observer with the "demand" rule and adaptation run every motor in the kernel,
+    f32 none."""
     size = stribeck._native.GROUP_SIZE
     motors = 2 * size + 3
     static = np.full(motors, table1.friction.coulomb)
@@ -298,7 +302,7 @@ def test_lane_parallel_motors_counts_the_groups_the_kernel_took(table1):
     assert stribeck.simulate_batch(observer, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
     adapting = replace(table1, controller="velocity", compensation="model",
                        adaptation=stribeck.Adaptation(memory=0.05, speed=5.0))
-    assert stribeck.simulate_batch(adapting, 0.01, motors=motors).lane_parallel_motors == 0
+    assert stribeck.simulate_batch(adapting, 0.01, motors=motors).lane_parallel_motors == (motors if KERNEL else 0)
 
 
 def test_every_simd_level_gives_the_same_bits(table1):

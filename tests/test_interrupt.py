@@ -31,8 +31,7 @@ pytestmark = pytest.mark.skipif(sys.platform == "win32", reason="POSIX signals")
 # period (a current lag: an ideal-current plant at rest takes each period
 # in one step), a batch of 1000 motors on one thread through the lane kernel
 # (metrics only), and one recording a trace through the scalar group loop
-# (online adaptation of the friction model is outside the kernel's fast
-# case; the LuGre plant makes each period long).
+# (`simd="scalar"`; the LuGre plant's 10000 substeps make each period long).
 RUNS = {
     "simulate": (
         "stribeck.simulate(replace(cfg, motor=replace(cfg.motor, electrical='lag'), substeps=10000), 15.0)"
@@ -42,7 +41,7 @@ RUNS = {
         "stribeck.simulate_batch(replace(cfg, friction=replace(cfg.friction, model='lugre', "
         "bristle_stiffness=50.0, bristle_damping=0.05), controller='velocity', compensation='model', "
         "adaptation=stribeck.Adaptation(memory=0.05, speed=5.0), substeps=10000), "
-        "1.0, motors=16, signals=['omega'], threads=2)"
+        "1.0, motors=16, signals=['omega'], threads=2, simd='scalar')"
     ),
 }
 

@@ -7,8 +7,8 @@ of threads or chunks. With ``precision="f64"``, sixteen motors at a time run
 as lanes of packed AVX-512 or AVX2 arithmetic (the widest the CPU has,
 detected at run time; ``simd=`` limits it) that performs the core's own
 floating-point operations in the core's order: every controller mode,
-friction law, plant, sensor model and low-speed extension. Online adaptation,
-scaled units, f32, Q7.24 and a group of sixteen whose configs differ in
+friction law, plant, sensor model and low-speed extension, online adaptation
+too. Scaled units, f32, Q7.24 and a group of sixteen whose configs differ in
 structure run the core's step itself, motor by motor, with the same bits and
 several times slower; ``BatchResult.lane_parallel_motors`` and
 ``BatchResult.simd`` tell which path a run took.

@@ -15,8 +15,8 @@
 //! - through the lane-parallel [`kernel`] when the CPU has AVX-512 or AVX2
 //!   (detected at run time; [`Job::simd`] may limit it) and every config of
 //!   the group is in its fast case (see the kernel's docs: every loop,
-//!   compensation, zero-speed rule, sensor and plant, in SI units, without
-//!   adaptation). The motors of
+//!   compensation, zero-speed rule, sensor and plant, with or without
+//!   adaptation, in SI units). The motors of
 //!   the group are lanes of packed `f64` registers (structure of arrays, eight
 //!   motors per `zmm` register, four per `ymm`) and each control period is one branch-free
 //!   block of the core's own floating-point operations, in the core's order;
@@ -26,7 +26,7 @@
 //!   lanes too. It is several times faster per motor-step than the scalar
 //!   loop; the README's table of measured figures gives the numbers and
 //!   `benches/batch.py` reproduces them.
-//! - otherwise (adaptation, scaled units, a group that mixes structures; `f32` and Q7.24 controllers;
+//! - otherwise (scaled units, a group that mixes structures; `f32` and Q7.24 controllers;
 //!   a CPU without AVX2, or `Job::simd` = [`SimdLevel::Scalar`]) through the scalar group loop, which steps the
 //!   motors of the group in lock-step with the core's `step`.
 //!

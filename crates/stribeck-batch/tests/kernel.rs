@@ -22,9 +22,11 @@
 //! `sigma1` in [0, 0.1] N*m*s/rad) with an ideal source or a lag, with 1, 3
 //! or 10 substeps. The friction models are Coulomb + viscous or (in none, some or
 //! all motors of a seed) have a Stribeck bump of their own velocity and
-//! exponent. Some seeds add motors the kernel does not take in their group
-//! (another plant, another sensor structure, another loop) to check that
-//! mixed batches stay exact (adaptation among them: the scalar core's).
+//! exponent. Some seeds adapt every motor's friction model (each its own
+//! memory, band and speed). Some seeds add motors the kernel does not take
+//! in their group (another plant, another sensor structure, another loop,
+//! adaptation in a group that has none) to check that mixed batches stay
+//! exact.
 //! Some give the torque, the speed or angle
 //! reference or the noise one series per motor (`Job::per_motor`) instead of
 //! one shared series: each motor must then match the single run of its own.
@@ -80,6 +82,9 @@ struct Structure {
     /// The plant's electrical model and friction law, and its substeps.
     plant: Plant,
     substeps: u32,
+    /// The controllers adapt their friction model (each its own memory,
+    /// band and speed).
+    adapts: bool,
 }
 
 #[derive(Clone, Copy, Debug, PartialEq)]
@@ -143,6 +148,7 @@ fn structure(rng: &mut Rng) -> Structure {
             Plant::LugreLag,
         ]),
         substeps: rng.pick(&[1, 3, 10, 10]),
+        adapts: rng.chance(0.2),
     };
     // "demand" follows the velocity loop; friction_from_reference is "reference"
     let low_speed = match s.low_speed {
@@ -178,7 +184,8 @@ fn motor(
     let lugre =
         matches!(s.plant, Plant::Lugre | Plant::LugreLag) || s.compensation == Compensation::Lugre;
     // (LuGre friction needs Tc > 0: g(omega) divides its relaxation rate)
-    let tc = if rng.chance(0.1) && !lugre {
+    // (and so does adaptation: the fit is normalised by the breakaway torque)
+    let tc = if rng.chance(0.1) && !lugre && !s.adapts {
         0.0
     } else {
         rng.uniform(0.5e-3, 8e-3)
@@ -228,7 +235,7 @@ fn motor(
         friction.stribeck_exponent = rng.pick(&[2.0, 2.0, 1.0, 0.7, 3.5]);
     }
     let mut mode = s.mode;
-    let mut adapts = false;
+    let mut adapts = s.adapts;
     if odd {
         match rng.next() % 5 {
             // another plant: the whole-period step among substeps, or
@@ -242,8 +249,8 @@ fn motor(
             1 => sensor.computation_delay = !s.delay,
             // a group of mixed sensors is not the kernel's
             2 => sensor.counts_per_revolution = if s.encoder { 0 } else { 4096 },
-            // adaptation is the scalar core's
-            3 if tc > 0.0 => adapts = true,
+            // a group of adapting and fixed models is not the kernel's
+            3 if tc > 0.0 => adapts = !s.adapts,
             // a group of mixed loops is not the kernel's
             _ if mode == ControlMode::Position => mode = ControlMode::Velocity,
             _ => mode = ControlMode::Position,
@@ -368,10 +375,13 @@ fn motor(
         } else {
             Some(rng.uniform(1e-3, 0.05))
         },
-        adaptation: adapts.then_some(AdaptationParams {
-            memory: 0.05,
-            band: 0.5,
-            speed: 5.0,
+        adaptation: adapts.then(|| {
+            let band = rng.uniform(0.05, 1.0);
+            AdaptationParams {
+                memory: rng.uniform(0.02, 0.2),
+                band,
+                speed: band * rng.uniform(2.0, 20.0),
+            }
         }),
         current_limit: if rng.chance(0.3) {
             f64::INFINITY
@@ -420,9 +430,9 @@ fn bits(m: &stribeck_batch::Metrics) -> Vec<u64> {
     m.values().iter().map(|v| v.to_bits()).collect()
 }
 
-/// Groups: in the kernel, of those with a bumped model, LuGre plants and
-/// a low-speed extension, and all.
-fn check(seed: u64) -> [usize; 5] {
+/// Groups: in the kernel, of those with a bumped model, LuGre plants, a
+/// low-speed extension and adaptation, and all.
+fn check(seed: u64) -> [usize; 6] {
     let mut rng = Rng(seed);
     let s = structure(&mut rng);
     let motors = 1 + rng.next() as usize % 20;
@@ -534,6 +544,11 @@ fn check(seed: u64) -> [usize; 5] {
         .iter()
         .filter(|g| extended(g) && kernel::takes(g))
         .count();
+    let adapting = |g: &&[ClosedLoopConfig<f64>]| g.iter().any(|c| c.controller.adapts());
+    let fast_adapting = groups
+        .iter()
+        .filter(|g| adapting(g) && kernel::takes(g))
+        .count();
     // the widest level this CPU has on one thread, AVX2 on two (with
     // AVX-512, both widths of the kernel; the same bits at each)
     let levels = [SimdLevel::available(), SimdLevel::Avx2];
@@ -581,7 +596,14 @@ fn check(seed: u64) -> [usize; 5] {
             );
         }
     }
-    [fast, fast_bumped, fast_lugre, fast_extended, groups.len()]
+    [
+        fast,
+        fast_bumped,
+        fast_lugre,
+        fast_extended,
+        fast_adapting,
+        groups.len(),
+    ]
 }
 
 #[test]
@@ -592,7 +614,7 @@ fn kernel_is_bit_identical_to_the_core_on_random_motors() {
     // build's longest test), their counts summed
     let seeds = if cfg!(debug_assertions) { 24 } else { 240 };
     let half = |parity: u64| {
-        let mut counts = [0; 5];
+        let mut counts = [0; 6];
         for seed in (parity..seeds).step_by(2) {
             for (total, n) in counts.iter_mut().zip(check(seed)) {
                 *total += n;
@@ -609,11 +631,12 @@ fn kernel_is_bit_identical_to_the_core_on_random_motors() {
         (even, Ok(odd)) => (even, odd),
         (_, Err(panic)) => std::panic::resume_unwind(panic),
     };
-    let counts: [usize; 5] = core::array::from_fn(|k| even[k] + odd[k]);
-    let [fast, fast_bumped, fast_lugre, fast_extended, all] = counts;
+    let counts: [usize; 6] = core::array::from_fn(|k| even[k] + odd[k]);
+    let [fast, fast_bumped, fast_lugre, fast_extended, fast_adapting, all] = counts;
     eprintln!(
         "{fast} of {all} groups took the kernel, {fast_bumped} with a Stribeck bump in the \
-         model, {fast_lugre} with LuGre plants, {fast_extended} with a low-speed extension"
+         model, {fast_lugre} with LuGre plants, {fast_extended} with a low-speed extension, \
+         {fast_adapting} adapting"
     );
     // most groups must have gone through the kernel, or this tests nothing;
     // models with a Stribeck bump among them
@@ -633,6 +656,10 @@ fn kernel_is_bit_identical_to_the_core_on_random_motors() {
         assert!(
             fast_extended * 5 >= fast,
             "{fast_extended} of {fast} groups in the kernel had a low-speed extension"
+        );
+        assert!(
+            fast_adapting > 0,
+            "no group in the kernel adapted its friction model"
         );
     }
 }
@@ -705,7 +732,7 @@ fn the_benchmark_scenario_takes_the_kernel() {
 /// LuGre plants take the kernel under `dob_rtob` (the first group) and
 /// under the LuGre observer with the `"demand"` rule (the last three
 /// motors), both bit for bit, the bristle state recorded; with adaptation
-/// the group is the scalar core's.
+/// too.
 #[test]
 fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
     let params: Vec<_> = (0..kernel::GROUP_SIZE + 3)
@@ -753,7 +780,7 @@ fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
         ..controller
     };
     let adapting = build(&(motor, adapting, sensor), 10).unwrap();
-    assert!(!kernel::takes(&[adapting]));
+    assert_eq!(kernel::takes(&[adapting]), kernel::available());
     let steps = 3000;
     let mut rng = Rng(7);
     let tau = torque(&mut rng, steps);
@@ -765,11 +792,108 @@ fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
         omega_ref: Signal::Series(&omega_ref),
         ..Inputs::default()
     };
-    let options = MetricOptions {
-        ts: TS,
-        at: None,
-        settling_band: 0.02,
+    let samples = recorded_runs_match_the_core(&params, &configs, steps, &inputs);
+    for (m, (samples, recorded)) in samples.iter().enumerate() {
+        assert!(
+            samples.iter().any(|x| x.z != 0.0),
+            "motor {m}: the bristles moved"
+        );
+        let z = &recorded[Field::Z.index()];
+        assert!(z.iter().any(|z| *z != 0.0), "motor {m}: z recorded");
+    }
+}
+
+/// Adapting controllers (the `"demand"` rule, models 30 % off the plants'
+/// friction, each motor its own inertia and friction) take the kernel and
+/// match the core bit for bit, the adapted estimates recorded at every step;
+/// and the fit does what it is for: after running both ways, every
+/// motor's adapted Coulomb friction is closer to its plant's than its model
+/// started (within 30 % of the error it started with; 0.02 % forward and
+/// 3 to 5 % backward after this run), in both directions.
+#[test]
+fn adapting_groups_take_the_kernel_bit_for_bit_and_learn_the_friction() {
+    let motors = kernel::GROUP_SIZE + 5;
+    let params: Vec<_> = (0..motors)
+        .map(|m| {
+            let scale = 0.7 + 0.03 * m as f64;
+            let mut motor = presets::table1_motor();
+            motor.inertia *= scale;
+            let f = &mut motor.friction;
+            f.positive.coulomb *= scale;
+            f.positive.breakaway = 1.4 * f.positive.coulomb;
+            f.negative.coulomb *= 1.2 * scale;
+            f.negative.breakaway = 1.3 * f.negative.coulomb;
+            let mut controller = ControllerParams {
+                low_speed: LowSpeed::Demand,
+                adaptation: Some(AdaptationParams {
+                    memory: 0.05 + 0.002 * m as f64,
+                    band: 0.2,
+                    speed: 4.0,
+                }),
+                ..presets::table1_controller(ControlMode::Velocity, Compensation::DobRtob)
+            };
+            controller.observer.nominal_inertia = motor.inertia;
+            let model = &mut controller.friction_model;
+            *model = motor.friction;
+            // Tc and B off, the Stribeck excess Ts - Tc right (the fit
+            // takes it as known)
+            for d in [&mut model.positive, &mut model.negative] {
+                let excess = d.breakaway - d.coulomb;
+                d.coulomb *= 1.3;
+                d.breakaway = d.coulomb + excess;
+                d.viscous *= 1.3;
+            }
+            (motor, controller, SensorParams::default())
+        })
+        .collect();
+    let configs: Vec<_> = params.iter().map(|p| build(p, 10).unwrap()).collect();
+    assert!(configs.iter().all(|c| c.controller.adapts()));
+    for group in configs.chunks(kernel::GROUP_SIZE) {
+        assert_eq!(kernel::takes(group), kernel::available());
+    }
+    // (the table's velocity loop takes 0.2 s to reach the speed)
+    let steps = 12_000;
+    let omega_ref: Vec<f64> = (0..steps)
+        .map(|k| if k < 4800 { 3.0 } else { -3.0 })
+        .collect();
+    let inputs = Inputs {
+        omega_ref: Signal::Series(&omega_ref),
+        ..Inputs::default()
     };
+    let runs = recorded_runs_match_the_core(&params, &configs, steps, &inputs);
+    for (m, (_, recorded)) in runs.iter().enumerate() {
+        let (plant, model) = (&params[m].0.friction, &params[m].1.friction_model);
+        for (field, truth, start) in [
+            (
+                Field::CoulombHat,
+                plant.positive.coulomb,
+                model.positive.coulomb,
+            ),
+            (
+                Field::CoulombHatNegative,
+                plant.negative.coulomb,
+                model.negative.coulomb,
+            ),
+        ] {
+            let learnt = *recorded[field.index()].last().unwrap();
+            assert!(
+                (learnt - truth).abs() < 0.3 * (start - truth).abs(),
+                "motor {m} {field:?}: {learnt} from {start}, the plant's {truth}"
+            );
+        }
+    }
+}
+
+/// Runs `configs` (built from `params` with 10 substeps) as one batch on two
+/// threads, every field recorded, and checks every motor's record against
+/// the single run of its config bit for bit; returns each motor's samples of
+/// the single run and the batch's rows (row `f.index()` is field `f`).
+fn recorded_runs_match_the_core(
+    params: &[(MotorParams, ControllerParams, SensorParams)],
+    configs: &[ClosedLoopConfig<f64>],
+    steps: usize,
+    inputs: &Inputs<'_>,
+) -> Vec<(Vec<Sample>, Vec<Vec<f64>>)> {
     let fields: Vec<Field> = Field::ALL.to_vec();
     let motors = params.len();
     let mut out = vec![vec![f64::NAN; motors * steps]; fields.len()];
@@ -780,22 +904,26 @@ fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
     let job = Job {
         motors,
         steps,
-        inputs,
+        inputs: *inputs,
         per_motor: Default::default(),
-        metrics: options,
+        metrics: MetricOptions {
+            ts: TS,
+            at: None,
+            settling_band: 0.02,
+        },
         threads: 2,
         on_divergence: stribeck_batch::OnDivergence::Stop,
-        simd: stribeck_batch::SimdLevel::default(),
+        simd: SimdLevel::default(),
     };
     simulate(&job, |m| build(&params[m], 10), Some(recording)).unwrap();
-    let z = fields.iter().position(|f| *f == Field::Z).unwrap();
+    let mut runs = Vec::new();
     for (m, config) in configs.iter().enumerate() {
         let mut state = ClosedLoopState::default();
         let mut samples = Vec::new();
         config
-            .run(&mut state, steps, &inputs, |_, x| samples.push(*x))
+            .run(&mut state, steps, inputs, |_, x| samples.push(*x))
             .unwrap();
-        assert!(samples.iter().any(|x| x.z != 0.0), "the bristles moved");
+        let mut recorded = Vec::new();
         for (j, field) in fields.iter().enumerate() {
             let row = &out[j][m * steps..(m + 1) * steps];
             for (k, (got, x)) in row.iter().zip(&samples).enumerate() {
@@ -805,7 +933,9 @@ fn lugre_plants_and_lugre_observers_take_the_kernel_bit_for_bit() {
                     "motor {m} {field:?} step {k}"
                 );
             }
+            recorded.push(row.to_vec());
         }
-        assert!(out[z][m * steps..(m + 1) * steps].iter().any(|v| *v != 0.0));
+        runs.push((samples, recorded));
     }
+    runs
 }

@@ -40,8 +40,11 @@
 
 use crate::dob::{DobConfig, DobState};
 use crate::error::{coefficient, positive, ConfigError, COEFFICIENT_RANGE};
-use crate::friction::{split_gain, split_product, DirectionModel, FrictionModel, FrictionParams};
-use crate::scalar::Scalar;
+use crate::friction::{
+    split_gain, split_product, DirectionModel, FrictionParams, ModelView, StribeckShape,
+};
+use crate::lanes::{LaneCounts, Lanes};
+use crate::scalar::{Number, Scalar};
 use crate::scaling::Scaling;
 
 /// What the adaptation is built from, SI units.
@@ -61,9 +64,11 @@ const STEP: f64 = 0.2;
 /// Upper bound of each normalised line value `F/T_ref` (projection).
 const LINE_MAX: f64 = 4.0;
 
-/// The adaptation built for a controller.
+/// The adaptation's law, per control period, in any [`Number`]: one
+/// controller's (a [`Scalar`]) or lanes of controllers', each lane its own
+/// ([`AdaptationLaw::lanes`]). Every value is in the controller's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
-pub struct AdaptationConfig<T> {
+pub struct AdaptationLaw<T: Number> {
     band: T,
     cap: T,
     /// `x = (|omega| - band) * x_gain[0] * x_gain[1]`.
@@ -80,15 +85,22 @@ pub struct AdaptationConfig<T> {
     viscous_gain: T,
     /// `omega_1` in speed units.
     band_speed: T,
-    settle_periods: u32,
+    settle_periods: T::Count,
     initial: [[T; 2]; 2],
+}
+
+/// The adaptation built for a controller: its [`AdaptationLaw`] and what
+/// turns the fit back into SI units.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct AdaptationConfig<T: Number> {
+    law: AdaptationLaw<T>,
     /// SI: `T_ref` (N*m), `omega_1`, `omega_2` (rad/s).
     si: [f64; 3],
 }
 
-/// The adaptation's memory.
+/// The adaptation's memory (of one controller, or per lane).
 #[derive(Clone, Copy, Debug, Default, PartialEq)]
-pub struct AdaptationState<T> {
+pub struct AdaptationState<T: Number> {
     /// `[F1, F2] / T_ref` per direction `[positive, negative]`.
     pub line: [[T; 2]; 2],
     /// `[R11, R12, R22]` per direction.
@@ -98,10 +110,11 @@ pub struct AdaptationState<T> {
     /// `Q` of the two regressors and of `kappa`.
     pub filtered: [DobState<T>; 3],
     /// Periods on one side of the band (saturates).
-    pub settled: u32,
-    /// The side: `true` for forward.
-    pub forward: bool,
-    /// Whether `line` holds values (false after a reset: it starts from the model).
+    pub settled: T::Count,
+    /// The side: set for forward.
+    pub forward: T::Mask,
+    /// Whether `line` holds values (false after a reset: it starts from the
+    /// model; lanes are reset together).
     pub primed: bool,
 }
 
@@ -167,7 +180,7 @@ impl<T: Scalar> AdaptationConfig<T> {
                 T::from_f64((d.coulomb + d.viscous * speed) / reference),
             ]
         };
-        Ok(Self {
+        let law = AdaptationLaw {
             band: named("adaptation.band", band / w)?,
             cap: named("adaptation.speed", 2.0 * speed / w)?,
             x_gain,
@@ -188,17 +201,55 @@ impl<T: Scalar> AdaptationConfig<T> {
                 }
             },
             initial: [line(&model.positive), line(&model.negative)],
+        };
+        Ok(Self {
+            law,
             si: [reference, band, speed],
         })
     }
 
-    /// The magnitudes the model uses now: the model's Stribeck excess with
-    /// the adapted `Tc` and `B` (the model's own before the first step).
+    /// The law the controller's step runs.
+    #[inline(always)]
+    pub fn law(&self) -> &AdaptationLaw<T> {
+        &self.law
+    }
+
+    /// The adapted `Tc` and `B` in SI units.
+    pub fn adapted(&self, state: &AdaptationState<T>) -> AdaptedFriction {
+        self.adapted_line(if state.primed {
+            &state.line
+        } else {
+            &self.law.initial
+        })
+    }
+
+    /// `Tc` and `B` in SI units of the fitted `line` (`[F1, F2]/T_ref` per
+    /// direction, [`AdaptationState::line`]).
+    pub fn adapted_line(&self, line: &[[T; 2]; 2]) -> AdaptedFriction {
+        let [reference, band, speed] = self.si;
+        let mut out = AdaptedFriction::default();
+        for (k, [f1, f2]) in line.iter().enumerate() {
+            let (f1, f2) = (f1.to_f64() * reference, f2.to_f64() * reference);
+            let viscous = (f2 - f1) / (speed - band);
+            if let (Some(c), Some(v)) = (out.coulomb.get_mut(k), out.viscous.get_mut(k)) {
+                *c = f1 - viscous * band;
+                *v = viscous;
+            }
+        }
+        out
+    }
+}
+
+// The law, written once for a controller and for lanes of them.
+impl<T: Number> AdaptationLaw<T> {
+    /// The magnitudes the model uses now: the model's own (`[positive,
+    /// negative]`, their Stribeck excess kept) with the adapted `Tc` and `B`
+    /// (the model's own before the first step).
     #[inline]
     pub fn directions(
         &self,
         state: &mut AdaptationState<T>,
-        model: &FrictionModel<T>,
+        own: [&DirectionModel<T>; 2],
     ) -> [DirectionModel<T>; 2] {
         if !state.primed {
             state.line = self.initial;
@@ -215,110 +266,139 @@ impl<T: Scalar> AdaptationConfig<T> {
             }
         };
         let [lp, ln] = &state.line;
-        [
-            direction(lp, &model.positive),
-            direction(ln, &model.negative),
-        ]
+        let [positive, negative] = own;
+        [direction(lp, positive), direction(ln, negative)]
     }
 
     /// One period: filters the regressors and, while the rotor slides
     /// outside the band, takes the sample `tau_dis_hat` (torque units) at the
-    /// measured speed `omega` and moves the line one step towards the fit.
+    /// measured speed `omega` and moves the line of its direction one step
+    /// towards the fit. `model` is the friction model with its own
+    /// magnitudes (its Stribeck part is the known `kappa`).
     #[inline]
-    pub fn update(
+    pub fn update<S: StribeckShape<T>>(
         &self,
         state: &mut AdaptationState<T>,
         dob: &DobConfig<T>,
-        model: &FrictionModel<T>,
+        model: &ModelView<'_, T, S>,
         omega: T,
         tau_dis_hat: T,
     ) {
-        let forward = omega >= T::ZERO;
-        let speed = omega.abs_val();
+        let forward = omega.cmp_ge(T::ZERO);
+        // `|omega|` as `Scalar::abs_val` takes it (-0 stays -0)
+        let speed = T::select(omega.cmp_lt(T::ZERO), -omega, omega);
         let x = T::settle(split_product(speed - self.band, &self.x_gain));
         let one_minus_x = T::ONE - x;
-        let (r1, r2) = if forward {
-            (one_minus_x, x)
-        } else {
-            (-one_minus_x, -x)
-        };
-        let d = if forward {
-            &model.positive
-        } else {
-            &model.negative
-        };
-        let known = if model.has_stribeck {
-            let excess = T::settle(split_product(d.stribeck_excess, &self.per_reference));
-            let k = T::settle(excess.mul_acc(model.shape(speed)));
-            if forward {
-                k
-            } else {
-                -k
-            }
-        } else {
+        let r1 = T::select(forward, one_minus_x, -one_minus_x);
+        let r2 = T::select(forward, x, -x);
+        let bump = model.shape.bump();
+        let known = if T::all(!bump) {
             T::ZERO
+        } else {
+            let d = model.direction(omega);
+            let excess = T::settle(split_product(d.stribeck_excess, &self.per_reference));
+            let k = T::settle(excess.mul_acc(model.shape.phi(omega)));
+            T::select(bump, T::select(forward, k, -k), T::ZERO)
         };
         let [f1, f2, fk] = &mut state.filtered;
         let phi1 = dob.smooth(f1, r1);
         let phi2 = dob.smooth(f2, r2);
         let kappa = dob.smooth(fk, known);
-        let sliding = speed > self.band && speed <= self.cap;
-        if sliding && forward == state.forward {
-            state.settled = state.settled.saturating_add(1);
-        } else {
-            state.settled = 0;
-        }
+        let sliding = speed.cmp_gt(self.band) & speed.cmp_le(self.cap);
+        let same_side = (forward & state.forward) | (!forward & !state.forward);
+        state.settled = T::count_while(state.settled, sliding & same_side);
         state.forward = forward;
-        if !sliding || state.settled <= self.settle_periods {
+        let take = sliding & T::count_above(state.settled, self.settle_periods);
+        if !T::any(take) {
             return;
         }
         let target = T::settle(split_product(tau_dis_hat, &self.per_reference)) - kappa;
-        let side = usize::from(!forward);
-        let (Some(r), Some(b), Some(th)) = (
-            state.information.get_mut(side),
-            state.moment.get_mut(side),
-            state.line.get_mut(side),
-        ) else {
-            return;
-        };
         let forget = |old: T, new: T| T::settle(self.keep.mul_acc(old) + self.eps.mul_acc(new));
-        let [r11, r12, r22] = *r;
-        *r = [
+        let [r11, r12, r22] = side(forward, &state.information);
+        let r = [
             forget(r11, phi1 * phi1),
             forget(r12, phi1 * phi2),
             forget(r22, phi2 * phi2),
         ];
-        let [b1, b2] = *b;
-        *b = [forget(b1, phi1 * target), forget(b2, phi2 * target)];
-        let [r11, r12, r22] = *r;
-        let [b1, b2] = *b;
-        let [t1, t2] = *th;
+        let [b1, b2] = side(forward, &state.moment);
+        let b = [forget(b1, phi1 * target), forget(b2, phi2 * target)];
+        let [r11, r12, r22] = r;
+        let [b1, b2] = b;
+        let [t1, t2] = side(forward, &state.line);
         let g1 = T::settle(b1.acc() - r11.mul_acc(t1) - r12.mul_acc(t2));
         let g2 = T::settle(b2.acc() - r12.mul_acc(t1) - r22.mul_acc(t2));
-        *th = [
+        let th = [
             T::clamp_acc_to(t1.acc() + self.step.mul_acc(g1), T::ZERO, self.line_max),
             T::clamp_acc_to(t2.acc() + self.step.mul_acc(g2), T::ZERO, self.line_max),
         ];
+        store(forward, take, r, &mut state.information);
+        store(forward, take, b, &mut state.moment);
+        store(forward, take, th, &mut state.line);
     }
+}
 
-    /// The adapted `Tc` and `B` in SI units.
-    pub fn adapted(&self, state: &AdaptationState<T>) -> AdaptedFriction {
-        let [reference, band, speed] = self.si;
-        let line = if state.primed {
-            state.line
-        } else {
-            self.initial
-        };
-        let mut out = AdaptedFriction::default();
-        for (k, [f1, f2]) in line.iter().enumerate() {
-            let (f1, f2) = (f1.to_f64() * reference, f2.to_f64() * reference);
-            let viscous = (f2 - f1) / (speed - band);
-            if let (Some(c), Some(v)) = (out.coulomb.get_mut(k), out.viscous.get_mut(k)) {
-                *c = f1 - viscous * band;
-                *v = viscous;
+/// The values of the side `forward` picks (`[positive, negative]`; lanes
+/// each their own).
+#[inline(always)]
+fn side<T: Number, const K: usize>(forward: T::Mask, pair: &[[T; K]; 2]) -> [T; K] {
+    let [positive, negative] = pair;
+    let mut lanewise = *negative;
+    for (v, p) in lanewise.iter_mut().zip(positive) {
+        *v = T::select(forward, *p, *v);
+    }
+    T::pick(forward, positive, negative, lanewise)
+}
+
+/// `new` written over the side `forward` picks where `take` is set.
+#[inline(always)]
+fn store<T: Number, const K: usize>(
+    forward: T::Mask,
+    take: T::Mask,
+    new: [T; K],
+    pair: &mut [[T; K]; 2],
+) {
+    let [positive, negative] = pair;
+    if T::SCALAR {
+        // a scalar that comes here takes its sample: one side, one store
+        *if T::all(forward) { positive } else { negative } = new;
+    } else {
+        for (to, into) in [(take & forward, positive), (take & !forward, negative)] {
+            for (v, n) in into.iter_mut().zip(new) {
+                *v = T::select(to, n, *v);
             }
         }
-        out
+    }
+}
+
+impl<const N: usize> AdaptationLaw<Lanes<N>> {
+    /// The laws of `N` controllers side by side, lane `l` that of `each[l]`.
+    pub fn lanes(each: &[&AdaptationLaw<f64>; N]) -> Self {
+        let v = |f: &dyn Fn(&AdaptationLaw<f64>) -> f64| Lanes::gather(each, f);
+        let pair = |f: &dyn Fn(&AdaptationLaw<f64>) -> [f64; 2]| [v(&|c| f(c)[0]), v(&|c| f(c)[1])];
+        Self {
+            band: v(&|c| c.band),
+            cap: v(&|c| c.cap),
+            x_gain: pair(&|c| c.x_gain),
+            eps: v(&|c| c.eps),
+            keep: v(&|c| c.keep),
+            step: v(&|c| c.step),
+            line_max: v(&|c| c.line_max),
+            per_reference: pair(&|c| c.per_reference),
+            reference: v(&|c| c.reference),
+            viscous_gain: v(&|c| c.viscous_gain),
+            band_speed: v(&|c| c.band_speed),
+            settle_periods: LaneCounts(each.map(|c| c.settle_periods)),
+            initial: [pair(&|c| c.initial[0]), pair(&|c| c.initial[1])],
+        }
+    }
+}
+
+impl<const N: usize> AdaptationState<Lanes<N>> {
+    /// Lane `l`'s fitted line, `[F1, F2]/T_ref` per direction (what
+    /// [`AdaptationConfig::adapted_line`] converts; zeros beyond the lanes).
+    pub fn line_of(&self, l: usize) -> [[f64; 2]; 2] {
+        self.line
+            .map(|d| d.map(|v| v.0.get(l).copied().unwrap_or(0.0)))
     }
 }
 
@@ -326,7 +406,7 @@ impl<T: Scalar> AdaptationConfig<T> {
 mod tests {
     use super::*;
     use crate::dob::ObserverParams;
-    use crate::friction::DirectionFriction;
+    use crate::friction::{DirectionFriction, FrictionModel};
     use crate::lowpass::Method;
 
     fn law(coulomb: f64, viscous: f64) -> FrictionParams {
@@ -371,11 +451,13 @@ mod tests {
         let model = FrictionModel::<f64>::new(&start, 0.1).unwrap();
         let mut state = AdaptationState::default();
         let mut q = DobState::default();
-        let _ = config.directions(&mut state, &model);
+        let law = config.law();
+        let own = model.directions();
+        let _ = law.directions(&mut state, [&model.positive, &model.negative]);
         for k in 0..100_000 {
             let omega = 0.5 * libm::sin(core::f64::consts::TAU * 0.2 * k as f64 * ts);
             let observed = dob.smooth(&mut q, truth.torque(omega));
-            config.update(&mut state, &dob, &model, omega, observed);
+            law.update(&mut state, &dob, &model.view(&own), omega, observed);
         }
         let fit = config.adapted(&state);
         for k in 0..2 {

@@ -481,7 +481,9 @@ impl<T: Scalar> ControllerConfig<T> {
         let omega = input.omega;
         let model = &self.friction;
         let dirs = match &self.adaptation {
-            Some(a) => a.directions(&mut state.adaptation, model),
+            Some(a) => a
+                .law()
+                .directions(&mut state.adaptation, [&model.positive, &model.negative]),
             None => model.directions(),
         };
         let omega_ref = self.speed_command(state, input, self.mode);
@@ -502,7 +504,10 @@ impl<T: Scalar> ControllerConfig<T> {
         let bristle = &mut state.lugre.bristle_torque;
         let torque = low_speed.torque(bristle, estimates, rule, speeds);
         if let Some(a) = &self.adaptation {
-            a.update(&mut state.adaptation, &self.dob, model, omega, tau_dis_hat);
+            let own = model.directions();
+            let model = model.view(&own);
+            a.law()
+                .update(&mut state.adaptation, &self.dob, &model, omega, tau_dis_hat);
         }
         let out = self.command(state, &self.shape(), omega, omega_ref, torque, estimates);
         state.demand = loop_demand([out.p, out.i, out.d]);
@@ -533,6 +538,11 @@ impl<T: Scalar> ControllerConfig<T> {
     /// The LuGre observer (`compensation = "lugre"` only).
     pub fn lugre_observer(&self) -> Option<&LugreObserverConfig<T>> {
         self.lugre.as_ref()
+    }
+
+    /// The adaptation (when configured), for lane-parallel kernels.
+    pub fn adaptation(&self) -> Option<&AdaptationConfig<T>> {
+        self.adaptation.as_ref()
     }
 
     /// Whether adaptation is on.

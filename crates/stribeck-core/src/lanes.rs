@@ -37,6 +37,24 @@ fn flag(b: bool) -> i64 {
     -i64::from(b)
 }
 
+/// One count per lane ([`Number::Count`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct LaneCounts<const N: usize>(pub [u32; N]);
+
+impl<const N: usize> Default for LaneCounts<N> {
+    /// Every count zero.
+    fn default() -> Self {
+        Self([0; N])
+    }
+}
+
+impl<const N: usize> Default for LaneMask<N> {
+    /// Every flag clear.
+    fn default() -> Self {
+        Self([0; N])
+    }
+}
+
 impl<const N: usize> Default for Lanes<N> {
     fn default() -> Self {
         Self([0.0; N])
@@ -272,6 +290,21 @@ impl<const N: usize> Number for Lanes<N> {
     #[inline(always)]
     fn all(m: LaneMask<N>) -> bool {
         m.0.iter().all(|&m| m != 0)
+    }
+    type Count = LaneCounts<N>;
+    #[inline(always)]
+    fn count_while(count: LaneCounts<N>, m: LaneMask<N>) -> LaneCounts<N> {
+        LaneCounts(zip(count.0, m.0, |c, m| {
+            if m != 0 {
+                c.saturating_add(1)
+            } else {
+                0
+            }
+        }))
+    }
+    #[inline(always)]
+    fn count_above(count: LaneCounts<N>, limit: LaneCounts<N>) -> LaneMask<N> {
+        LaneMask(zip(count.0, limit.0, |c, l| flag(c > l)))
     }
 }
 

@@ -38,7 +38,7 @@ pub use dob::{DobConfig, DobState, ObserverParams};
 pub use error::ConfigError;
 pub use fixed::{Fixed, Q24};
 pub use friction::{DirectionFriction, FrictionModel, FrictionParams, Lugre};
-pub use lanes::{LaneMask, Lanes};
+pub use lanes::{LaneCounts, LaneMask, Lanes};
 pub use low_speed::LowSpeed;
 pub use lowpass::{LowpassConfig, LowpassState, Method};
 pub use motor::{Electrical, MotorConfig, MotorParams, MotorState};

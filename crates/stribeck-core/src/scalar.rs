@@ -46,6 +46,8 @@ pub trait Number:
     /// The result of a comparison: `bool`, or one flag per lane.
     type Mask: Copy
         + Debug
+        + Default
+        + PartialEq
         + BitAnd<Output = Self::Mask>
         + BitOr<Output = Self::Mask>
         + Not<Output = Self::Mask>;
@@ -195,12 +197,28 @@ pub trait Number:
     /// Whether every lane of `m` is set (a scalar: `m`): a common case that
     /// is cheaper than the general one is taken only when every lane is in it.
     fn all(m: Self::Mask) -> bool;
+
+    /// Whether some lane of `m` is set (a scalar: `m`).
+    #[inline(always)]
+    fn any(m: Self::Mask) -> bool {
+        !Self::all(!m)
+    }
+
+    /// A count of control periods (a `u32`, or one per lane), saturating.
+    type Count: Copy + Debug + Default + PartialEq + Send + Sync;
+
+    /// `count + 1` (saturating) where `m` is set, else 0: how long a
+    /// condition has held.
+    fn count_while(count: Self::Count, m: Self::Mask) -> Self::Count;
+
+    /// `count > limit`.
+    fn count_above(count: Self::Count, limit: Self::Count) -> Self::Mask;
 }
 
 /// A number the controller's step functions can run in (`f32`, `f64`, and
 /// Q-format fixed point, [`crate::Fixed`]): a [`Number`] with one lane and
 /// what configs and the firmware's boundary need besides.
-pub trait Scalar: Number<Mask = bool> + PartialOrd {
+pub trait Scalar: Number<Mask = bool, Count = u32> + PartialOrd {
     /// The largest representable magnitude, as `f64` (configs refuse
     /// coefficients beyond it).
     const MAX: f64;
@@ -345,6 +363,19 @@ macro_rules! one_lane {
         #[inline(always)]
         fn all(m: bool) -> bool {
             m
+        }
+        type Count = u32;
+        #[inline(always)]
+        fn count_while(count: u32, m: bool) -> u32 {
+            if m {
+                count.saturating_add(1)
+            } else {
+                0
+            }
+        }
+        #[inline(always)]
+        fn count_above(count: u32, limit: u32) -> bool {
+            count > limit
         }
     };
 }

@@ -1,15 +1,25 @@
 //! The controller's observers and compensation of a register whose controllers
 //! run a low-speed extension (the `"demand"` rule, the LuGre observer, the
-//! `"reference"` rule under `"dob_rtob"`): the core's
-//! [`LowSpeedCompensation`], in lanes, in a SIMD context of its own.
+//! `"reference"` rule under `"dob_rtob"`, adaptation of the friction model):
+//! the core's [`LowSpeedCompensation`] and [`AdaptationLaw`], in lanes, in a
+//! SIMD context of its own.
 
+use stribeck_core::adaptation::{AdaptationLaw, AdaptationState};
 use stribeck_core::blocks::{Command, LowSpeedCompensation, Observers};
 use stribeck_core::dob::DobState;
+use stribeck_core::friction::ModelView;
 use stribeck_core::low_speed::loop_demand;
 use stribeck_core::pid::{PidOutput, PidState};
 use stribeck_core::Lanes;
 
 use super::{Coefficients, RegisterValues, Shape, State};
+
+/// A register's adaptation: the lanes' law and its memory (kept apart from
+/// the loop's [`State`], which then does not escape to the call).
+pub(super) type Adaptation<'a, const M: usize> = (
+    &'a AdaptationLaw<Lanes<M>>,
+    &'a mut AdaptationState<Lanes<M>>,
+);
 
 /// What the step of an extended register returns: `[tau_dis_hat,
 /// tau_ext_hat]`, and the compensation current with the command.
@@ -57,10 +67,11 @@ impl<const M: usize> Memory<M> {
 
 /// The controller of register `c` after its speed command, as the core's
 /// extended step runs it (`ControllerConfig::step` with a low-speed
-/// extension): the DOB, the rule's `F_hat` and the one the RTOB removes,
+/// extension): the model's magnitudes (adapted ones with `adaptation`), the
+/// DOB, the rule's `F_hat` and the one the RTOB removes,
 /// the RTOB, the compensation (under `"lugre"` the observer's, its bristle
-/// torque updated in `s`), then `command` and the loop's demand for the
-/// next period. `[omega, omega_ref, reference]` are the measured speed,
+/// torque updated in `s`), the adaptation's update, then `command` and the
+/// loop's demand for the next period. `[omega, omega_ref, reference]` are the measured speed,
 /// the speed command and the velocity loop's reference (zero in torque
 /// mode). One call out of line (and cold), made by the general sensor's
 /// instances only: with the call (and its branch) in every instance, the
@@ -74,6 +85,7 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
     c: &Coefficients<'_, M>,
     command: Command<'_, Lanes<M>>,
     memory: Memory<M>,
+    adaptation: Option<Adaptation<'_, M>>,
     speeds: [Lanes<M>; 3],
 ) -> (ExtendedStep<M>, Memory<M>) {
     pulp::Simd::vectorize(
@@ -83,6 +95,7 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
             c,
             command,
             s: memory,
+            adaptation,
             speeds,
         },
     )
@@ -94,6 +107,7 @@ struct Extended<'a, 'c, const M: usize> {
     c: &'a Coefficients<'c, M>,
     command: Command<'a, Lanes<M>>,
     s: Memory<M>,
+    adaptation: Option<Adaptation<'a, M>>,
     speeds: [Lanes<M>; 3],
 }
 
@@ -107,6 +121,7 @@ impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
             c,
             command,
             mut s,
+            mut adaptation,
             speeds: [omega, omega_ref, reference],
         } = self;
         let observers = Observers {
@@ -115,8 +130,19 @@ impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
             shared_filter: shape.rtob_shares_dob_filter,
             previous_input: shape.previous_input,
         };
+        let own = c.model.view();
+        let adapted = adaptation
+            .as_mut()
+            .map(|(law, state)| law.directions(state, own.directions));
+        let model = match &adapted {
+            Some([positive, negative]) => ModelView {
+                directions: [positive, negative],
+                ..own
+            },
+            None => own,
+        };
         let low_speed = LowSpeedCompensation {
-            model: c.model.view(),
+            model,
             rule: shape.low_speed,
             demand: &c.demand,
             lugre: &c.lugre,
@@ -131,6 +157,9 @@ impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
         let speeds = [omega, omega_ref, demand];
         let torque = low_speed.torque(&mut bristle, [dis, ext], rule, speeds);
         s.bristle = bristle.0;
+        if let Some((law, state)) = adaptation {
+            law.update(state, &c.dob, &own, omega, dis);
+        }
         let (comp, pid) = command.step(&mut s.pid, omega, reference, torque);
         s.demand = loop_demand([pid.p, pid.i, pid.d]).0;
         (([dis, ext], (comp, pid)), s)

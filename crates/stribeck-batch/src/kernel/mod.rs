@@ -33,11 +33,15 @@
 //! (`DobConfig::lanes`, ...). Each lane's operations are the `f64` step's,
 //! in the same order, so the results are its to the bit. A group whose
 //! controllers run a low-speed extension (the `"demand"` rule, the LuGre
-//! observer, the `"reference"` rule under `dob_rtob`) runs the core's
-//! extended step in lanes instead: [`LowSpeedCompensation`] (the rule's
-//! `F_hat`, the one the RTOB removes, the LuGre observer with each lane's
-//! own decay tables, [`LugreObserverLanes`]), the controller's bristle
-//! torque and the loop's demand kept per lane, one SIMD call out of line
+//! observer, the `"reference"` rule under `dob_rtob`, adaptation of the
+//! friction model) runs the core's extended step in lanes instead:
+//! [`LowSpeedCompensation`] (the rule's `F_hat`, the one the RTOB removes,
+//! the LuGre observer with each lane's own decay tables,
+//! [`LugreObserverLanes`]) with the model's own or adapted magnitudes, and
+//! the core's [`AdaptationLaw`] (each lane its own memory, band and speed,
+//! its fit kept per lane and recorded as the core reports it), the
+//! controller's bristle torque and the loop's demand kept per lane, one
+//! SIMD call out of line
 //! (`low_speed::extended_step`) that only the general sensor's instances
 //! make, so the exact sensor's (the common case) keep their registers.
 //!
@@ -83,9 +87,9 @@
 //! A lane whose whole-period step is neither (a zero crossing to find, a
 //! breakaway, a NaN) takes that one step through [`MotorConfig::step`]
 //! itself, the exact scalar code, and rejoins the lanes. A group any of
-//! whose configs is outside the fast case (adaptation of the friction
-//! model; scaled units; or configs of one group that differ in mode,
-//! compensation, zero-speed rule, filter, sensor structure or the
+//! whose configs is outside the fast case (scaled units; or configs of one
+//! group that differ in mode, compensation, zero-speed rule, adaptation (on
+//! or off), filter, sensor structure or the
 //! plant's kind (whole period, substeps, LuGre), or of the lanes whose
 //! plant steps together in the electrical model or the substeps: eight
 //! for the static law, four if voltage-driven, all sixteen for LuGre) runs the
@@ -97,6 +101,7 @@
 #![cfg_attr(not(feature = "simd"), allow(dead_code, unused_imports))]
 
 use plant::{GroupPlant, STATIC_LANES, VOLTAGE_LANES};
+use stribeck_core::adaptation::{AdaptationConfig, AdaptationLaw};
 use stribeck_core::dob::DobState;
 use stribeck_core::friction::{LaneShapes, StribeckModel};
 use stribeck_core::lanes::all_of;
@@ -192,9 +197,11 @@ struct Shape {
     low_speed: LowSpeed,
     /// The controllers run a low-speed extension (`is_extended`: the
     /// demand rule, the LuGre observer, the reference rule under
-    /// `dob_rtob`): their observers and compensation are the core's
-    /// extended step's (`low_speed::extended_step`).
+    /// `dob_rtob`, adaptation): their observers and compensation are the
+    /// core's extended step's (`low_speed::extended_step`).
     extended: bool,
+    /// The controllers adapt their friction model's Coulomb and viscous terms.
+    adapts: bool,
     rtob_shares_dob_filter: bool,
     previous_input: bool,
     /// How the plant is stepped.
@@ -260,6 +267,9 @@ struct Coefficients<'c, const M: usize> {
     // the low-speed extensions (each present in every lane or in none)
     demand: Option<DemandRule<Lanes<M>>>,
     lugre: Option<LugreObserverLanes<'c, M>>,
+    /// The adaptation's law in lanes, and each lane's own config (which
+    /// turns its fit into the recorded SI estimates).
+    adaptation: Option<(AdaptationLaw<Lanes<M>>, [&'c AdaptationConfig<f64>; M])>,
     // the plant (the core's)
     plant: LanePlant<M>,
 }
@@ -276,9 +286,8 @@ fn plan<const M: usize, const R: usize>(
         let k = &c.controller;
         let period = c.motor.ideal_plant();
         let previous_input = k.dob().uses_previous_input;
-        let fast = !k.adapts()
-            && *k.scaling() == Scaling::SI
-            && k.rtob().observer.uses_previous_input == previous_input;
+        let fast =
+            *k.scaling() == Scaling::SI && k.rtob().observer.uses_previous_input == previous_input;
         fast.then_some(Shape {
             mode: k.mode(),
             sensor: c.sensor.structure(),
@@ -286,6 +295,7 @@ fn plan<const M: usize, const R: usize>(
             friction_from_reference: k.friction_from_reference(),
             low_speed: k.low_speed(),
             extended: k.is_extended(),
+            adapts: k.adapts(),
             rtob_shares_dob_filter: k.rtob_shares_dob_filter(),
             previous_input,
             plant: match (period, c.motor.lugre_plant()) {
@@ -387,8 +397,11 @@ fn coefficients<'c, const M: usize>(
         ],
     });
     let lugre = lanes_of(&controllers, |k| k.lugre_observer())?;
+    let adaptation = lanes_of(&controllers, |k| k.adaptation())?
+        .map(|each| (AdaptationLaw::lanes(&each.map(|a| a.law())), each));
     Some(Coefficients {
         demand,
+        adaptation,
         lugre: lugre.as_ref().map(LugreObserverLanes::new),
         sensor: SensorConfig::lanes(&each.map(|c| &c.sensor)),
         dob: DobConfig::lanes(&controllers.map(|k| k.dob())),
@@ -495,15 +508,33 @@ enum Out {
     SpeedCommand,
     /// The LuGre bristle state at the start of the period.
     Z,
+    /// The adapted friction estimate after the step (adapting groups only).
+    CoulombHat,
+    CoulombHatNegative,
+    ViscousHat,
+    ViscousHatNegative,
+}
+
+impl Out {
+    /// How many there are.
+    const COUNT: usize = Out::ViscousHatNegative as usize + 1;
+
+    /// The adapted estimates, each with its field.
+    const ESTIMATES: [(Out, Field); 4] = [
+        (Out::CoulombHat, Field::CoulombHat),
+        (Out::CoulombHatNegative, Field::CoulombHatNegative),
+        (Out::ViscousHat, Field::ViscousHat),
+        (Out::ViscousHatNegative, Field::ViscousHatNegative),
+    ];
 }
 
 /// A step's outputs, for the recording: one register of lanes per [`Out`].
 #[derive(Clone, Copy, Debug)]
-struct Signals<const M: usize>([RegisterValues<M>; 15]);
+struct Signals<const M: usize>([RegisterValues<M>; Out::COUNT]);
 
 impl<const M: usize> Default for Signals<M> {
     fn default() -> Self {
-        Self([[0.0; M]; 15])
+        Self([[0.0; M]; Out::COUNT])
     }
 }
 
@@ -538,9 +569,9 @@ enum Source {
 }
 
 impl Source {
-    /// Where `field` is found in a group whose loop is `mode` (and whose
-    /// plant has LuGre friction: `lugre`).
-    fn of(field: Field, mode: ControlMode, lugre: bool) -> Self {
+    /// Where `field` is found in a group whose loop is `mode` (whose plant
+    /// has LuGre friction: `lugre`; whose controllers adapt: `adapts`).
+    fn of(field: Field, mode: ControlMode, lugre: bool, adapts: bool) -> Self {
         match field {
             Field::Theta => Source::Out(Out::Theta),
             Field::ThetaMeas => Source::Out(Out::ThetaMeas),
@@ -561,6 +592,10 @@ impl Source {
             Field::OmegaRef if mode == ControlMode::Position => Source::Out(Out::SpeedCommand),
             Field::OmegaRef => Source::OmegaRef,
             Field::Z if lugre => Source::Out(Out::Z),
+            Field::CoulombHat if adapts => Source::Out(Out::CoulombHat),
+            Field::CoulombHatNegative if adapts => Source::Out(Out::CoulombHatNegative),
+            Field::ViscousHat if adapts => Source::Out(Out::ViscousHat),
+            Field::ViscousHatNegative if adapts => Source::Out(Out::ViscousHatNegative),
             Field::CoulombHat
             | Field::CoulombHatNegative
             | Field::ViscousHat
@@ -570,16 +605,21 @@ impl Source {
     }
 }
 
-/// The per-lane values of a [`Source::Constant`] signal: a kernel lane
-/// adapts nothing (its friction estimate is the model's own terms) and,
-/// unless `lugre`, its plant has no bristle state (`z = 0`).
-fn constant(configs: &[ClosedLoopConfig<f64>], field: Field, lugre: bool) -> Option<Vec<f64>> {
+/// The per-lane values of a [`Source::Constant`] signal: unless `adapts`,
+/// a lane's friction estimate is the model's own terms and, unless `lugre`,
+/// its plant has no bristle state (`z = 0`).
+fn constant(
+    configs: &[ClosedLoopConfig<f64>],
+    field: Field,
+    lugre: bool,
+    adapts: bool,
+) -> Option<Vec<f64>> {
     let estimate = |c: &ClosedLoopConfig<f64>| {
         let sample = stribeck_core::Sample::default()
             .with_friction_estimate(&c.controller.friction_estimate(&Default::default()));
         sample.get(field)
     };
-    (Source::of(field, ControlMode::None, lugre) == Source::Constant)
+    (Source::of(field, ControlMode::None, lugre, adapts) == Source::Constant)
         .then(|| configs.iter().map(estimate).collect())
 }
 

@@ -4,9 +4,10 @@
 //! operation the scalar core's (see the parent module's docs for what it
 //! mirrors). One source for every width.
 
+use stribeck_core::adaptation::{AdaptationConfig, AdaptationState};
 use stribeck_core::blocks::{Command, Observers};
 use stribeck_core::sensor::Measurement;
-use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, StepInput};
+use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, Sample, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
 use super::low_speed::{extended_step, Memory};
@@ -254,6 +255,8 @@ fn steps<
     let mut state = [State::<M>::default(); R];
     let mut acc = [LaneAccumulator::<M>::new(); R];
     let mut signals = [Signals::<M>::default(); R];
+    // (apart from `state`: only the extended step's call sees it)
+    let mut adaptation = [AdaptationState::<Lanes<M>>::default(); R];
     let r = reference.value;
     let band = job.metrics.settling_band * r.abs();
     // a reference per motor (only with per-lane inputs): each lane's, for the metrics
@@ -268,11 +271,12 @@ fn steps<
     let lugre = shape.plant == PlantShape::Lugre;
     let sources: Vec<Source> = fields
         .iter()
-        .map(|f| Source::of(*f, shape.mode, lugre))
+        .map(|f| Source::of(*f, shape.mode, lugre, shape.adapts))
         .collect();
     let rows = Rows::new(fields, rows, configs.len(), steps);
-    let mut recorder =
-        ColumnRecorder::<GROUP_SIZE>::new(rows, |field| constant(configs, field, lugre));
+    let mut recorder = ColumnRecorder::<GROUP_SIZE>::new(rows, |field| {
+        constant(configs, field, lugre, shape.adapts)
+    });
     let mut from = 0;
     while from < steps {
         let to = steps.min(from.saturating_add(chunk));
@@ -297,9 +301,10 @@ fn steps<
             };
             let mut need = 0;
             for q in 0..R {
-                let (Some(c), Some(st), Some(ac), Some(sg)) = (
+                let (Some(c), Some(st), Some(ad), Some(ac), Some(sg)) = (
                     c.get(q),
                     state.get_mut(q),
+                    adaptation.get_mut(q),
                     acc.get_mut(q),
                     signals.get_mut(q),
                 ) else {
@@ -307,7 +312,14 @@ fn steps<
                 };
                 let inputs = (&feed, q);
                 need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>(
-                    simd, shape, c, st, ac, sg, inputs, track,
+                    simd,
+                    shape,
+                    c,
+                    (st, ad),
+                    ac,
+                    sg,
+                    inputs,
+                    track,
                 ) << (q * M);
             }
             if SUBSTEPS {
@@ -362,7 +374,7 @@ fn step<
     simd: S,
     shape: &Shape,
     c: &Coefficients<'_, M>,
-    s: &mut State<M>,
+    (s, adaptation): (&mut State<M>, &mut AdaptationState<Lanes<M>>),
     acc: &mut LaneAccumulator<M>,
     out: &mut Signals<M>,
     (input, q): (&F, usize),
@@ -389,8 +401,18 @@ fn step<
         let speeds = [measured, speed_command, reference];
         let memory = Memory::of(s);
         let command = command::<VELOCITY, M>(c);
-        let ((estimates, step), memory) = extended_step(simd, shape, c, command, memory, speeds);
+        let adapting = c
+            .adaptation
+            .as_ref()
+            .map(|(law, _)| (law, &mut *adaptation));
+        let ((estimates, step), memory) =
+            extended_step(simd, shape, c, command, memory, adapting, speeds);
         memory.store(s);
+        if RECORD {
+            if let Some((_, each)) = &c.adaptation {
+                record_estimates(out, each, adaptation);
+            }
+        }
         (estimates[0], estimates[1], speed_command, step)
     } else {
         let observers = Observers {
@@ -486,6 +508,25 @@ fn step<
         out.set(Out::Compensation, comp.0);
     }
     need
+}
+
+/// The friction estimates of adapting lanes after their step, each lane's
+/// fit in SI units by its own config (the core's `friction_estimate`).
+#[inline(never)]
+fn record_estimates<const M: usize>(
+    out: &mut Signals<M>,
+    each: &[&AdaptationConfig<f64>; M],
+    state: &AdaptationState<Lanes<M>>,
+) {
+    for (j, config) in each.iter().enumerate() {
+        let sample =
+            Sample::default().with_friction_estimate(&config.adapted_line(&state.line_of(j)));
+        for (o, field) in Out::ESTIMATES {
+            if let Some(slot) = out.slot(o).get_mut(j) {
+                *slot = sample.get(field);
+            }
+        }
+    }
 }
 
 /// How register `c` forms its command (torque mode unless `VELOCITY`).
