@@ -172,9 +172,10 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
     let stop = guard::run(&unstable, steps, &inputs, &Cancel::new(), |_, _| {});
     assert_eq!(stop, Err(Stop::Diverged { step: first }));
     // Motors 0..40 are stable but for 23 and 37; with an ideal current
-    // plant with static friction, or LuGre friction and the LuGre observer,
-    // the group of 23 takes the lane kernel, with adaptation the scalar
-    // group loop, and each names motor 23 and its exact step.
+    // plant with static friction, LuGre friction and the LuGre observer, or
+    // adaptation, the group of 23 takes the lane kernel, limited to
+    // `SimdLevel::Scalar` the scalar group loop, and each names motor 23 and
+    // its exact step.
     let mut kp = vec![0.01; 40];
     kp[23] = 1e3;
     kp[37] = 1e3;
@@ -184,13 +185,16 @@ fn an_unstable_loop_is_named_with_its_exact_step() {
         let build = table1_velocity(&overrides, variant);
         let group: Vec<_> = (16..32).map(|m| build(m).unwrap()).collect();
         assert_eq!(
-            stribeck_batch::kernel::takes(&group),
-            variant != Variant::Adapting && kernel::available()
+            stribeck_batch::kernel::takes_at(&group, variant.simd()),
+            variant != Variant::ScalarLoop && kernel::available()
         );
         let first = oracle(&build(23).unwrap(), &inputs, steps).unwrap();
         for threads in [1, 2] {
             match simulate_with(
-                &job(40, steps, inputs, threads),
+                &Job {
+                    simd: variant.simd(),
+                    ..job(40, steps, inputs, threads)
+                },
                 &build,
                 None,
                 &Cancel::new(),
@@ -242,7 +246,7 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
             };
             let job = Job {
                 on_divergence: mode,
-                simd: stribeck_batch::SimdLevel::default(),
+                simd: variant.simd(),
                 ..job(motors, steps, inputs, 2)
             };
             let outcome = simulate_with(&job, build, Some(recording), &Cancel::new()).unwrap();
@@ -271,7 +275,10 @@ fn with_on_divergence_nan_the_diverged_motors_are_nan_and_the_others_unchanged()
             }
         }
         // The default still stops the batch.
-        let job = job(motors, steps, inputs, 1);
+        let job = Job {
+            simd: variant.simd(),
+            ..job(motors, steps, inputs, 1)
+        };
         assert!(matches!(
             simulate_with(&job, &mixed, None, &Cancel::new()),
             Err(BatchError::Diverged { motor: 23, .. })
@@ -286,12 +293,27 @@ enum Variant {
     Static,
     /// LuGre friction and the LuGre observer (the lane kernel too).
     LugreObserver,
-    /// `model` compensation with online adaptation (the scalar group loop).
+    /// `model` compensation with online adaptation (the lane kernel as well).
     Adapting,
+    /// [`Variant::Static`] on the scalar group loop (`SimdLevel::Scalar`).
+    ScalarLoop,
 }
 
 impl Variant {
-    const ALL: [Self; 3] = [Self::Static, Self::LugreObserver, Self::Adapting];
+    const ALL: [Self; 4] = [
+        Self::Static,
+        Self::LugreObserver,
+        Self::Adapting,
+        Self::ScalarLoop,
+    ];
+
+    /// The SIMD level its batches may use.
+    fn simd(self) -> stribeck_batch::SimdLevel {
+        match self {
+            Self::ScalarLoop => stribeck_batch::SimdLevel::Scalar,
+            _ => stribeck_batch::SimdLevel::default(),
+        }
+    }
 }
 
 /// Table I in a velocity loop without a current limit, with `overrides`,
@@ -309,7 +331,7 @@ fn table1_velocity<'a>(
             });
         }
         let compensation = match variant {
-            Variant::Static => Compensation::DobRtob,
+            Variant::Static | Variant::ScalarLoop => Compensation::DobRtob,
             Variant::LugreObserver => Compensation::Lugre,
             Variant::Adapting => Compensation::Model,
         };
