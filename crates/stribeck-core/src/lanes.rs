@@ -291,20 +291,15 @@ impl<const N: usize> Number for Lanes<N> {
     fn all(m: LaneMask<N>) -> bool {
         m.0.iter().all(|&m| m != 0)
     }
+    // each lane's count is the scalar's
     type Count = LaneCounts<N>;
     #[inline(always)]
     fn count_while(count: LaneCounts<N>, m: LaneMask<N>) -> LaneCounts<N> {
-        LaneCounts(zip(count.0, m.0, |c, m| {
-            if m != 0 {
-                c.saturating_add(1)
-            } else {
-                0
-            }
-        }))
+        LaneCounts(zip(count.0, m.0, |c, m| f64::count_while(c, m != 0)))
     }
     #[inline(always)]
     fn count_above(count: LaneCounts<N>, limit: LaneCounts<N>) -> LaneMask<N> {
-        LaneMask(zip(count.0, limit.0, |c, l| flag(c > l)))
+        LaneMask(zip(count.0, limit.0, |c, l| flag(f64::count_above(c, l))))
     }
 }
 
