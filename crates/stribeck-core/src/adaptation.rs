@@ -69,6 +69,7 @@ const LINE_MAX: f64 = 4.0;
 /// ([`AdaptationLaw::lanes`]). Every value is in the controller's units.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct AdaptationLaw<T: Number> {
+    /// `omega_1`, the band's edge, in speed units.
     band: T,
     cap: T,
     /// `x = (|omega| - band) * x_gain[0] * x_gain[1]`.
@@ -83,8 +84,6 @@ pub struct AdaptationLaw<T: Number> {
     reference: T,
     /// `T_ref/(omega_2 - omega_1)` in viscous units of the controller.
     viscous_gain: T,
-    /// `omega_1` in speed units.
-    band_speed: T,
     settle_periods: T::Count,
     initial: [[T; 2]; 2],
 }
@@ -191,7 +190,6 @@ impl<T: Scalar> AdaptationConfig<T> {
             per_reference,
             reference: named("friction_model.static", reference / t)?,
             viscous_gain: named("adaptation.speed", reference / (speed - band) * w / t)?,
-            band_speed: named("adaptation.band", band / w)?,
             settle_periods: {
                 let periods = libm::ceil(7.0 / (cutoff * ts));
                 if periods < 4.0e9 {
@@ -258,7 +256,7 @@ impl<T: Number> AdaptationLaw<T> {
         let direction = |line: &[T; 2], d: &DirectionModel<T>| {
             let [f1, f2] = *line;
             let viscous = T::settle((f2 - f1).mul_acc(self.viscous_gain));
-            let coulomb = T::settle(f1.mul_acc(self.reference) - viscous.mul_acc(self.band_speed));
+            let coulomb = T::settle(f1.mul_acc(self.reference) - viscous.mul_acc(self.band));
             DirectionModel {
                 coulomb,
                 stribeck_excess: d.stribeck_excess,
@@ -386,7 +384,6 @@ impl<const N: usize> AdaptationLaw<Lanes<N>> {
             per_reference: pair(&|c| c.per_reference),
             reference: v(&|c| c.reference),
             viscous_gain: v(&|c| c.viscous_gain),
-            band_speed: v(&|c| c.band_speed),
             settle_periods: LaneCounts(each.map(|c| c.settle_periods)),
             initial: [pair(&|c| c.initial[0]), pair(&|c| c.initial[1])],
         }

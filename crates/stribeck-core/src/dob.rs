@@ -77,7 +77,7 @@ pub struct DobConfig<T: Number> {
     pub pseudo_gain: T,
     /// Whether `b_prev` is non-zero.
     pub uses_previous_input: bool,
-    /// `a` and `b_now` for [`Scalar::filter_pair`] (both in (-1, 1) by
+    /// `a` and `b_now` for [`Number::filter_pair`] (both in (-1, 1) by
     /// construction, see [`crate::lowpass`]).
     pair: [T::UnitGain; 2],
 }
