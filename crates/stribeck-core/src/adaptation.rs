@@ -450,11 +450,11 @@ mod tests {
         let mut q = DobState::default();
         let law = config.law();
         let own = model.directions();
-        let _ = law.directions(&mut state, [&model.positive, &model.negative]);
+        let _ = law.directions(&mut state, own);
         for k in 0..100_000 {
             let omega = 0.5 * libm::sin(core::f64::consts::TAU * 0.2 * k as f64 * ts);
             let observed = dob.smooth(&mut q, truth.torque(omega));
-            law.update(&mut state, &dob, &model.view(&own), omega, observed);
+            law.update(&mut state, &dob, &model.view(own), omega, observed);
         }
         let fit = config.adapted(&state);
         for k in 0..2 {

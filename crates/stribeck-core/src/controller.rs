@@ -480,10 +480,15 @@ impl<T: Scalar> ControllerConfig<T> {
     ) -> ControllerOutput<T> {
         let omega = input.omega;
         let model = &self.friction;
+        let adapted;
         let dirs = match &self.adaptation {
-            Some(a) => a
-                .law()
-                .directions(&mut state.adaptation, [&model.positive, &model.negative]),
+            Some(a) => {
+                adapted = a
+                    .law()
+                    .directions(&mut state.adaptation, model.directions());
+                let [positive, negative] = &adapted;
+                [positive, negative]
+            }
             None => model.directions(),
         };
         let omega_ref = self.speed_command(state, input, self.mode);
@@ -495,7 +500,7 @@ impl<T: Scalar> ControllerConfig<T> {
             previous_input: self.dob.uses_previous_input,
         };
         let tau_dis_hat = observers.disturbance(&mut state.dob, previous, omega);
-        let low_speed = self.low_speed_compensation(&dirs);
+        let low_speed = self.low_speed_compensation(dirs);
         let [rule, removed] = low_speed.friction(omega, omega_ref, state.demand);
         let tau_ext_hat =
             observers.reaction(&mut state.rtob, previous, omega, removed, tau_dis_hat);
@@ -504,8 +509,7 @@ impl<T: Scalar> ControllerConfig<T> {
         let bristle = &mut state.lugre.bristle_torque;
         let torque = low_speed.torque(bristle, estimates, rule, speeds);
         if let Some(a) = &self.adaptation {
-            let own = model.directions();
-            let model = model.view(&own);
+            let model = model.view(model.directions());
             a.law()
                 .update(&mut state.adaptation, &self.dob, &model, omega, tau_dis_hat);
         }
@@ -518,7 +522,7 @@ impl<T: Scalar> ControllerConfig<T> {
     #[inline(always)]
     fn low_speed_compensation<'a>(
         &'a self,
-        dirs: &'a [DirectionModel<T>; 2],
+        dirs: [&'a DirectionModel<T>; 2],
     ) -> LowSpeedCompensation<'a, T, FrictionModel<T>, LugreObserverConfig<T>> {
         LowSpeedCompensation {
             model: self.friction.view(dirs),

@@ -951,10 +951,12 @@ impl<T: Scalar> FrictionModel<T> {
         })
     }
 
-    /// `[positive, negative]`: the magnitudes as built (adaptation replaces them in its state).
+    /// `[positive, negative]`: the magnitudes as built (adaptation replaces
+    /// them in its state), borrowed rather than copied, so that a step
+    /// without adaptation reads them where they are.
     #[inline(always)]
-    pub fn directions(&self) -> [DirectionModel<T>; 2] {
-        [self.positive, self.negative]
+    pub fn directions(&self) -> [&DirectionModel<T>; 2] {
+        [&self.positive, &self.negative]
     }
 
     /// The magnitudes for the direction of `omega` (`>= 0` is positive).
@@ -995,10 +997,9 @@ impl<T: Scalar> FrictionModel<T> {
     /// The model with the magnitudes `directions` (its own, or adapted
     /// ones) as the low-speed rules read it.
     #[inline(always)]
-    pub fn view<'a>(&'a self, directions: &'a [DirectionModel<T>; 2]) -> ModelView<'a, T, Self> {
-        let [positive, negative] = directions;
+    pub fn view<'a>(&'a self, directions: [&'a DirectionModel<T>; 2]) -> ModelView<'a, T, Self> {
         ModelView {
-            directions: [positive, negative],
+            directions,
             ramp: &self.ramp,
             shape: self,
         }

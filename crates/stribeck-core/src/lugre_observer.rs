@@ -147,7 +147,7 @@ impl<T: Scalar> LugreObserverConfig<T> {
         &self,
         state: &mut LugreObserverState<T>,
         model: &FrictionModel<T>,
-        dirs: &[DirectionModel<T>; 2],
+        dirs: [&DirectionModel<T>; 2],
         v: T,
     ) -> T {
         observe(self, &model.view(dirs), &mut state.bristle_torque, v)
@@ -299,16 +299,14 @@ mod tests {
         assert!(obs.decay_error() < 2e-3, "{}", obs.decay_error());
         for &v in &[0.002, 0.05, -0.3, 2.0] {
             let mut st = LugreObserverState::default();
-            let g = model
-                .view(&dirs)
-                .magnitude(DirectionModel::pick(&dirs, v), v);
+            let g = model.view(dirs).magnitude(model.direction(v), v);
             let steady = if v > 0.0 { g } else { -g };
             // exp(-sigma0 ts |v| / g) with the exact exponential
             let rho = libm::exp(-65.0 * ts * libm::fabs(v) / g);
             let mut f = 0.0;
             let mut worst: f64 = 0.0;
             for k in 1..=50_000 {
-                f = obs.step(&mut st, &model, &dirs, v);
+                f = obs.step(&mut st, &model, dirs, v);
                 let exact = steady * (1.0 - libm::pow(rho, k as f64));
                 let e = (st.bristle_torque - exact).abs() / g;
                 assert!(
