@@ -413,19 +413,6 @@ pub struct DirectionModel<T> {
     pub viscous: T,
 }
 
-impl<T: Scalar> DirectionModel<T> {
-    /// `[positive, negative]` at index 0 for `x >= 0`, else 1.
-    #[inline(always)]
-    pub fn pick(pair: &[Self; 2], x: T) -> &Self {
-        let [positive, negative] = pair;
-        if x >= T::ZERO {
-            positive
-        } else {
-            negative
-        }
-    }
-}
-
 impl<T: Number> DirectionModel<T> {
     /// `positive` where `x >= 0`, else `negative` (lane by lane: a select
     /// per field; a scalar reads only the chosen direction).
