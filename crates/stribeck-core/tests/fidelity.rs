@@ -219,10 +219,19 @@ fn robust<T: Scalar>(scaling: Scaling, nan_holds: bool) {
     }
 }
 
+// one test per number type, so that the test threads share them out
 #[test]
-fn float_controllers_stay_finite_for_every_finite_or_infinite_input() {
+fn f32_controllers_stay_finite_for_every_finite_or_infinite_input() {
     robust::<f32>(Scaling::SI, true);
+}
+
+#[test]
+fn f64_controllers_stay_finite_for_every_finite_or_infinite_input() {
     robust::<f64>(Scaling::SI, true);
+}
+
+#[test]
+fn q24_controllers_stay_finite_for_every_finite_or_infinite_input() {
     robust::<Q24>(q_scaling(), false);
 }
 

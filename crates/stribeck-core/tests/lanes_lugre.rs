@@ -96,19 +96,28 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, substeps: u32) -> Seen {
     seen
 }
 
-#[test]
-fn the_lane_lugre_plant_is_each_lanes_scalar_step_bit_for_bit() {
-    let lag = Electrical::CurrentLag {
-        time_constant: 3e-4,
-    };
-    for electrical in [Electrical::IdealCurrent, lag] {
-        for substeps in [1, 10] {
-            let seen = lanes_equal_the_scalar_step(electrical, substeps);
-            let tag = format!("{electrical:?} {substeps}: {seen:?}");
-            assert!(seen.forward > 1000 && seen.backward > 1000, "{tag}");
-            assert!(seen.creeping > 100, "{tag}");
-        }
+/// Both substep counts of one electrical model, each lane bit for bit
+/// against its own scalar step (one test per model, so that the test threads
+/// share them out).
+fn both_substep_counts_bit_for_bit(electrical: Electrical) {
+    for substeps in [1, 10] {
+        let seen = lanes_equal_the_scalar_step(electrical, substeps);
+        let tag = format!("{electrical:?} {substeps}: {seen:?}");
+        assert!(seen.forward > 1000 && seen.backward > 1000, "{tag}");
+        assert!(seen.creeping > 100, "{tag}");
     }
+}
+
+#[test]
+fn the_lane_lugre_plant_of_an_ideal_current_source_is_each_lanes_scalar_step_bit_for_bit() {
+    both_substep_counts_bit_for_bit(Electrical::IdealCurrent);
+}
+
+#[test]
+fn the_lane_lugre_plant_of_a_current_lag_is_each_lanes_scalar_step_bit_for_bit() {
+    both_substep_counts_bit_for_bit(Electrical::CurrentLag {
+        time_constant: 3e-4,
+    });
 }
 
 #[test]

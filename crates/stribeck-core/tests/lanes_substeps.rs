@@ -147,11 +147,10 @@ fn lanes_equal_the_scalar_step(electrical: Electrical, law: Law, substeps: u32) 
     seen
 }
 
-#[test]
-fn the_lane_substeps_are_each_lanes_scalar_step_bit_for_bit() {
-    let lag = Electrical::CurrentLag {
-        time_constant: 3e-4,
-    };
+/// Every friction law and both substep counts of one electrical model, each
+/// lane bit for bit against its own scalar step (one test per model, so that
+/// the test threads share them out).
+fn every_law_bit_for_bit(electrical: Electrical) {
     let laws = [
         Law::Coulomb,
         Law::Stribeck { exponent: 2.0 },
@@ -159,26 +158,42 @@ fn the_lane_substeps_are_each_lanes_scalar_step_bit_for_bit() {
         Law::Mixed,
         Law::Frictionless,
     ];
-    for electrical in [
-        Electrical::IdealCurrent,
-        lag,
-        voltage(f64::INFINITY),
-        voltage(1.0),
-    ] {
-        for law in laws {
-            for substeps in [1, 10] {
-                let seen = lanes_equal_the_scalar_step(electrical, law, substeps);
-                let tag = format!("{electrical:?} {law:?} {substeps}: {seen:?}");
-                assert!(seen.forward > 1000 && seen.backward > 1000, "{tag}");
-                // with friction the rotor sticks (a Stribeck bump or not);
-                // without it, it never stays at rest
-                match law {
-                    Law::Frictionless => assert!(seen.stuck < 10, "{tag}"),
-                    _ => assert!(seen.stuck > 100, "{tag}"),
-                }
+    for law in laws {
+        for substeps in [1, 10] {
+            let seen = lanes_equal_the_scalar_step(electrical, law, substeps);
+            let tag = format!("{electrical:?} {law:?} {substeps}: {seen:?}");
+            assert!(seen.forward > 1000 && seen.backward > 1000, "{tag}");
+            // with friction the rotor sticks (a Stribeck bump or not);
+            // without it, it never stays at rest
+            match law {
+                Law::Frictionless => assert!(seen.stuck < 10, "{tag}"),
+                _ => assert!(seen.stuck > 100, "{tag}"),
             }
         }
     }
+}
+
+#[test]
+fn the_lane_substeps_of_an_ideal_current_source_are_each_lanes_scalar_step_bit_for_bit() {
+    every_law_bit_for_bit(Electrical::IdealCurrent);
+}
+
+#[test]
+fn the_lane_substeps_of_a_current_lag_are_each_lanes_scalar_step_bit_for_bit() {
+    every_law_bit_for_bit(Electrical::CurrentLag {
+        time_constant: 3e-4,
+    });
+}
+
+#[test]
+fn the_lane_substeps_of_a_voltage_drive_are_each_lanes_scalar_step_bit_for_bit() {
+    every_law_bit_for_bit(voltage(f64::INFINITY));
+}
+
+#[test]
+fn the_lane_substeps_of_a_voltage_drive_at_its_supply_limit_are_each_lanes_scalar_step_bit_for_bit()
+{
+    every_law_bit_for_bit(voltage(1.0));
 }
 
 #[test]
