@@ -45,10 +45,14 @@ RUNS = {
     ),
 }
 
+# The child installs Python's own SIGINT handler first: a parent started in the
+# background by a shell without job control (as .ci/run starts its Python lane)
+# passes SIGINT on ignored, and Python then installs none of its own.
 CHILD = """
-import sys, time
+import signal, sys, time
 from dataclasses import replace
 import stribeck
+signal.signal(signal.SIGINT, signal.default_int_handler)
 cfg = stribeck.paper_table1()
 if {warm}:
     stribeck.simulate(cfg, 0.01)
@@ -104,9 +108,10 @@ def test_sigint_interrupts_a_recorded_batch_on_the_scalar_loop(tmp_path):
 def test_an_interrupted_run_leaves_the_next_one_bit_identical():
     """After a KeyboardInterrupt the extension still works and gives the same bits."""
     code = textwrap.dedent("""
-        import _thread, threading, time
+        import _thread, signal, threading, time
         import numpy as np
         import stribeck
+        signal.signal(signal.SIGINT, signal.default_int_handler)  # see CHILD
         cfg = stribeck.paper_table1()
         clean = stribeck.simulate_batch(cfg, 0.5, motors=20, signals=["omega"], threads=2)
         threading.Timer(0.3, _thread.interrupt_main).start()
