@@ -27,8 +27,8 @@ pub(super) type ExtendedStep<const M: usize> = ([Lanes<M>; 2], (Lanes<M>, PidOut
 
 /// The controller's memory that [`extended_step`] updates: a copy in and
 /// out, so that the loop's state does not escape to the call in the
-/// instances that make it (the general sensor's, which groups without an
-/// extension run too).
+/// instances that make it (the general ones, which groups without an
+/// extension run too: any sensor, and recording).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Memory<const M: usize> {
     pub(super) dob: DobState<Lanes<M>>,
@@ -73,8 +73,8 @@ impl<const M: usize> Memory<M> {
 /// torque updated in `s`), the adaptation's update, then `command` and the
 /// loop's demand for the next period. `[omega, omega_ref, reference]` are the measured speed,
 /// the speed command and the velocity loop's reference (zero in torque
-/// mode). One call out of line (and cold), made by the general sensor's
-/// instances only: with the call (and its branch) in every instance, the
+/// mode). One call out of line (and cold), made by the general instances
+/// only: with the call (and its branch) in every instance, the
 /// common case (exact sensor) ran 45.5 to 47.3 instructions per
 /// motor-step where 41.9 without it.
 #[inline(never)]

@@ -42,8 +42,10 @@
 //! its fit kept per lane and recorded as the core reports it), the
 //! controller's bristle torque and the loop's demand kept per lane, one
 //! SIMD call out of line
-//! (`low_speed::extended_step`) that only the general sensor's instances
-//! make, so the exact sensor's (the common case) keep their registers.
+//! (`low_speed::extended_step`) that only the general instances make
+//! (any sensor, and recording: whether a signal is recorded is a flag
+//! there), so the common case's (the exact sensor, metrics only) keep
+//! their registers.
 //!
 //! So is the plant. For an ideal current source with Coulomb + viscous
 //! friction it is [`IdealPeriod::step`] (gathered from each lane's

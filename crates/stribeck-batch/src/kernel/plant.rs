@@ -38,7 +38,7 @@ pub(super) enum GroupPlant {
 /// quad's `drive` and `load`, after every quad's controller: updates the
 /// registers' plant states and (with `record`) their friction, current and
 /// bristle state. One function, in a SIMD context of its own,
-/// that the 24 instances with substeps call: inlined into each, its code
+/// that the 12 instances with substeps call (two per shape and width): inlined into each, its code
 /// (the friction law's `exp`, ten substeps' selects) took the release build
 /// past 9 minutes; the call costs a few instructions against the substeps'
 /// hundreds.

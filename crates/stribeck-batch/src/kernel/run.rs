@@ -38,7 +38,7 @@ type Output<const M: usize, const R: usize> = Result<[LaneAccumulator<M>; R], Gr
 
 impl<const M: usize, const R: usize> Kernel<'_, '_, '_, M, R> {
     /// Runs the group: picks the instance of [`steps`] for its structure
-    /// (the feed, the loop, the sensor, whether anything is recorded) and
+    /// (the feed, the loop, the sensor and recording) and
     /// hands that instance alone to `pulp`, compiled with `S`'s features
     /// enabled (every call below it inlined). One context per instance keeps
     /// each a function of its own, whose stack frame is one instance's (all
@@ -113,8 +113,12 @@ fn by_shape<S: pulp::Simd, const M: usize, const R: usize, F: Feed<M>>(
     }
 }
 
-/// [`by_shape`] after the loop and the model: whether the sensor is exact
-/// (its reading then passes the plant through) and whether anything is recorded.
+/// [`by_shape`] after the loop and the model: the common case (the exact
+/// sensor, its reading the plant's, and nothing recorded) or the general
+/// instance (any sensor, a low-speed extension, recording: whether anything
+/// is recorded is a flag there, so each shape compiles two instances, not
+/// four: the kernel's build time is in its instances, and recording runs at
+/// memory speed rather than at the step's).
 fn by_sensor<
     const VELOCITY: bool,
     const POSITION: bool,
@@ -130,45 +134,31 @@ fn by_sensor<
     rows: &mut [&mut [f64]],
     feed: F,
 ) -> Output<M, R> {
-    // (a low-speed extension takes the general sensor's instances: the
-    // exact sensor's, the common case, then have no branch to it)
-    match (!a.2.sensor_is_exact() || a.2.extended, !a.5.is_empty()) {
-        (false, false) => pulp::Simd::vectorize(
+    // (a low-speed extension takes the general instance: the common case's
+    // then has no branch to it)
+    let record = !a.5.is_empty();
+    if a.2.sensor_is_exact() && !a.2.extended && !record {
+        pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, false, STRIBECK, SUBSTEPS, S, M, R, F> {
+            Instance::<VELOCITY, POSITION, false, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
                 feed,
+                record: false,
             },
-        ),
-        (false, true) => pulp::Simd::vectorize(
+        )
+    } else {
+        pulp::Simd::vectorize(
             simd,
-            Instance::<VELOCITY, POSITION, false, true, STRIBECK, SUBSTEPS, S, M, R, F> {
+            Instance::<VELOCITY, POSITION, true, STRIBECK, SUBSTEPS, S, M, R, F> {
                 simd,
                 a,
                 rows,
                 feed,
+                record,
             },
-        ),
-        (true, false) => pulp::Simd::vectorize(
-            simd,
-            Instance::<VELOCITY, POSITION, true, false, STRIBECK, SUBSTEPS, S, M, R, F> {
-                simd,
-                a,
-                rows,
-                feed,
-            },
-        ),
-        (true, true) => pulp::Simd::vectorize(
-            simd,
-            Instance::<VELOCITY, POSITION, true, true, STRIBECK, SUBSTEPS, S, M, R, F> {
-                simd,
-                a,
-                rows,
-                feed,
-            },
-        ),
+        )
     }
 }
 
@@ -181,7 +171,6 @@ struct Instance<
     const VELOCITY: bool,
     const POSITION: bool,
     const SENSED: bool,
-    const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
     S,
@@ -193,13 +182,15 @@ struct Instance<
     a: Args<'a, 'j, M, R>,
     rows: &'g mut [&'r mut [f64]],
     feed: F,
+    /// Whether anything is recorded (the general instance only: the
+    /// common case's is `false`).
+    record: bool,
 }
 
 impl<
         const VELOCITY: bool,
         const POSITION: bool,
         const SENSED: bool,
-        const RECORD: bool,
         const STRIBECK: bool,
         const SUBSTEPS: bool,
         S: pulp::Simd,
@@ -207,14 +198,16 @@ impl<
         const R: usize,
         F: Feed<M>,
     > pulp::WithSimd
-    for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>
+    for Instance<'_, '_, '_, '_, VELOCITY, POSITION, SENSED, STRIBECK, SUBSTEPS, S, M, R, F>
 {
     type Output = Output<M, R>;
 
     #[inline(always)]
     fn with_simd<T: pulp::Simd>(self, _: T) -> Output<M, R> {
-        steps::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>(
-            self.simd, self.a, self.rows, self.feed,
+        // the common case's `false` is a constant there, so it records nothing
+        let record = SENSED && self.record;
+        steps::<VELOCITY, POSITION, SENSED, STRIBECK, SUBSTEPS, S, M, R, F>(
+            self.simd, self.a, self.rows, self.feed, record,
         )
     }
 }
@@ -238,7 +231,6 @@ fn steps<
     const VELOCITY: bool,
     const POSITION: bool,
     const SENSED: bool,
-    const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
     S: pulp::Simd,
@@ -250,6 +242,7 @@ fn steps<
     (job, reference, shape, c, configs, fields, cancel, plant): Args<'_, '_, M, R>,
     rows: &mut [&mut [f64]],
     mut feed: F,
+    record: bool,
 ) -> Output<M, R> {
     let steps = job.steps;
     let mut state = [State::<M>::default(); R];
@@ -311,30 +304,30 @@ fn steps<
                     continue;
                 };
                 let inputs = (&feed, q);
-                need |= step::<VELOCITY, POSITION, SENSED, RECORD, STRIBECK, SUBSTEPS, S, M, R, F>(
+                need |= step::<VELOCITY, POSITION, SENSED, STRIBECK, SUBSTEPS, S, M, R, F>(
                     simd,
                     shape,
                     c,
                     (st, ad),
                     ac,
-                    sg,
+                    (sg, record),
                     inputs,
                     track,
                 ) << (q * M);
             }
             if SUBSTEPS {
                 if let Some(plant) = plant {
-                    group_plant(simd, plant, &mut state, &mut signals, RECORD);
+                    group_plant(simd, plant, &mut state, &mut signals, record);
                 }
             }
             if need != 0 {
                 fall_back(configs, &mut state, &mut signals, &feed, need);
             }
-            if RECORD {
-                record(&mut recorder, &sources, &signals, &feed);
+            if record {
+                buffer(&mut recorder, &sources, &signals, &feed);
             }
         }
-        if RECORD {
+        if record {
             recorder.flush();
         }
         if let Some(lane) = (0..configs.len()).position(|l| {
@@ -363,7 +356,6 @@ fn step<
     const VELOCITY: bool,
     const POSITION: bool,
     const SENSED: bool,
-    const RECORD: bool,
     const STRIBECK: bool,
     const SUBSTEPS: bool,
     S: pulp::Simd,
@@ -376,7 +368,7 @@ fn step<
     c: &Coefficients<'_, M>,
     (s, adaptation): (&mut State<M>, &mut AdaptationState<Lanes<M>>),
     acc: &mut LaneAccumulator<M>,
-    out: &mut Signals<M>,
+    (out, record): (&mut Signals<M>, bool),
     (input, q): (&F, usize),
     track: Track<'_, M, R>,
 ) -> u32 {
@@ -408,7 +400,7 @@ fn step<
         let ((estimates, step), memory) =
             extended_step(simd, shape, c, command, memory, adapting, speeds);
         memory.store(s);
-        if RECORD {
+        if record {
             if let Some((_, each)) = &c.adaptation {
                 record_estimates(out, each, adaptation);
             }
@@ -438,7 +430,7 @@ fn step<
         let step = command::<VELOCITY, M>(c).step(&mut s.pid, measured, reference, torque);
         (dis, ext, speed_command, step)
     };
-    if RECORD {
+    if record {
         out.set(Out::P, pid.p.0);
         out.set(Out::I, pid.i.0);
         out.set(Out::D, pid.d.0);
@@ -495,7 +487,7 @@ fn step<
     s.theta = theta_next.0;
     s.omega = omega_next.0;
     s.current = cmd.0;
-    if RECORD {
+    if record {
         out.set(Out::TauFric, friction.0);
         out.set(Out::Theta, theta.0);
         out.set(Out::Omega, omega.0);
@@ -636,7 +628,7 @@ fn fall_back<const M: usize, const R: usize>(
 /// Buffers the recorded signals of the step just taken: per signal, a
 /// register of lanes each (lanes beyond the group's motors are not written out).
 #[inline(always)]
-fn record<const M: usize, const R: usize>(
+fn buffer<const M: usize, const R: usize>(
     recorder: &mut ColumnRecorder<'_, '_, GROUP_SIZE>,
     sources: &[Source],
     signals: &[Signals<M>; R],
