@@ -271,8 +271,10 @@ impl<T: Number> AdaptationLaw<T> {
     /// One period: filters the regressors and, while the rotor slides
     /// outside the band, takes the sample `tau_dis_hat` (torque units) at the
     /// measured speed `omega` and moves the line of its direction one step
-    /// towards the fit. `model` is the friction model with its own
-    /// magnitudes (its Stribeck part is the known `kappa`).
+    /// towards the fit. `model` is the friction model, with its own
+    /// magnitudes or the adapted ones ([`Self::directions`]): only its
+    /// Stribeck part is read (the known `kappa`), which adaptation leaves as
+    /// it is.
     #[inline]
     pub fn update<S: StribeckShape<T>>(
         &self,

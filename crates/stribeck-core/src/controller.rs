@@ -509,9 +509,13 @@ impl<T: Scalar> ControllerConfig<T> {
         let bristle = &mut state.lugre.bristle_torque;
         let torque = low_speed.torque(bristle, estimates, rule, speeds);
         if let Some(a) = &self.adaptation {
-            let model = model.view(model.directions());
-            a.law()
-                .update(&mut state.adaptation, &self.dob, &model, omega, tau_dis_hat);
+            a.law().update(
+                &mut state.adaptation,
+                &self.dob,
+                &low_speed.model,
+                omega,
+                tau_dis_hat,
+            );
         }
         let out = self.command(state, &self.shape(), omega, omega_ref, torque, estimates);
         state.demand = loop_demand([out.p, out.i, out.d]);
