@@ -478,19 +478,51 @@ impl<T: Scalar> ControllerConfig<T> {
         state: &mut ControllerState<T>,
         input: &ControllerInput<T>,
     ) -> ControllerOutput<T> {
-        let omega = input.omega;
         let model = &self.friction;
-        let adapted;
-        let dirs = match &self.adaptation {
-            Some(a) => {
-                adapted = a
+        let adaptation = self.adaptation.as_ref();
+        match adaptation {
+            // A float step takes a copy of its own with adaptation: the adapted
+            // magnitudes stay its locals, in registers, and the copy without
+            // reads the model's in place (one copy behind a pointer to either
+            // kept the adapted ones in memory: x86 f32 +10 instructions a step
+            // with adaptation, +21 without). Fixed point (the type that
+            // splits its gains) keeps the one copy: with its wider
+            // accumulators live, two cost it 16 instructions with adaptation.
+            Some(a) if !T::SPLITS_GAINS => {
+                let adapted = a
                     .law()
                     .directions(&mut state.adaptation, model.directions());
                 let [positive, negative] = &adapted;
-                [positive, negative]
+                self.extended_with(state, input, [positive, negative], adaptation)
             }
-            None => model.directions(),
-        };
+            _ => {
+                let adapted;
+                let dirs = match adaptation {
+                    Some(a) => {
+                        adapted = a
+                            .law()
+                            .directions(&mut state.adaptation, model.directions());
+                        let [positive, negative] = &adapted;
+                        [positive, negative]
+                    }
+                    None => model.directions(),
+                };
+                self.extended_with(state, input, dirs, adaptation)
+            }
+        }
+    }
+
+    /// [`Self::step_extended`] with the model's magnitudes `dirs` (its own,
+    /// or adapted by `adaptation`).
+    #[inline(always)]
+    fn extended_with(
+        &self,
+        state: &mut ControllerState<T>,
+        input: &ControllerInput<T>,
+        dirs: [&DirectionModel<T>; 2],
+        adaptation: Option<&AdaptationConfig<T>>,
+    ) -> ControllerOutput<T> {
+        let omega = input.omega;
         let omega_ref = self.speed_command(state, input, self.mode);
         let previous = state.current;
         let observers = Observers {
@@ -508,7 +540,7 @@ impl<T: Scalar> ControllerConfig<T> {
         let speeds = [omega, omega_ref, state.demand];
         let bristle = &mut state.lugre.bristle_torque;
         let torque = low_speed.torque(bristle, estimates, rule, speeds);
-        if let Some(a) = &self.adaptation {
+        if let Some(a) = adaptation {
             a.law().update(
                 &mut state.adaptation,
                 &self.dob,
