@@ -117,8 +117,9 @@ fn by_shape<S: pulp::Simd, const M: usize, const R: usize, F: Feed<M>>(
 /// sensor, its reading the plant's, and nothing recorded) or the general
 /// instance (any sensor, a low-speed extension, recording: whether anything
 /// is recorded is a flag there, so each shape compiles two instances, not
-/// four: the kernel's build time is in its instances, and recording runs at
-/// memory speed rather than at the step's).
+/// four: the kernel's build time is in its instances, and a recording's time
+/// in its memory writes, to which the flag adds little: 7.7 instructions per
+/// motor-step with four signals, callgrind).
 fn by_sensor<
     const VELOCITY: bool,
     const POSITION: bool,
