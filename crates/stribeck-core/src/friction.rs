@@ -850,8 +850,33 @@ pub struct FrictionModel<T: Scalar> {
     /// The Stribeck shape `phi(x)`, `x` in speed units, linearly
     /// interpolated in a table ([`crate::interpolant`]).
     pub shape: Table<T, STRIBECK_TABLE>,
-    /// Largest error of the tabulated `phi` against `exp(-x^delta)`.
-    pub stribeck_error: f64,
+    /// What [`Self::stribeck_error`] checks the table against: the shape's
+    /// parameters and the speed unit it was built in. (Checked on request:
+    /// the check takes sixteen times the table's points, more than the rest
+    /// of a config's build.)
+    shape_source: ShapeSource,
+}
+
+/// The exact Stribeck shape a [`FrictionModel`]'s table samples, and the
+/// table's extent and speed unit (rad/s).
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct ShapeSource {
+    stribeck_velocity: f64,
+    stribeck_exponent: f64,
+    x_end: f64,
+    speed_unit: f64,
+}
+
+impl ShapeSource {
+    /// `exp(-|x/omega_s|^delta)`, the law's own [`FrictionParams::stribeck_shape`].
+    fn shape(&self, x: f64) -> f64 {
+        let params = FrictionParams {
+            stribeck_velocity: self.stribeck_velocity,
+            stribeck_exponent: self.stribeck_exponent,
+            ..FrictionParams::coulomb_viscous(0.0, 0.0)
+        };
+        params.stribeck_shape(x)
+    }
 }
 
 impl<T: Scalar> FrictionModel<T> {
@@ -905,10 +930,13 @@ impl<T: Scalar> FrictionModel<T> {
         // The shape is cut to exactly zero where exp(-x^delta) falls below the tail.
         let x_end = params.stribeck_velocity
             * libm::pow(-libm::log(STRIBECK_TAIL), 1.0 / params.stribeck_exponent);
-        let shape = match Table::sample(|x| params.stribeck_shape(x), x_end, w, Some(0.0)) {
-            Some(table) => table,
-            None if !has_stribeck => Table::zero(),
-            None => {
+        // without a bump the shape is never evaluated
+        let sampled =
+            has_stribeck.then(|| Table::sample(|x| params.stribeck_shape(x), x_end, w, Some(0.0)));
+        let shape = match sampled {
+            None => Table::zero(),
+            Some(Some(table)) => table,
+            Some(None) => {
                 return Err(ConfigError::new(
                     "friction_model.stribeck_velocity",
                     params.stribeck_velocity,
@@ -918,23 +946,18 @@ impl<T: Scalar> FrictionModel<T> {
                 ))
             }
         };
-        let stribeck_error = if has_stribeck {
-            shape.max_error(
-                |x| params.stribeck_shape(x),
-                1.5 * x_end,
-                w,
-                16 * STRIBECK_TABLE,
-            )
-        } else {
-            0.0
-        };
         Ok(Self {
             positive: dir(&params.positive),
             negative: dir(&params.negative),
             ramp: Ramp::new(gain),
             shape,
             has_stribeck,
-            stribeck_error,
+            shape_source: ShapeSource {
+                stribeck_velocity: params.stribeck_velocity,
+                stribeck_exponent: params.stribeck_exponent,
+                x_end,
+                speed_unit: w,
+            },
         })
     }
 
@@ -992,9 +1015,20 @@ impl<T: Scalar> FrictionModel<T> {
         }
     }
 
-    /// Largest error of the piecewise-linear Stribeck shape, as a fraction of `Ts - Tc`.
+    /// Largest error of the piecewise-linear Stribeck shape, as a fraction of
+    /// `Ts - Tc` (0 without a bump): the table against `exp(-x^delta)` on 16
+    /// points per interval over 1.5 times its extent, computed on each call.
     pub fn stribeck_error(&self) -> f64 {
-        self.stribeck_error
+        if !self.has_stribeck {
+            return 0.0;
+        }
+        let source = &self.shape_source;
+        self.shape.max_error(
+            |x| source.shape(x),
+            1.5 * source.x_end,
+            source.speed_unit,
+            16 * STRIBECK_TABLE,
+        )
     }
 }
 

@@ -36,7 +36,7 @@
 
 use crate::error::{coefficient, ConfigError};
 use crate::friction::{
-    split_gain, DirectionModel, FrictionModel, FrictionParams, ModelView, StribeckShape,
+    split_gain, DirectionModel, FrictionModel, FrictionParams, Lugre, ModelView, StribeckShape,
 };
 use crate::interpolant::{LaneTables, Table};
 use crate::lanes::{LaneMask, Lanes};
@@ -58,7 +58,41 @@ pub struct LugreObserverConfig<T: Scalar> {
     pub rate: [[T; 2]; 2],
     /// `sigma1/(sigma0 ts)`, dimensionless.
     pub damping: T,
-    decay_error: f64,
+    /// What the tables sample, for [`Self::decay_error`] (checked on request:
+    /// the check takes sixteen times the tables' points, more than the rest
+    /// of a config's build).
+    source: DecaySource,
+}
+
+/// The exact decay the tables of a [`LugreObserverConfig`] sample.
+#[derive(Clone, Copy, Debug, PartialEq)]
+struct DecaySource {
+    params: FrictionParams,
+    lugre: Lugre,
+    /// Control period, s.
+    ts: f64,
+    /// The speed unit of the tables, rad/s.
+    speed_unit: f64,
+}
+
+impl DecaySource {
+    /// `rho(v) = exp(-sigma0 ts |v| / g(v))` of the direction `sign`, `v >= 0` in rad/s.
+    fn rho(&self, sign: f64, v: f64) -> f64 {
+        libm::exp(-self.lugre.relaxation_rate(&self.params, sign * v) * self.ts)
+    }
+
+    /// `K = sigma0 ts / Ts` of the direction `sign`, s/rad (at rest `g = Ts`).
+    fn rate(&self, sign: f64) -> f64 {
+        self.lugre.bristle_stiffness * self.ts / self.params.direction(sign).breakaway
+    }
+
+    /// The table's extent, rad/s: `g >= Tc`, so `rho <= exp(-sigma0 ts v / Ts)`,
+    /// below the tail beyond it.
+    fn v_end(&self, sign: f64) -> f64 {
+        let d = self.params.direction(sign);
+        -libm::log(DECAY_TAIL) * d.breakaway.max(d.coulomb)
+            / (self.lugre.bristle_stiffness * self.ts)
+    }
 }
 
 /// The observer's memory.
@@ -78,66 +112,71 @@ impl<T: Scalar> LugreObserverConfig<T> {
             "used with a controller friction model of model=\"lugre\" \
              (friction_model.model, or friction.model when friction_model is None)",
         ))?;
-        let sigma0 = lugre.bristle_stiffness;
-        // `sign` picks the direction; the law itself is `Lugre::relaxation_rate`.
+        let source = DecaySource {
+            params: *params,
+            lugre,
+            ts,
+            speed_unit: scaling.omega,
+        };
         let direction = |sign: f64| -> Result<_, ConfigError> {
-            let d = params.direction(sign);
-            let rho = |v: f64| libm::exp(-lugre.relaxation_rate(params, sign * v) * ts);
-            let k = sigma0 * ts / d.breakaway; // at rest g = Ts
+            let k = source.rate(sign);
             let q = |v: f64| {
                 if v > 0.0 {
-                    (1.0 - rho(v)) / (k * v)
+                    (1.0 - source.rho(sign, v)) / (k * v)
                 } else {
                     1.0
                 }
             };
-            // g >= Tc, so rho <= exp(-sigma0 ts v / Ts): beyond v_end it is below the tail.
-            let v_end = -libm::log(DECAY_TAIL) * d.breakaway.max(d.coulomb) / (sigma0 * ts);
             let rate = split_gain::<T>(k * scaling.omega).ok_or(ConfigError::new(
                 "friction_model.bristle_stiffness",
-                sigma0,
+                lugre.bristle_stiffness,
                 "small enough that sigma0*ts*(speed unit)/Ts fits the number type",
             ))?;
-            let [r0, r1] = rate;
-            let decay = Table::sample(q, v_end, scaling.omega, None).ok_or(ConfigError::new(
-                "friction_model.bristle_stiffness",
-                sigma0,
-                "such that the decay table's extent, ln(1/tail)*Ts/(sigma0*ts), is a finite \
-                 non-zero number of speed units in this number type",
-            ))?;
-            let table = LugreObserverConfig {
-                decay: [decay, decay],
-                rate: [rate, rate],
-                damping: T::ZERO,
-                decay_error: 0.0,
-            };
-            let mut error: f64 = 0.0;
-            for j in 0..=16 * DECAY_TABLE {
-                let v = 1.2 * v_end * j as f64 / (16 * DECAY_TABLE) as f64;
-                let vt = T::from_f64(v / scaling.omega);
-                let approx = 1.0 - table.decay_complement(&decay, [r0, r1], vt).to_f64();
-                error = error.max(libm::fabs(approx - rho(v)));
-            }
-            Ok((decay, rate, error))
+            let decay =
+                Table::sample(q, source.v_end(sign), scaling.omega, None)
+                    .ok_or(ConfigError::new(
+                    "friction_model.bristle_stiffness",
+                    lugre.bristle_stiffness,
+                    "such that the decay table's extent, ln(1/tail)*Ts/(sigma0*ts), is a finite \
+                     non-zero number of speed units in this number type",
+                ))?;
+            Ok((decay, rate))
         };
-        let (positive, rate_pos, e_pos) = direction(1.0)?;
-        let (negative, rate_neg, e_neg) = direction(-1.0)?;
+        let (positive, rate_pos) = direction(1.0)?;
+        let (negative, rate_neg) = direction(-1.0)?;
         let damping = coefficient::<T>(
             "friction_model.bristle_damping",
-            lugre.bristle_damping / (sigma0 * ts),
+            lugre.bristle_damping / (lugre.bristle_stiffness * ts),
             "such that bristle_damping/(bristle_stiffness*ts) is within the number type's range",
         )?;
         Ok(Self {
             decay: [positive, negative],
             rate: [rate_pos, rate_neg],
             damping,
-            decay_error: e_pos.max(e_neg),
+            source,
         })
     }
 
-    /// Largest error of the decay interpolant `rho` (dimensionless, of 1).
+    /// Largest error of the decay interpolant `rho` (dimensionless, of 1):
+    /// each direction's `1 - rho` from the table against the exact `rho`, on
+    /// 16 points per interval over 1.2 times its extent, computed on each
+    /// call.
     pub fn decay_error(&self) -> f64 {
-        self.decay_error
+        let source = &self.source;
+        let mut error: f64 = 0.0;
+        for (side, sign) in [1.0, -1.0].into_iter().enumerate() {
+            let (Some(table), Some(rate)) = (self.decay.get(side), self.rate.get(side)) else {
+                continue;
+            };
+            let v_end = source.v_end(sign);
+            for j in 0..=16 * DECAY_TABLE {
+                let v = 1.2 * v_end * j as f64 / (16 * DECAY_TABLE) as f64;
+                let vt = T::from_f64(v / source.speed_unit);
+                let approx = 1.0 - self.decay_complement(table, *rate, vt).to_f64();
+                error = error.max(libm::fabs(approx - source.rho(sign, v)));
+            }
+        }
+        error
     }
 
     /// One period: the friction estimate `F_hat` (torque units) from the speed
