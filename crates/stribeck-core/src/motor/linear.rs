@@ -24,13 +24,26 @@ pub(super) struct Discrete<const D: usize, T = f64> {
 
 impl<const D: usize> Discrete<D> {
     /// Exact discretisation of `dx/dt = a x + b u` over `h` via the exponential
-    /// of the block matrix `[[a, b], [0, 0]] * h`. States beyond `D` must not
-    /// feed the first `D` (true for each electrical model).
+    /// of the block matrix `[[a_D, b_D], [0, 0]] * h` of the leading `D`
+    /// states, `M = D + 2` square. States beyond `D` must not feed the first
+    /// `D` (true for each electrical model), and none of their rows may
+    /// outweigh the leading ones' (the norm that sets the squarings; the
+    /// models' are zero): then this is the exponential of the full `N + 2`
+    /// matrix's leading block, its terms the same but for products with
+    /// zeros, at a fraction of the cost (64 multiplications a product for
+    /// the ideal source's, against 216).
     #[allow(clippy::indexing_slicing)] // constant-bounded indices into fixed-size matrices
-    pub(super) fn exact(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, 2>, h: f64) -> Self {
-        let mut m = SMatrix::<f64, 6, 6>::zeros();
-        m.fixed_view_mut::<N, N>(0, 0).copy_from(&(a * h));
-        m.fixed_view_mut::<N, 2>(0, N).copy_from(&(b * h));
+    pub(super) fn exact<const M: usize>(
+        a: &SMatrix<f64, N, N>,
+        b: &SMatrix<f64, N, 2>,
+        h: f64,
+    ) -> Self {
+        const { assert!(M == D + 2 && D <= N) };
+        let mut m = SMatrix::<f64, M, M>::zeros();
+        m.fixed_view_mut::<D, D>(0, 0)
+            .copy_from(&(a.fixed_view::<D, D>(0, 0) * h));
+        m.fixed_view_mut::<D, 2>(0, D)
+            .copy_from(&(b.fixed_view::<D, 2>(0, 0) * h));
         let e = expm(&m);
         let mut phi = [[0.0; D]; D];
         let mut gamma = [[0.0; 2]; D];
@@ -39,7 +52,7 @@ impl<const D: usize> Discrete<D> {
                 *v = e[(r, c)];
             }
             for (c, v) in gr.iter_mut().enumerate() {
-                *v = e[(r, N + c)];
+                *v = e[(r, D + c)];
             }
         }
         Self { phi, gamma }
@@ -144,7 +157,8 @@ impl<const D: usize, const N: usize> Linear<D, Lanes<N>> {
 }
 
 impl<const D: usize> Linear<D> {
-    pub(super) fn new(
+    /// `M = D + 2` (see [`Discrete::exact`]).
+    pub(super) fn new<const M: usize>(
         forward: &SMatrix<f64, N, N>,
         backward: &SMatrix<f64, N, N>,
         b: &SMatrix<f64, N, 2>,
@@ -153,8 +167,8 @@ impl<const D: usize> Linear<D> {
     ) -> Self {
         let period = h * substeps as f64;
         let (forward_step, forward_period) = (
-            Discrete::exact(forward, b, h),
-            Discrete::exact(forward, b, period),
+            Discrete::exact::<M>(forward, b, h),
+            Discrete::exact::<M>(forward, b, period),
         );
         // The same friction both ways (the usual case) needs one pair of
         // exponentials, not two: config builds dominate short batch runs.
@@ -162,8 +176,8 @@ impl<const D: usize> Linear<D> {
             (forward_step, forward_period)
         } else {
             (
-                Discrete::exact(backward, b, h),
-                Discrete::exact(backward, b, period),
+                Discrete::exact::<M>(backward, b, h),
+                Discrete::exact::<M>(backward, b, period),
             )
         };
         Self {
@@ -180,7 +194,7 @@ impl<const D: usize> Linear<D> {
 /// nalgebra's `exp` needs `std`; this core is `no_std`. After scaling to a
 /// norm <= 1/2, 20 Taylor terms leave a truncation error below 1e-25, so the
 /// result is exact to rounding for the small `A*h` of a substep.
-fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
+fn expm<const M: usize>(m: &SMatrix<f64, M, M>) -> SMatrix<f64, M, M> {
     let norm = m
         .row_iter()
         .map(|r| r.iter().map(|v| libm::fabs(*v)).sum::<f64>())
@@ -192,7 +206,7 @@ fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
         squarings += 1;
     }
     let a = m * scale;
-    let mut term = SMatrix::<f64, 6, 6>::identity();
+    let mut term = SMatrix::<f64, M, M>::identity();
     let mut sum = term;
     for k in 1..=20 {
         term = term * a / k as f64;
@@ -202,4 +216,54 @@ fn expm(m: &SMatrix<f64, 6, 6>) -> SMatrix<f64, 6, 6> {
         sum = sum * sum;
     }
     sum
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    /// The full `N + 2` exponential's leading block, as `exact` computed it
+    /// before it took the leading states alone.
+    fn full<const D: usize>(a: &SMatrix<f64, N, N>, b: &SMatrix<f64, N, 2>, h: f64) -> Discrete<D> {
+        let mut m = SMatrix::<f64, 6, 6>::zeros();
+        m.fixed_view_mut::<N, N>(0, 0).copy_from(&(a * h));
+        m.fixed_view_mut::<N, 2>(0, N).copy_from(&(b * h));
+        let e = expm(&m);
+        Discrete {
+            phi: core::array::from_fn(|r| core::array::from_fn(|c| e[(r, c)])),
+            gamma: core::array::from_fn(|r| core::array::from_fn(|c| e[(r, N + c)])),
+        }
+    }
+
+    /// The leading-states exponential equals the full one, value for value
+    /// (`==`: a zero may differ in sign), for the ideal source and the
+    /// current lag over inertias, viscous terms, lags and step lengths of
+    /// five decades each (the squarings differ among them).
+    #[test]
+    fn the_leading_block_is_the_full_exponential() {
+        let mut cases = 0;
+        for j in [1e-6, 9.1e-5, 1e-3, 0.1] {
+            for viscous in [0.0, 2e-5, 1e-2, 3.0] {
+                for tc in [1e-5, 1e-4, 3e-3] {
+                    for h in [1e-5, 1e-4, 1e-3, 1e-1] {
+                        let kt = 0.134;
+                        let mut a = SMatrix::<f64, N, N>::zeros();
+                        a[(0, 1)] = 1.0;
+                        a[(1, 1)] = -viscous / j;
+                        let mut b = SMatrix::<f64, N, 2>::zeros();
+                        b[(1, 1)] = 1.0 / j;
+                        b[(1, 0)] = kt / j;
+                        assert_eq!(Discrete::<2>::exact::<4>(&a, &b, h), full::<2>(&a, &b, h));
+                        b[(1, 0)] = 0.0;
+                        a[(1, 2)] = kt / j;
+                        a[(2, 2)] = -1.0 / tc;
+                        b[(2, 0)] = 1.0 / tc;
+                        assert_eq!(Discrete::<3>::exact::<5>(&a, &b, h), full::<3>(&a, &b, h));
+                        cases += 1;
+                    }
+                }
+            }
+        }
+        assert_eq!(cases, 192);
+    }
 }

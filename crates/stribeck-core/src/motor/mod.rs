@@ -284,20 +284,20 @@ impl MotorConfig {
         let (f, r) = (&forward_a, &backward_a);
         let (armature, period) = match kind {
             2 => {
-                let linear = Linear::new(f, r, &b, h, substeps);
+                let linear = Linear::new::<4>(f, r, &b, h, substeps);
                 let period = (!params.friction.has_stribeck())
                     .then(|| ideal_period(&linear, kt, &params.friction));
                 (Armature::Ideal(linear), period)
             }
-            3 => (Armature::Lag(Linear::new(f, r, &b, h, substeps)), None),
+            3 => (Armature::Lag(Linear::new::<5>(f, r, &b, h, substeps)), None),
             _ => (
                 Armature::Voltage(
-                    Linear::new(f, r, &b, h, substeps),
+                    Linear::new::<6>(f, r, &b, h, substeps),
                     limit.map(|(kp, ki, supply, fs, bs, b_sat)| VoltageLimit {
                         kp,
                         ki,
                         supply,
-                        saturated: Linear::new(&fs, &bs, &b_sat, h, substeps),
+                        saturated: Linear::new::<5>(&fs, &bs, &b_sat, h, substeps),
                     }),
                 ),
                 None,
