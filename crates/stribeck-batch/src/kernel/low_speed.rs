@@ -26,9 +26,12 @@ pub(super) type Adaptation<'a, const M: usize> = (
 pub(super) type ExtendedStep<const M: usize> = ([Lanes<M>; 2], (Lanes<M>, PidOutput<Lanes<M>>));
 
 /// The controller's memory that [`extended_step`] updates: a copy in and
-/// out, so that the loop's state does not escape to the call in the
-/// instances that make it (the general ones, which groups without an
-/// extension run too: any sensor, and recording).
+/// out of the loop's [`State`], so that the state itself does not escape to
+/// the call in the instances that make it (the general ones, which groups
+/// without an extension run too: any sensor, and recording). The call takes
+/// it by reference: passed by value, it and the call's other arguments were
+/// copied by three `memcpy` calls per register and period (16 instructions
+/// per motor-step under the `"demand"` rule, callgrind).
 #[derive(Clone, Copy, Debug)]
 pub(super) struct Memory<const M: usize> {
     pub(super) dob: DobState<Lanes<M>>,
@@ -83,11 +86,11 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
     simd: S,
     shape: &Shape,
     c: &Coefficients<'_, M>,
-    command: Command<'_, Lanes<M>>,
-    memory: Memory<M>,
+    command: &Command<'_, Lanes<M>>,
+    memory: &mut Memory<M>,
     adaptation: Option<Adaptation<'_, M>>,
-    speeds: [Lanes<M>; 3],
-) -> (ExtendedStep<M>, Memory<M>) {
+    speeds: &[Lanes<M>; 3],
+) -> ExtendedStep<M> {
     pulp::Simd::vectorize(
         simd,
         Extended {
@@ -102,27 +105,27 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
 }
 
 /// [`extended_step`]'s arguments, as `pulp` runs it.
-struct Extended<'a, 'c, const M: usize> {
+struct Extended<'a, 'c, 'm, const M: usize> {
     shape: &'a Shape,
     c: &'a Coefficients<'c, M>,
-    command: Command<'a, Lanes<M>>,
-    s: Memory<M>,
+    command: &'a Command<'a, Lanes<M>>,
+    s: &'m mut Memory<M>,
     adaptation: Option<Adaptation<'a, M>>,
-    speeds: [Lanes<M>; 3],
+    speeds: &'a [Lanes<M>; 3],
 }
 
-impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
-    type Output = (ExtendedStep<M>, Memory<M>);
+impl<const M: usize> pulp::WithSimd for Extended<'_, '_, '_, M> {
+    type Output = ExtendedStep<M>;
 
     #[inline(always)]
-    fn with_simd<S: pulp::Simd>(self, _: S) -> (ExtendedStep<M>, Memory<M>) {
+    fn with_simd<S: pulp::Simd>(self, _: S) -> ExtendedStep<M> {
         let Extended {
             shape,
             c,
             command,
-            mut s,
+            s,
             mut adaptation,
-            speeds: [omega, omega_ref, reference],
+            speeds: &[omega, omega_ref, reference],
         } = self;
         let observers = Observers {
             dob: &c.dob,
@@ -162,6 +165,6 @@ impl<const M: usize> pulp::WithSimd for Extended<'_, '_, M> {
         }
         let (comp, pid) = command.step(&mut s.pid, omega, reference, torque);
         s.demand = loop_demand([pid.p, pid.i, pid.d]).0;
-        (([dis, ext], (comp, pid)), s)
+        ([dis, ext], (comp, pid))
     }
 }

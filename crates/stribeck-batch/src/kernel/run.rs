@@ -392,14 +392,14 @@ fn step<
             Lanes::<M>::ZERO
         };
         let speeds = [measured, speed_command, reference];
-        let memory = Memory::of(s);
+        let mut memory = Memory::of(s);
         let command = command::<VELOCITY, M>(c);
         let adapting = c
             .adaptation
             .as_ref()
             .map(|(law, _)| (law, &mut *adaptation));
-        let ((estimates, step), memory) =
-            extended_step(simd, shape, c, command, memory, adapting, speeds);
+        let (estimates, step) =
+            extended_step(simd, shape, c, &command, &mut memory, adapting, &speeds);
         memory.store(s);
         if record {
             if let Some((_, each)) = &c.adaptation {
