@@ -13,7 +13,8 @@
 //! model a Stribeck bump ([`common::BatchScenario::with_stribeck_model`]),
 //! 2 the plant LuGre friction ([`common::BatchScenario::with_lugre_plant`]),
 //! 3 the plant and the model a Stribeck bump
-//! ([`common::BatchScenario::with_stribeck_plant`]).
+//! ([`common::BatchScenario::with_stribeck_plant`]), 4 a velocity loop with
+//! the `"demand"` rule ([`common::BatchScenario::with_demand_rule`]).
 //! With `signals` > 0 the first `signals` of
 //! `Field::ALL` are also recorded, into fresh zeroed `motors x steps` arrays
 //! (their pages are first touched by the loop, as numpy.empty's are).
@@ -39,6 +40,7 @@ fn main() -> ExitCode {
         Some(1) => scenario.with_stribeck_model(),
         Some(2) => scenario.with_lugre_plant(),
         Some(3) => scenario.with_stribeck_plant(),
+        Some(4) => scenario.with_demand_rule(),
         _ => scenario,
     };
     let simd = std::env::args()

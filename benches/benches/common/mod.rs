@@ -233,6 +233,8 @@ pub struct BatchScenario {
     inertia: Vec<f64>,
     /// The pulse, N*m, one value per step.
     pub tau_ext: Vec<f64>,
+    /// The velocity loop's reference, rad/s, one value per step (`None`: torque mode).
+    omega_ref: Option<Vec<f64>>,
     motors: usize,
     steps: usize,
 }
@@ -265,9 +267,23 @@ impl BatchScenario {
             controller,
             inertia,
             tau_ext,
+            omega_ref: None,
             motors,
             steps,
         }
+    }
+
+    /// The same in a velocity loop (Table I's PID, following a 10 rad/s step
+    /// from rest) with model compensation under the `"demand"` rule, as
+    /// `benches/batch_modes.py`'s row: a low-speed extension in the kernel.
+    pub fn with_demand_rule(mut self) -> Self {
+        let table1 = presets::table1_controller(ControlMode::Velocity, Compensation::Model);
+        self.controller.mode = ControlMode::Velocity;
+        self.controller.compensation = Compensation::Model;
+        self.controller.velocity_pid = table1.velocity_pid;
+        self.controller.low_speed = LowSpeed::Demand;
+        self.omega_ref = Some(vec![10.0; self.steps]);
+        self
     }
 
     /// The same with a Stribeck bump in the controller's friction model
@@ -311,6 +327,10 @@ impl BatchScenario {
             steps: self.steps,
             inputs: Inputs {
                 tau_ext: Signal::Series(&self.tau_ext),
+                omega_ref: self
+                    .omega_ref
+                    .as_deref()
+                    .map_or(Inputs::default().omega_ref, Signal::Series),
                 ..Inputs::default()
             },
             per_motor: Default::default(),
