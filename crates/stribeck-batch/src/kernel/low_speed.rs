@@ -6,16 +6,14 @@
 
 use stribeck_core::adaptation::{AdaptationLaw, AdaptationState};
 use stribeck_core::blocks::{Command, LowSpeedCompensation, Observers};
-use stribeck_core::dob::DobState;
 use stribeck_core::friction::ModelView;
 use stribeck_core::low_speed::loop_demand;
-use stribeck_core::pid::{PidOutput, PidState};
+use stribeck_core::pid::PidOutput;
 use stribeck_core::Lanes;
 
-use super::{Coefficients, RegisterValues, Shape, State};
+use super::{Coefficients, Shape, State};
 
-/// A register's adaptation: the lanes' law and its memory (kept apart from
-/// the loop's [`State`], which then does not escape to the call).
+/// A register's adaptation: the lanes' law and its memory.
 pub(super) type Adaptation<'a, const M: usize> = (
     &'a AdaptationLaw<Lanes<M>>,
     &'a mut AdaptationState<Lanes<M>>,
@@ -25,61 +23,25 @@ pub(super) type Adaptation<'a, const M: usize> = (
 /// tau_ext_hat]`, and the compensation current with the command.
 pub(super) type ExtendedStep<const M: usize> = ([Lanes<M>; 2], (Lanes<M>, PidOutput<Lanes<M>>));
 
-/// The controller's memory that [`extended_step`] updates: a copy in and
-/// out of the loop's [`State`], so that the state itself does not escape to
-/// the call in the instances that make it (the general ones, which groups
-/// without an extension run too: any sensor, and recording). The call takes
-/// it by reference: passed by value, it and the call's other arguments were
-/// copied by three `memcpy` calls per register and period (16 instructions
-/// per motor-step under the `"demand"` rule, callgrind).
-#[derive(Clone, Copy, Debug)]
-pub(super) struct Memory<const M: usize> {
-    pub(super) dob: DobState<Lanes<M>>,
-    pub(super) rtob: DobState<Lanes<M>>,
-    pub(super) pid: PidState<Lanes<M>>,
-    /// `i[k-1]`, the last command after saturation.
-    pub(super) current: RegisterValues<M>,
-    pub(super) bristle: RegisterValues<M>,
-    pub(super) demand: RegisterValues<M>,
-}
-
-impl<const M: usize> Memory<M> {
-    /// The parts of `s`.
-    #[inline(always)]
-    pub(super) fn of(s: &State<M>) -> Self {
-        Self {
-            dob: s.dob,
-            rtob: s.rtob,
-            pid: s.pid,
-            current: s.current,
-            bristle: s.bristle,
-            demand: s.demand,
-        }
-    }
-
-    /// Back into `s` (all but `current`, which the step sets itself).
-    #[inline(always)]
-    pub(super) fn store(&self, s: &mut State<M>) {
-        s.dob = self.dob;
-        s.rtob = self.rtob;
-        s.pid = self.pid;
-        s.bristle = self.bristle;
-        s.demand = self.demand;
-    }
-}
-
 /// The controller of register `c` after its speed command, as the core's
 /// extended step runs it (`ControllerConfig::step` with a low-speed
 /// extension): the model's magnitudes (adapted ones with `adaptation`), the
 /// DOB, the rule's `F_hat` and the one the RTOB removes,
 /// the RTOB, the compensation (under `"lugre"` the observer's, its bristle
-/// torque updated in `s`), the adaptation's update, then `command` and the
+/// torque updated in `state`), the adaptation's update, then `command` and the
 /// loop's demand for the next period. `[omega, omega_ref, reference]` are the measured speed,
 /// the speed command and the velocity loop's reference (zero in torque
 /// mode). One call out of line (and cold), made by the general instances
 /// only: with the call (and its branch) in every instance, the
 /// common case (exact sensor) ran 45.5 to 47.3 instructions per
-/// motor-step where 41.9 without it.
+/// motor-step where 41.9 without it. Every argument is a reference, the
+/// loop's state among them, updated in place: by value, the controller's
+/// memory and the speeds were copied in and out by three `memcpy` calls
+/// per register and period, and a copy of the memory kept apart from the
+/// state cost its loads and stores (a velocity loop under `"demand"`:
+/// 168.2, then 130.1, now 119.2 instructions per motor-step; the general
+/// instance's other groups, an encoder's, unchanged at 61.6; callgrind,
+/// `batch_throughput`).
 #[inline(never)]
 #[cold]
 pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
@@ -87,7 +49,7 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
     shape: &Shape,
     c: &Coefficients<'_, M>,
     command: &Command<'_, Lanes<M>>,
-    memory: &mut Memory<M>,
+    state: &mut State<M>,
     adaptation: Option<Adaptation<'_, M>>,
     speeds: &[Lanes<M>; 3],
 ) -> ExtendedStep<M> {
@@ -97,7 +59,7 @@ pub(super) fn extended_step<S: pulp::Simd, const M: usize>(
             shape,
             c,
             command,
-            s: memory,
+            s: state,
             adaptation,
             speeds,
         },
@@ -109,7 +71,7 @@ struct Extended<'a, 'c, 'm, const M: usize> {
     shape: &'a Shape,
     c: &'a Coefficients<'c, M>,
     command: &'a Command<'a, Lanes<M>>,
-    s: &'m mut Memory<M>,
+    s: &'m mut State<M>,
     adaptation: Option<Adaptation<'a, M>>,
     speeds: &'a [Lanes<M>; 3],
 }

@@ -10,7 +10,7 @@ use stribeck_core::sensor::Measurement;
 use stribeck_core::{ClosedLoopConfig, ControlMode, Lanes, MotorState, Number, Sample, StepInput};
 
 use super::feed::{Feed, LaneReferences, PerLane, Shared, Track};
-use super::low_speed::{extended_step, Memory};
+use super::low_speed::extended_step;
 use super::plant::group_plant;
 use super::{
     constant, Coefficients, GroupPlant, LanePlant, Out, PlantShape, Shape, Signals, Source, State,
@@ -392,15 +392,12 @@ fn step<
             Lanes::<M>::ZERO
         };
         let speeds = [measured, speed_command, reference];
-        let mut memory = Memory::of(s);
         let command = command::<VELOCITY, M>(c);
         let adapting = c
             .adaptation
             .as_ref()
             .map(|(law, _)| (law, &mut *adaptation));
-        let (estimates, step) =
-            extended_step(simd, shape, c, &command, &mut memory, adapting, &speeds);
-        memory.store(s);
+        let (estimates, step) = extended_step(simd, shape, c, &command, s, adapting, &speeds);
         if record {
             if let Some((_, each)) = &c.adaptation {
                 record_estimates(out, each, adaptation);
