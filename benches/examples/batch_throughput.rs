@@ -14,7 +14,9 @@
 //! 2 the plant LuGre friction ([`common::BatchScenario::with_lugre_plant`]),
 //! 3 the plant and the model a Stribeck bump
 //! ([`common::BatchScenario::with_stribeck_plant`]), 4 a velocity loop with
-//! the `"demand"` rule ([`common::BatchScenario::with_demand_rule`]).
+//! the `"demand"` rule ([`common::BatchScenario::with_demand_rule`]), 5 an
+//! encoder and the angle's difference as the speed
+//! ([`common::BatchScenario::with_encoder`]).
 //! With `signals` > 0 the first `signals` of
 //! `Field::ALL` are also recorded, into fresh zeroed `motors x steps` arrays
 //! (their pages are first touched by the loop, as numpy.empty's are).
@@ -41,6 +43,7 @@ fn main() -> ExitCode {
         Some(2) => scenario.with_lugre_plant(),
         Some(3) => scenario.with_stribeck_plant(),
         Some(4) => scenario.with_demand_rule(),
+        Some(5) => scenario.with_encoder(),
         _ => scenario,
     };
     let simd = std::env::args()

@@ -18,7 +18,7 @@ use stribeck_core::presets::{self, INERTIA, TORQUE_CONSTANT};
 use stribeck_core::{
     AdaptationParams, ClosedLoopConfig, Compensation, ConfigError, ControlMode, ControllerConfig,
     ControllerInput, ControllerParams, Inputs, LowSpeed, Lugre, MotorConfig, MotorParams,
-    PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams, Signal, Q24,
+    PidParams, Sample, Scalar, Scaling, SensorConfig, SensorParams, Signal, VelocitySource, Q24,
 };
 
 /// Control period, s.
@@ -235,6 +235,7 @@ pub struct BatchScenario {
     pub tau_ext: Vec<f64>,
     /// The velocity loop's reference, rad/s, one value per step (`None`: torque mode).
     omega_ref: Option<Vec<f64>>,
+    sensor: SensorParams,
     motors: usize,
     steps: usize,
 }
@@ -268,6 +269,7 @@ impl BatchScenario {
             inertia,
             tau_ext,
             omega_ref: None,
+            sensor: SensorParams::default(),
             motors,
             steps,
         }
@@ -320,6 +322,18 @@ impl BatchScenario {
         self
     }
 
+    /// The same measured by a 4096-count encoder, the speed its angle's
+    /// difference, as `benches/batch_modes.py`'s row: the kernel's general
+    /// instance (a sensor model), without a low-speed extension.
+    pub fn with_encoder(mut self) -> Self {
+        self.sensor = SensorParams {
+            counts_per_revolution: 4096,
+            velocity: VelocitySource::Difference,
+            ..SensorParams::default()
+        };
+        self
+    }
+
     /// The job on `threads` threads.
     pub fn job(&self, threads: usize) -> Job<'_> {
         Job {
@@ -366,7 +380,7 @@ impl BatchScenario {
         overrides.apply(m, &mut motor, &mut controller);
         Ok(ClosedLoopConfig {
             motor: MotorConfig::new(motor, TS, SUBSTEPS)?,
-            sensor: SensorConfig::new(&SensorParams::default(), TS)?,
+            sensor: SensorConfig::new(&self.sensor, TS)?,
             controller: ControllerConfig::new(&controller, TS)?,
         })
     }
