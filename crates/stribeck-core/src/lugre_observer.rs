@@ -360,6 +360,36 @@ mod tests {
         }
     }
 
+    /// `decay_error()` (computed on request, from what the config keeps) is
+    /// the tables' true largest error: a scan 50 times as dense over both
+    /// directions, against the exact `rho`.
+    #[test]
+    fn the_reported_decay_error_is_the_true_one() {
+        let p = params();
+        let ts = 1e-4;
+        let obs = LugreObserverConfig::<f64>::new(&p, ts, &Scaling::SI).unwrap();
+        let lugre = p.lugre.unwrap();
+        let mut true_max: f64 = 0.0;
+        for sign in [1.0, -1.0] {
+            let d = p.direction(sign);
+            let v_end = -libm::log(DECAY_TAIL) * d.breakaway.max(d.coulomb)
+                / (lugre.bristle_stiffness * ts);
+            let n = 50 * 16 * DECAY_TABLE;
+            for j in 0..=n {
+                let v = sign * 1.2 * v_end * j as f64 / n as f64;
+                let rho = libm::exp(-lugre.relaxation_rate(&p, v) * ts);
+                let approx = 1.0 - Decay::complement(&obs, sign > 0.0, v);
+                true_max = true_max.max((approx - rho).abs());
+            }
+        }
+        let reported = obs.decay_error();
+        assert!(true_max > 1e-6, "{true_max:e}");
+        assert!(
+            reported <= true_max * (1.0 + 1e-12) && reported >= 0.95 * true_max,
+            "{reported:e} vs {true_max:e}"
+        );
+    }
+
     #[test]
     fn needs_a_lugre_model() {
         let p = FrictionParams::coulomb_viscous(0.004, 0.0);
